@@ -1,0 +1,283 @@
+//! The fast Minimum Escape Energy (MEE) of each task: closed forms over the tool geometry of
+//! [`crate::task::geometry`], in joules, bounded time, no allocation.
+//!
+//! `MEE > 0` means the object is caged (it must gain that much energy, against gravity or as
+//! friction work, to escape the tool); `MEE = 0` means it is free to leave. These are the
+//! approximations of `TASKS.md`; `codesign`'s reference planner measures how good they are.
+//! Every function returns a finite value `>= 0` for finite inputs.
+
+use libm::fabs;
+
+use crate::task::geometry::{Basket, ScoopTip, UTool, VTool};
+use crate::task::observation::{scoop_relative, to_frame};
+use crate::task::{GRAVITY, Morphology, ShapeId, ShapeSpec, TaskId};
+use crate::wire::RobotState;
+
+use core::f64::consts::{FRAC_PI_2, PI};
+
+/// Whether `p` lies inside the simple polygon `poly` (crossing-number test; points on an edge may
+/// fall either way).
+pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + n - 1) % n]);
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = abx * abx + aby * aby;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (dx, dy) = (p[0] - a[0] - t * abx, p[1] - a[1] - t * aby);
+    libm::sqrt(dx * dx + dy * dy)
+}
+
+/// Catch (gravity): while the object's centre is inside the basket's polygon,
+/// `m g max(0, min(y_left_tip, y_right_tip) - y_bottom)`, the energy to rise over the lower rim;
+/// 0 outside. `rel` is the object's centre in the basket frame and `yaw` its rotation; the
+/// object's lowest point is its support distance straight down. Assumes the basket stays level
+/// (it only translates) and the object escapes over a rim, not through a plate.
+pub fn catch(basket: &Basket, shape: &ShapeSpec, rel: [f64; 2], yaw: f64) -> f64 {
+    if !point_in_polygon(rel, &basket.polygon()) {
+        return 0.0;
+    }
+    let rim = basket.left_tip()[1].min(basket.right_tip()[1]);
+    let bottom = rel[1] - shape.kind.support(yaw, -FRAC_PI_2);
+    shape.mass * GRAVITY * (rim - bottom).max(0.0)
+}
+
+/// VPush (friction): in the tool frame, when the object's centre is within its bounding radius of
+/// the V's triangle, `mu m g max(0, L cos(theta/2) - x + r)`: the friction work to slide the
+/// object's rear (its reach `r` toward the apex) out past the mouth; 0 otherwise. `rel` and
+/// `rel_yaw` are the object's centre and rotation in the tool frame. Assumes sliding straight out
+/// along the tool axis is the cheapest escape (the reference planner checks that).
+pub fn vpush(v: &VTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
+    let tri = v.triangle();
+    let near = point_in_polygon(rel, &tri)
+        || (0..3).any(|i| {
+            distance_to_segment(rel, tri[i], tri[(i + 1) % 3]) <= shape.kind.bounding_radius()
+        });
+    if !near {
+        return 0.0;
+    }
+    let r = shape.kind.support(rel_yaw, PI);
+    shape.friction * shape.mass * GRAVITY * (v.depth() - rel[0] + r).max(0.0)
+}
+
+/// Panda-UPush (friction): when the object's centre is inside the U (the polygon of apex, knees
+/// and tips), `mu m g (max(0, D - x + r) + c)`: the friction work to slide the rear of the object
+/// out past the mouth, `D = l1 cos(v_angle/2) + l2 cos(a2)` the U's depth, plus a mouth term
+/// `c = w clamp(2 - m / w, 0, 1)` with `m` the mouth half-width and `w` the object's half-width
+/// across the tool axis: the full `w` when the mouth is no wider than the object, falling to 0 at
+/// a mouth twice the object's width. The mouth term is this project's reading of the reference's
+/// "reward for a mouth only slightly wider than the object": a narrow mouth makes the object turn
+/// or push the fingers apart to get out, which costs more work than a straight slide.
+pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
+    let [apex, knee, tip] = u.upper_polyline();
+    let poly = [apex, [knee[0], -knee[1]], [tip[0], -tip[1]], tip, knee];
+    if !point_in_polygon(rel, &poly) {
+        return 0.0;
+    }
+    let r = shape.kind.support(rel_yaw, PI);
+    let w = shape
+        .kind
+        .support(rel_yaw, FRAC_PI_2)
+        .max(shape.kind.support(rel_yaw, -FRAC_PI_2));
+    let mouth = u.mouth_half_width();
+    let mouth_term = w * (2.0 - mouth / w).clamp(0.0, 1.0);
+    shape.friction * shape.mass * GRAVITY * ((u.depth() - rel[0] + r).max(0.0) + mouth_term)
+}
+
+/// Scoop (gravity): in the gripper's plane, the cube is cradled when its centre is between the
+/// fingers, its bottom is below the rim, and the gap between the two tips somewhere below its
+/// bottom is narrower than the cube (it cannot drop through). The rim is the highest point of the
+/// tips (they are mirror images: the lowest rim of the two is the same height); MEE =
+/// `m g (rim - bottom)` when cradled, 0 otherwise. `rel` is the cube's centre in the gripper frame
+/// (x across, z up), `rel_pitch` its rotation in that plane, `opening` the distance between the
+/// fingers and `flex` the tips' flex angle. Assumes a symmetric grasp and escape over a rim,
+/// in the plane.
+pub fn scoop(
+    tip: &ScoopTip,
+    shape: &ShapeSpec,
+    opening: f64,
+    flex: f64,
+    rel: [f64; 2],
+    rel_pitch: f64,
+) -> f64 {
+    let pts = tip.polyline(opening, flex);
+    if fabs(rel[0]) >= 0.5 * opening {
+        return 0.0;
+    }
+    let bottom = rel[1] - shape.kind.support(rel_pitch, -FRAC_PI_2);
+    let half_width = shape
+        .kind
+        .support(rel_pitch, 0.0)
+        .max(shape.kind.support(rel_pitch, PI));
+    let rim = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+    // The narrowest gap between the mirrored tips at points below the cube's bottom.
+    let gap = pts
+        .iter()
+        .filter(|p| p[1] <= bottom)
+        .map(|p| 2.0 * p[0].max(0.0))
+        .fold(f64::INFINITY, f64::min);
+    if bottom >= rim || gap >= 2.0 * half_width {
+        return 0.0;
+    }
+    shape.mass * GRAVITY * (rim - bottom)
+}
+
+/// The fast MEE of the scene in `state` for the design `morphology` and object `shape`, J.
+/// Returns 0 for a shape index the task does not have.
+pub fn min_escape_energy(morphology: &Morphology, shape: ShapeId, state: &RobotState) -> f64 {
+    let spec = morphology.task().spec();
+    let Some(shape) = spec.shape(shape) else {
+        return 0.0;
+    };
+    let d = morphology.values();
+    let (o, t) = (&state.object_pose, &state.tool_pose);
+    let mee = match morphology.task() {
+        TaskId::Catch => catch(
+            &Basket::from_values(d),
+            shape,
+            [o[0] - t[0], o[1] - t[1]],
+            o[5],
+        ),
+        TaskId::VPush => vpush(
+            &VTool::from_values(d),
+            shape,
+            to_frame([o[0], o[1]], [t[0], t[1]], t[5]),
+            o[5] - t[5],
+        ),
+        TaskId::PandaUPush => upush(
+            &UTool::from_values(d),
+            shape,
+            to_frame([o[0], o[1]], [t[0], t[1]], t[5]),
+            o[5] - t[5],
+        ),
+        TaskId::Scoop => scoop(
+            &ScoopTip::from_values(d),
+            shape,
+            state.joints[2],
+            state.joints[3],
+            scoop_relative(state),
+            o[4] - t[4],
+        ),
+    };
+    // Non-finite state gives a non-finite answer; the contract is a finite value >= 0.
+    if mee.is_finite() { mee } else { 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::TaskId;
+
+    const EPS: f64 = 1e-9;
+
+    #[test]
+    fn catch_object_at_the_bottom_needs_rim_height_times_mg() {
+        let spec = TaskId::Catch.spec();
+        let circle = &spec.shapes[0];
+        // Walls straight up: tips at height d1 = 6 (right) and d2 = 8 (left): the rim is 6.
+        let b = Basket::from_values(&[10.0, 6.0, 8.0, FRAC_PI_2, FRAC_PI_2]);
+        // A disk of radius 3 resting on the bottom: centre at y = 3, bottom at 0.
+        let e = catch(&b, circle, [5.0, 3.0], 0.0);
+        assert!((e - circle.mass * 9.81 * 6.0).abs() < EPS, "{e}");
+        // Half-way up: half the energy.
+        let e = catch(&b, circle, [5.0, 6.0], 0.0);
+        assert!((e - circle.mass * 9.81 * 3.0).abs() < EPS);
+        // Outside the basket: 0.
+        assert_eq!(catch(&b, circle, [-5.0, 3.0], 0.0), 0.0);
+        assert_eq!(catch(&b, circle, [5.0, 20.0], 0.0), 0.0);
+        // A square turned 45 degrees reaches lower by its half diagonal.
+        let square = &spec.shapes[1];
+        let e = catch(&b, square, [5.0, 3.0 * 2f64.sqrt()], PI / 4.0);
+        assert!((e - square.mass * 9.81 * 6.0).abs() < 1e-9, "{e}");
+    }
+
+    #[test]
+    fn vpush_object_at_the_apex_needs_push_depth_times_mu_mg() {
+        let spec = TaskId::VPush.spec();
+        let circle = &spec.shapes[0];
+        let v = VTool { theta: PI / 2.0 };
+        let depth = (0.5f64).sqrt();
+        let e = vpush(&v, circle, [0.0, 0.0], 0.0);
+        let mu_mg = (40.0 / 77.0) * 0.05 * 9.81;
+        assert!((e - mu_mg * (depth + 0.15)).abs() < EPS, "{e}");
+        // Slid out so that its rear has just passed the mouth: 0.
+        assert!(vpush(&v, circle, [depth + 0.15, 0.0], 0.0).abs() < EPS);
+        // Far away: 0.
+        assert_eq!(vpush(&v, circle, [3.0, 3.0], 0.0), 0.0);
+        // Behind the apex but touching: caged by more than its depth.
+        assert!(vpush(&v, circle, [-0.1, 0.0], 0.0) > e);
+    }
+
+    #[test]
+    fn upush_adds_the_mouth_term_for_a_narrow_mouth() {
+        let spec = TaskId::PandaUPush.spec();
+        let circle = &spec.shapes[0];
+        let mu_mg = circle.friction * circle.mass * 9.81;
+        // Straight parallel fingers: v_angle near pi/2 with long distal segments along x.
+        let wide = UTool::from_values(&[PI / 2.0, 0.12, 0.0, 0.08]);
+        // Mouth 0.12 sin(pi/4) = 0.0849 > 2 x 0.04: no mouth term.
+        let x = 0.05;
+        let e = upush(&wide, circle, [x, 0.0], 0.0);
+        assert!((e - mu_mg * (wide.depth() - x + 0.04)).abs() < EPS, "{e}");
+        // A mouth of 0.06 (1.5 object half-widths): half the object half-width is added.
+        let narrow = UTool::from_values(&[PI / 2.0, 0.06 / (PI / 4.0).sin(), 0.0, 0.08]);
+        let e = upush(&narrow, circle, [x, 0.0], 0.0);
+        assert!(
+            (e - mu_mg * (narrow.depth() - x + 0.04 + 0.02)).abs() < 1e-9,
+            "{e}"
+        );
+        assert_eq!(upush(&wide, circle, [0.3, 0.0], 0.0), 0.0);
+    }
+
+    #[test]
+    fn scoop_cradle_and_free_cube() {
+        let spec = TaskId::Scoop.spec();
+        let cube = &spec.shapes[5]; // half side 0.015
+        // A hooked tip: 0.05 m at 40/m bends 2 rad, curling back up.
+        let tip = ScoopTip::from_values(&[0.05, 40.0]);
+        let opening = 0.06;
+        let pts = tip.polyline(opening, 0.0);
+        let rim = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        let lowest = pts.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+        // Cube resting with its bottom at the tips' lowest point.
+        let rel = [0.0, lowest + 0.015];
+        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0);
+        assert!((e - 0.1 * 9.81 * (rim - lowest)).abs() < EPS, "{e}");
+        // Above the tips entirely: free.
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0), 0.0);
+        // Outside the fingers: free.
+        assert_eq!(
+            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0),
+            0.0
+        );
+        // Fingers wide open with straight tips: the cube drops through the gap.
+        let straight = ScoopTip::from_values(&[0.03, 10.0]);
+        assert_eq!(scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0), 0.0);
+    }
+
+    #[test]
+    fn non_finite_state_gives_zero() {
+        let m = Morphology::midpoint(TaskId::VPush);
+        let mut s = RobotState::ZERO;
+        s.object_pose[0] = f64::NAN;
+        assert_eq!(min_escape_energy(&m, ShapeId(0), &s), 0.0);
+        assert_eq!(min_escape_energy(&m, ShapeId(9), &RobotState::ZERO), 0.0);
+    }
+}

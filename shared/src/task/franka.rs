@@ -1,0 +1,102 @@
+//! The Franka Panda, from Franka's published documentation (see `TASKS.md`): the modified
+//! (Craig) DH table, joint and Cartesian limits, the ready pose and the communication reflex.
+//! `firmware-sim` simulates an arm with these numbers; `runtime` limits its commands to them.
+
+use core::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+
+/// One row of the modified (Craig) DH table: `a` (m), `d` (m), `alpha` (rad) of a joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DhRow {
+    /// Link length, m.
+    pub a: f64,
+    /// Link offset, m.
+    pub d: f64,
+    /// Link twist, rad.
+    pub alpha: f64,
+}
+
+const fn dh(a: f64, d: f64, alpha: f64) -> DhRow {
+    DhRow { a, d, alpha }
+}
+
+/// Joints 1 to 7, then the flange (a fixed transform).
+pub const DH: [DhRow; 8] = [
+    dh(0.0, 0.333, 0.0),
+    dh(0.0, 0.0, -FRAC_PI_2),
+    dh(0.0, 0.316, FRAC_PI_2),
+    dh(0.0825, 0.0, FRAC_PI_2),
+    dh(-0.0825, 0.384, -FRAC_PI_2),
+    dh(0.0, 0.0, FRAC_PI_2),
+    dh(0.088, 0.0, FRAC_PI_2),
+    dh(0.0, 0.107, 0.0),
+];
+
+/// Number of arm joints.
+pub const JOINTS: usize = 7;
+
+/// Joint position lower limits, rad.
+pub const Q_MIN: [f64; JOINTS] = [
+    -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
+];
+/// Joint position upper limits, rad.
+pub const Q_MAX: [f64; JOINTS] = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973];
+/// Joint speed limits, rad/s.
+pub const DQ_MAX: [f64; JOINTS] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
+/// Joint acceleration limits, rad/s^2.
+pub const DDQ_MAX: [f64; JOINTS] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
+/// Joint jerk limits, rad/s^3.
+pub const DDDQ_MAX: [f64; JOINTS] = [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0];
+
+/// Cartesian translation limits: velocity m/s, acceleration m/s^2, jerk m/s^3.
+pub const TRANSLATION_LIMITS: RateLimits = RateLimits {
+    velocity: 1.7,
+    acceleration: 13.0,
+    jerk: 6500.0,
+};
+/// Cartesian rotation limits: velocity rad/s, acceleration rad/s^2, jerk rad/s^3.
+pub const ROTATION_LIMITS: RateLimits = RateLimits {
+    velocity: 2.5,
+    acceleration: 25.0,
+    jerk: 12500.0,
+};
+
+/// The usual start ("ready") pose, rad.
+pub const READY_POSE: [f64; JOINTS] = [
+    0.0,
+    -FRAC_PI_4,
+    0.0,
+    -3.0 * FRAC_PI_4,
+    0.0,
+    FRAC_PI_2,
+    FRAC_PI_4,
+];
+
+/// After this many consecutive 1 ms cycles without a command the robot stops with a
+/// communication-constraints reflex.
+pub const REFLEX_MISSED_COMMANDS: u32 = 20;
+
+/// Velocity, acceleration and jerk bounds of one commanded axis (libfranka's `limitRate` model).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateLimits {
+    /// |v| bound.
+    pub velocity: f64,
+    /// |dv/dt| bound.
+    pub acceleration: f64,
+    /// |d2v/dt2| bound.
+    pub jerk: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ready_pose_is_inside_the_joint_limits() {
+        for i in 0..JOINTS {
+            assert!(
+                Q_MIN[i] < READY_POSE[i] && READY_POSE[i] < Q_MAX[i],
+                "joint {i}"
+            );
+        }
+    }
+}

@@ -1,0 +1,336 @@
+//! The four tasks of the paper, as data: one definition that every crate reads.
+//!
+//! A task is identified by [`TaskId`] and described by a [`TaskSpec`]: its morphology schema
+//! ([`morphology`]), its object shape set ([`shape`]), how an observation is built from a
+//! [`crate::wire::RobotState`] ([`observation`]), how an action becomes a command ([`action`]),
+//! the limits of the thing being driven ([`franka`] for the arm) and its timing and disturbance
+//! defaults. The numbers are those of `TASKS.md` (the paper authors' reference implementation,
+//! marked *(ref)* there); where this project chose differently the doc comment says why.
+
+pub mod action;
+pub mod franka;
+pub mod geometry;
+pub mod joints;
+pub mod morphology;
+pub mod observation;
+pub mod shape;
+
+use core::fmt;
+use core::str::FromStr;
+
+pub use morphology::{Morphology, MorphologyError, ParamSpec};
+pub use shape::{ShapeId, ShapeKind, ShapeSpec};
+
+/// Standard gravity used by every task, m/s^2.
+pub const GRAVITY: f64 = 9.81;
+
+/// The largest morphology of any task (Catch has 5 parameters).
+pub const MAX_MORPHOLOGY: usize = 5;
+/// The largest observation of any task (Panda-UPush has 18 entries).
+pub const MAX_OBSERVATION: usize = 32;
+/// The largest action of any task (Scoop has 4).
+pub const MAX_ACTION: usize = 4;
+/// The period of the real-time control loop, ns (1 kHz, the Franka interface rate).
+pub const CONTROL_PERIOD_NS: u64 = 1_000_000;
+
+/// One of the paper's four tasks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum TaskId {
+    /// A basket catches a falling object (planar, gravity).
+    Catch = 1,
+    /// A V-shaped tool pushes an object into a goal (planar, friction).
+    VPush = 2,
+    /// A U-shaped tool on a Franka Panda pushes objects to a goal (table, friction).
+    PandaUPush = 3,
+    /// A scoop gripper lifts a small cube (3-D, gravity).
+    Scoop = 4,
+}
+
+impl TaskId {
+    /// All tasks, in the paper's order.
+    pub const ALL: [TaskId; 4] = [
+        TaskId::Catch,
+        TaskId::VPush,
+        TaskId::PandaUPush,
+        TaskId::Scoop,
+    ];
+
+    /// The task with wire code `code` (the `#[repr(u8)]` value), if any.
+    pub fn from_code(code: u8) -> Option<TaskId> {
+        TaskId::ALL.into_iter().find(|t| *t as u8 == code)
+    }
+
+    /// The command-line name: `catch`, `vpush`, `panda-upush`, `scoop`.
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    /// Everything this project knows about the task.
+    pub fn spec(self) -> &'static TaskSpec {
+        match self {
+            TaskId::Catch => &CATCH,
+            TaskId::VPush => &VPUSH,
+            TaskId::PandaUPush => &PANDA_UPUSH,
+            TaskId::Scoop => &SCOOP,
+        }
+    }
+}
+
+impl fmt::Display for TaskId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A task name that is not one of [`TaskId::ALL`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownTask;
+
+impl fmt::Display for UnknownTask {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("unknown task (expected one of: catch, vpush, panda-upush, scoop)")
+    }
+}
+
+impl FromStr for TaskId {
+    type Err = UnknownTask;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        TaskId::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or(UnknownTask)
+    }
+}
+
+/// How the object is disturbed every physics step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DisturbanceKind {
+    /// A velocity kick `N(0, sigma^2)` on the object's x velocity, m/s (Catch *(ref)*).
+    VelocityKickX,
+    /// A force `N(0, sigma^2)` per horizontal axis on the object's centre of mass, N.
+    ForceXY,
+    /// A force `N(0, sigma^2)` per axis (x, y, z) on the object's centre of mass, N.
+    ForceXYZ,
+}
+
+/// The disturbance of a task: kind, the sigma used in training and the range of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disturbance {
+    /// What is disturbed.
+    pub kind: DisturbanceKind,
+    /// Sigma during training *(ref)*.
+    pub train_sigma: f64,
+    /// The largest sigma of the paper's disturbance sweep (the sweep starts at 0).
+    pub sweep_max_sigma: f64,
+}
+
+/// The time base of a task's simulation and policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    /// Physics step of the training world, s.
+    pub physics_dt: f64,
+    /// Physics steps per policy action in the training world.
+    pub steps_per_action: u32,
+    /// Episode horizon in policy actions (training).
+    pub horizon_actions: u32,
+    /// Policy period in 1 kHz control cycles when the policy runs on the real-time path: the
+    /// training action period rounded to whole milliseconds.
+    pub period_cycles: u16,
+}
+
+/// Everything this project knows about one task, as constants.
+#[derive(Debug)]
+pub struct TaskSpec {
+    /// Which task.
+    pub id: TaskId,
+    /// The command-line name.
+    pub name: &'static str,
+    /// One line for `--help` and reports.
+    pub summary: &'static str,
+    /// The morphology parameters, in observation and blob order.
+    pub morphology: &'static [ParamSpec],
+    /// The object shapes `H`.
+    pub shapes: &'static [ShapeSpec],
+    /// The observation entries, in order.
+    pub observation: &'static [observation::ObsField],
+    /// The action entries, in order.
+    pub actions: &'static [action::ActionSpec],
+    /// What `RobotState::joints` holds, with limits.
+    pub joints: &'static [joints::JointSpec],
+    /// The disturbance on the object.
+    pub disturbance: Disturbance,
+    /// Time steps and policy period.
+    pub timing: Timing,
+    /// Default weight `w_E` of the MEE term in the reward; `0` is the "w/o MEE" ablation.
+    pub mee_reward_weight: f64,
+    /// Reward `r_suc` given on success.
+    pub success_reward: f64,
+    /// Weight of the success rate in the upper-level score `f = w success + (1 - w) MEE` *(ref)*.
+    pub score_success_weight: f64,
+}
+
+impl TaskSpec {
+    /// The shape with index `id`, if the task has it.
+    pub fn shape(&self, id: ShapeId) -> Option<&'static ShapeSpec> {
+        self.shapes.get(id.0 as usize)
+    }
+
+    /// The shape called `name`, if the task has it.
+    pub fn shape_by_name(&self, name: &str) -> Option<ShapeId> {
+        self.shapes
+            .iter()
+            .position(|s| s.name == name)
+            .map(|i| ShapeId(i as u8))
+    }
+}
+
+static CATCH: TaskSpec = TaskSpec {
+    id: TaskId::Catch,
+    name: "catch",
+    summary: "a basket catches a falling object (planar, gravity)",
+    morphology: &morphology::CATCH,
+    shapes: &shape::CATCH,
+    observation: &observation::CATCH,
+    actions: &action::CATCH,
+    joints: &joints::CATCH,
+    disturbance: Disturbance {
+        kind: DisturbanceKind::VelocityKickX,
+        train_sigma: 0.5,
+        sweep_max_sigma: 0.9,
+    },
+    timing: Timing {
+        physics_dt: 1.0 / 60.0,
+        steps_per_action: 1,
+        horizon_actions: 700,
+        period_cycles: 17,
+    },
+    mee_reward_weight: 0.25,
+    success_reward: 100.0,
+    score_success_weight: 0.9,
+};
+
+static VPUSH: TaskSpec = TaskSpec {
+    id: TaskId::VPush,
+    name: "vpush",
+    summary: "a V-shaped tool pushes an object into a goal (planar, friction)",
+    morphology: &morphology::VPUSH,
+    shapes: &shape::VPUSH,
+    observation: &observation::VPUSH,
+    actions: &action::VPUSH,
+    joints: &joints::VPUSH,
+    disturbance: Disturbance {
+        kind: DisturbanceKind::ForceXY,
+        train_sigma: 0.5,
+        sweep_max_sigma: 0.9,
+    },
+    // The reference truncates at 10,000 steps; TASKS.md recommends 1,000 for training speed.
+    timing: Timing {
+        physics_dt: 1.0 / 240.0,
+        steps_per_action: 5,
+        horizon_actions: 1000,
+        period_cycles: 21,
+    },
+    mee_reward_weight: 1.0,
+    success_reward: 100.0,
+    score_success_weight: 0.0,
+};
+
+static PANDA_UPUSH: TaskSpec = TaskSpec {
+    id: TaskId::PandaUPush,
+    name: "panda-upush",
+    summary: "a U-shaped tool on a Franka Panda pushes objects to a goal (table, friction)",
+    morphology: &morphology::PANDA_UPUSH,
+    shapes: &shape::PANDA_UPUSH,
+    observation: &observation::PANDA_UPUSH,
+    actions: &action::PANDA_UPUSH,
+    joints: &joints::PANDA_UPUSH,
+    disturbance: Disturbance {
+        kind: DisturbanceKind::ForceXY,
+        train_sigma: 1.8,
+        sweep_max_sigma: 3.6,
+    },
+    // Policy at 20 Hz (TASKS.md), physics at 1 kHz so the training world steps like the arm.
+    timing: Timing {
+        physics_dt: 1.0 / 1000.0,
+        steps_per_action: 50,
+        horizon_actions: 400,
+        period_cycles: 50,
+    },
+    mee_reward_weight: 100.0,
+    success_reward: 100.0,
+    score_success_weight: 0.85,
+};
+
+static SCOOP: TaskSpec = TaskSpec {
+    id: TaskId::Scoop,
+    name: "scoop",
+    summary: "a scoop gripper lifts a small cube (3-D, gravity)",
+    morphology: &morphology::SCOOP,
+    shapes: &shape::SCOOP,
+    observation: &observation::SCOOP,
+    actions: &action::SCOOP,
+    joints: &joints::SCOOP,
+    disturbance: Disturbance {
+        kind: DisturbanceKind::ForceXYZ,
+        train_sigma: 0.1,
+        sweep_max_sigma: 2.4,
+    },
+    // 1.0 s episode, policy at 100 Hz, physics at 1 kHz (the paper).
+    timing: Timing {
+        physics_dt: 1.0 / 1000.0,
+        steps_per_action: 10,
+        horizon_actions: 100,
+        period_cycles: 10,
+    },
+    mee_reward_weight: 1.0,
+    success_reward: 100.0,
+    score_success_weight: 1.0 - 1.0 / 2000.0,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn task_names_and_codes_round_trip() {
+        for t in TaskId::ALL {
+            assert_eq!(t.name().parse::<TaskId>(), Ok(t));
+            assert_eq!(TaskId::from_code(t as u8), Some(t));
+            assert_eq!(t.spec().id, t);
+        }
+        assert_eq!("pandaupush".parse::<TaskId>(), Err(UnknownTask));
+        assert_eq!(TaskId::from_code(0), None);
+        assert_eq!(TaskId::from_code(5), None);
+    }
+
+    #[test]
+    fn layouts_fit_the_kernel_limits() {
+        for t in TaskId::ALL {
+            let s = t.spec();
+            assert!(s.morphology.len() <= MAX_MORPHOLOGY, "{t}");
+            assert!(s.observation.len() <= MAX_OBSERVATION, "{t}");
+            assert!(s.actions.len() <= MAX_ACTION, "{t}");
+            assert!(
+                !s.shapes.is_empty() && s.shapes.len() <= u8::MAX as usize,
+                "{t}"
+            );
+            // The real-time period is the training action period in whole milliseconds.
+            let action_ms = s.timing.physics_dt * s.timing.steps_per_action as f64 * 1000.0;
+            assert!(
+                (action_ms - s.timing.period_cycles as f64).abs() <= 0.5,
+                "{t}: {action_ms}"
+            );
+        }
+    }
+
+    #[test]
+    fn score_weights_are_those_of_the_reference() {
+        // TASKS.md gives the weight of the MEE term: 0.1 Catch, 1.0 VPush, 0.15 Panda, 1/2000 Scoop.
+        let mee_weight = |t: TaskId| 1.0 - t.spec().score_success_weight;
+        assert!((mee_weight(TaskId::Catch) - 0.1).abs() < 1e-12);
+        assert!((mee_weight(TaskId::VPush) - 1.0).abs() < 1e-12);
+        assert!((mee_weight(TaskId::PandaUPush) - 0.15).abs() < 1e-12);
+        assert!((mee_weight(TaskId::Scoop) - 1.0 / 2000.0).abs() < 1e-12);
+    }
+}

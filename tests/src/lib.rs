@@ -1,0 +1,1 @@
+//! Hardware-in-the-loop tests: runtime against firmware-sim (issue: export and runtime). Not built yet.
