@@ -26,3 +26,6 @@ pub mod mee;
 pub mod policy;
 pub mod task;
 pub mod wire;
+
+#[cfg(test)]
+mod testkit;

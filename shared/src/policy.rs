@@ -1,1 +1,498 @@
-//! placeholder
+//! Integer-only int8 MLP inference, bit-exact on every platform.
+//!
+//! The network maps an observation to a policy action in `[-1, 1]` (the mean of the trained
+//! Gaussian policy; [`crate::task::action::scale_action`] clamps and scales it):
+//!
+//! 1. Input: `q_i = clamp(round((x_i - mean_i) * gain_i), -127, 127)`. `gain_i` folds the
+//!    observation normalisation `1/std_i` and the input quantisation step together, so layer 0
+//!    sees integers in units of 1.
+//! 2. Each layer: `acc_j = sum_i W_ji q_i + b_j` in `i32` (int8 weights, i32 biases); the real
+//!    pre-activation is `acc_j * s_in * s_j` with `s_j` the per-output-channel weight scale and
+//!    `s_in` the layer's input unit (1 for layer 0, 1/127 after an activation table).
+//! 3. Hidden layers: the pre-activation is requantised by a fixed-point multiplier to an index
+//!    `k = round(acc_j * s_in * s_j / step)` (i64 multiply, round-half-up shift), clamped to
+//!    `[-2048, 2047]`, and looked up in a 4096-entry int8 activation table (`table[k + 2048]`,
+//!    written at export as `round(127 * act(k * step))`); the output is int8 in units of 1/127.
+//! 4. The last layer is linear: `out_j = acc_j as f32 * (s_in * s_j)`.
+//!
+//! Everything after the input quantisation is integer arithmetic, except the last multiply,
+//! whose IEEE-754 rounding is the same everywhere. Multipliers are derived from the scales once,
+//! when the network is built, never in [`Network::infer`].
+
+use core::fmt;
+
+use crate::task::MAX_OBSERVATION;
+
+/// Most layers of a network (hidden layers plus the output layer).
+pub const MAX_LAYERS: usize = 4;
+/// Widest layer (inputs or outputs).
+pub const MAX_WIDTH: usize = 256;
+/// Entries of an activation table.
+pub const ACTIVATION_TABLE_LEN: usize = 4096;
+/// Table index offset: index `k` in `[-2048, 2047]` is entry `k + 2048`.
+pub const ACTIVATION_TABLE_OFFSET: i64 = (ACTIVATION_TABLE_LEN / 2) as i64;
+/// The output unit of a table layer (int8 `127` is `1.0`).
+pub const TABLE_OUTPUT_UNIT: f64 = 1.0 / 127.0;
+
+/// How a layer turns its accumulators into outputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Activation<'a> {
+    /// The output layer: real outputs `acc * s_in * s_j`.
+    Linear,
+    /// A hidden layer: activation by table lookup.
+    Table {
+        /// Pre-activation per table index, > 0.
+        step: f32,
+        /// [`ACTIVATION_TABLE_LEN`] int8 entries (stored as bytes).
+        table: &'a [u8],
+    },
+}
+
+/// A fixed-point multiplier: `y = (x * mult + 2^(shift-1)) >> shift`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Requant {
+    /// Multiplier in `[2^30, 2^31)`.
+    pub mult: i64,
+    /// Right shift, 1 to 62.
+    pub shift: u32,
+}
+
+impl Requant {
+    /// The fixed-point form of a real multiplier `r`, or `None` if `r` is not finite, not
+    /// positive, below `2^-31` (every index would round to 0) or `>= 2^31`.
+    pub fn from_real(r: f64) -> Option<Requant> {
+        if !(r.is_finite() && r > 0.0) || r >= 2147483648.0 {
+            return None;
+        }
+        let (mut x, mut shift) = (r, 0u32);
+        while x < 1073741824.0 {
+            x *= 2.0;
+            shift += 1;
+            if shift > 62 {
+                return None;
+            }
+        }
+        let mut mult = libm::round(x) as i64;
+        if mult == 1 << 31 {
+            mult >>= 1;
+            if shift == 0 {
+                return None;
+            }
+            shift -= 1;
+        }
+        if shift == 0 {
+            return None;
+        }
+        Some(Requant { mult, shift })
+    }
+
+    /// `round(x * r)`, rounding halves up.
+    #[inline]
+    pub fn apply(self, x: i32) -> i64 {
+        (x as i64 * self.mult + (1i64 << (self.shift - 1))) >> self.shift
+    }
+}
+
+/// Observation normalisation folded with input quantisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObsNorm {
+    /// Entries in use.
+    pub len: usize,
+    /// Subtracted from each observation entry.
+    pub mean: [f32; MAX_OBSERVATION],
+    /// Multiplied after subtracting the mean: `1 / (std * input step)`.
+    pub gain: [f32; MAX_OBSERVATION],
+}
+
+/// One dense layer, weights borrowed from the blob's bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layer<'a> {
+    /// Input width.
+    pub inputs: usize,
+    /// Output width.
+    pub outputs: usize,
+    /// `outputs x inputs` int8 weights, row-major (stored as bytes).
+    pub weights: &'a [u8],
+    /// Per-output-channel weight scale: the real weight is `W_ji * scales[j]`.
+    pub scales: [f32; MAX_WIDTH],
+    /// Per-output bias in accumulator units (`s_in * scales[j]`).
+    pub biases: [i32; MAX_WIDTH],
+    /// The activation.
+    pub activation: Activation<'a>,
+    requant: [Requant; MAX_WIDTH],
+    dequant: [f32; MAX_WIDTH],
+}
+
+/// Why a set of layers is not a network this module can run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NetworkError {
+    /// No layers, or more than [`MAX_LAYERS`].
+    LayerCount {
+        /// Layers given.
+        count: usize,
+    },
+    /// A width is 0 or above [`MAX_WIDTH`] (inputs of layer 0: above the observation limit).
+    Width {
+        /// The layer.
+        layer: usize,
+        /// The width.
+        width: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A layer's inputs differ from the previous layer's outputs (or the observation length).
+    Chain {
+        /// The layer.
+        layer: usize,
+        /// Its input width.
+        inputs: usize,
+        /// What feeds it.
+        fed: usize,
+    },
+    /// The weight bytes are not `inputs x outputs`.
+    WeightCount {
+        /// The layer.
+        layer: usize,
+        /// `inputs x outputs`.
+        expected: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// A weight scale is NaN, infinite or not positive.
+    BadScale {
+        /// The layer.
+        layer: usize,
+        /// The output channel.
+        channel: usize,
+    },
+    /// A scale gives a requantisation multiplier outside `[2^-31, 2^31)`.
+    ScaleOutOfRange {
+        /// The layer.
+        layer: usize,
+        /// The output channel.
+        channel: usize,
+    },
+    /// An activation table's step is NaN, infinite or not positive.
+    BadTableStep {
+        /// The layer.
+        layer: usize,
+    },
+    /// An activation table does not have [`ACTIVATION_TABLE_LEN`] entries.
+    TableLength {
+        /// The layer.
+        layer: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// A hidden layer is linear, or the last layer is not.
+    ActivationPlacement {
+        /// The layer.
+        layer: usize,
+    },
+    /// A normalisation mean or gain is NaN or infinite.
+    BadNormalisation {
+        /// The observation entry.
+        index: usize,
+    },
+}
+
+impl fmt::Display for NetworkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            NetworkError::LayerCount { count } => {
+                write!(f, "{count} layers, expected 1 to {MAX_LAYERS}")
+            }
+            NetworkError::Width { layer, width, max } => {
+                write!(f, "layer {layer}: width {width} is outside 1..={max}")
+            }
+            NetworkError::Chain { layer, inputs, fed } => {
+                write!(f, "layer {layer} takes {inputs} inputs but is fed {fed}")
+            }
+            NetworkError::WeightCount {
+                layer,
+                expected,
+                got,
+            } => write!(f, "layer {layer}: {got} weights, expected {expected}"),
+            NetworkError::BadScale { layer, channel } => write!(
+                f,
+                "layer {layer}: weight scale of channel {channel} is not a finite positive number"
+            ),
+            NetworkError::ScaleOutOfRange { layer, channel } => write!(
+                f,
+                "layer {layer}: weight scale of channel {channel} gives a requantisation multiplier outside [2^-31, 2^31)"
+            ),
+            NetworkError::BadTableStep { layer } => write!(
+                f,
+                "layer {layer}: activation table step is not a finite positive number"
+            ),
+            NetworkError::TableLength { layer, got } => write!(
+                f,
+                "layer {layer}: activation table has {got} entries, expected {ACTIVATION_TABLE_LEN}"
+            ),
+            NetworkError::ActivationPlacement { layer } => write!(
+                f,
+                "layer {layer}: hidden layers must use an activation table and the last layer must be linear"
+            ),
+            NetworkError::BadNormalisation { index } => {
+                write!(f, "observation normalisation entry {index} is not finite")
+            }
+        }
+    }
+}
+
+/// Why [`Network::infer`] refused to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InferError {
+    /// The observation's length is not the network's input width.
+    ObservationLength {
+        /// Network input width.
+        expected: usize,
+        /// Length given.
+        got: usize,
+    },
+    /// The output buffer is shorter than the network's output width.
+    OutputLength {
+        /// Network output width.
+        expected: usize,
+        /// Length given.
+        got: usize,
+    },
+}
+
+impl fmt::Display for InferError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            InferError::ObservationLength { expected, got } => {
+                write!(
+                    f,
+                    "observation has {got} entries, the network takes {expected}"
+                )
+            }
+            InferError::OutputLength { expected, got } => {
+                write!(
+                    f,
+                    "output buffer has {got} entries, the network writes {expected}"
+                )
+            }
+        }
+    }
+}
+
+/// A layer as given to [`Network::new`], before its multipliers are derived.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerParams<'a, 's> {
+    /// Input width.
+    pub inputs: usize,
+    /// Output width.
+    pub outputs: usize,
+    /// `outputs x inputs` int8 weights as bytes, row-major.
+    pub weights: &'a [u8],
+    /// Per-output-channel weight scales (`outputs` entries).
+    pub scales: &'s [f32],
+    /// Per-output biases (`outputs` entries).
+    pub biases: &'s [i32],
+    /// The activation.
+    pub activation: Activation<'a>,
+}
+
+/// A checked int8 MLP with its input normalisation, ready to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Network<'a> {
+    norm: ObsNorm,
+    layers: heapless::Vec<Layer<'a>, MAX_LAYERS>,
+}
+
+impl<'a> Network<'a> {
+    /// Checks the shapes, scales and tables, and derives the fixed-point multipliers.
+    /// `scales` and `biases` of each layer must hold at least `outputs` entries (extra entries
+    /// are ignored; fewer are a [`NetworkError::WeightCount`]-style shape error on the layer).
+    pub fn new(norm: ObsNorm, layers: &[LayerParams<'a, '_>]) -> Result<Self, NetworkError> {
+        if layers.is_empty() || layers.len() > MAX_LAYERS {
+            return Err(NetworkError::LayerCount {
+                count: layers.len(),
+            });
+        }
+        if norm.len == 0 || norm.len > MAX_OBSERVATION {
+            return Err(NetworkError::Width {
+                layer: 0,
+                width: norm.len,
+                max: MAX_OBSERVATION,
+            });
+        }
+        for i in 0..norm.len {
+            if !(norm.mean[i].is_finite() && norm.gain[i].is_finite()) {
+                return Err(NetworkError::BadNormalisation { index: i });
+            }
+        }
+        let mut out = heapless::Vec::new();
+        let mut fed = norm.len;
+        let last = layers.len() - 1;
+        for (l, p) in layers.iter().enumerate() {
+            for width in [p.inputs, p.outputs] {
+                if width == 0 || width > MAX_WIDTH {
+                    return Err(NetworkError::Width {
+                        layer: l,
+                        width,
+                        max: MAX_WIDTH,
+                    });
+                }
+            }
+            if p.inputs != fed {
+                return Err(NetworkError::Chain {
+                    layer: l,
+                    inputs: p.inputs,
+                    fed,
+                });
+            }
+            if p.weights.len() != p.inputs * p.outputs {
+                return Err(NetworkError::WeightCount {
+                    layer: l,
+                    expected: p.inputs * p.outputs,
+                    got: p.weights.len(),
+                });
+            }
+            if p.scales.len() < p.outputs || p.biases.len() < p.outputs {
+                return Err(NetworkError::WeightCount {
+                    layer: l,
+                    expected: p.outputs,
+                    got: p.scales.len().min(p.biases.len()),
+                });
+            }
+            let is_table = matches!(p.activation, Activation::Table { .. });
+            if is_table == (l == last) {
+                return Err(NetworkError::ActivationPlacement { layer: l });
+            }
+            let input_unit = if l == 0 { 1.0 } else { TABLE_OUTPUT_UNIT };
+            let mut layer = Layer {
+                inputs: p.inputs,
+                outputs: p.outputs,
+                weights: p.weights,
+                scales: [0.0; MAX_WIDTH],
+                biases: [0; MAX_WIDTH],
+                activation: p.activation,
+                requant: [Requant::default(); MAX_WIDTH],
+                dequant: [0.0; MAX_WIDTH],
+            };
+            if let Activation::Table { step, table } = p.activation {
+                if !(step.is_finite() && step > 0.0) {
+                    return Err(NetworkError::BadTableStep { layer: l });
+                }
+                if table.len() != ACTIVATION_TABLE_LEN {
+                    return Err(NetworkError::TableLength {
+                        layer: l,
+                        got: table.len(),
+                    });
+                }
+            }
+            for j in 0..p.outputs {
+                let s = p.scales[j];
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(NetworkError::BadScale {
+                        layer: l,
+                        channel: j,
+                    });
+                }
+                layer.scales[j] = s;
+                layer.biases[j] = p.biases[j];
+                let real = input_unit * s as f64;
+                match p.activation {
+                    Activation::Table { step, .. } => {
+                        layer.requant[j] = Requant::from_real(real / step as f64).ok_or(
+                            NetworkError::ScaleOutOfRange {
+                                layer: l,
+                                channel: j,
+                            },
+                        )?;
+                    }
+                    Activation::Linear => {
+                        let d = real as f32;
+                        if !(d.is_finite() && d > 0.0) {
+                            return Err(NetworkError::ScaleOutOfRange {
+                                layer: l,
+                                channel: j,
+                            });
+                        }
+                        layer.dequant[j] = d;
+                    }
+                }
+            }
+            fed = p.outputs;
+            // Cannot fail: at most MAX_LAYERS layers were checked above.
+            let _ = out.push(layer);
+        }
+        Ok(Network { norm, layers: out })
+    }
+
+    /// The input normalisation.
+    pub fn norm(&self) -> &ObsNorm {
+        &self.norm
+    }
+
+    /// The layers, input first.
+    pub fn layers(&self) -> &[Layer<'a>] {
+        &self.layers
+    }
+
+    /// Observation entries taken.
+    pub fn input_width(&self) -> usize {
+        self.norm.len
+    }
+
+    /// Action entries produced.
+    pub fn output_width(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.outputs)
+    }
+
+    /// The int8 input of an observation (step 1 of the module's contract).
+    pub fn quantise_input(&self, obs: &[f32], q: &mut [i8; MAX_WIDTH]) {
+        for (i, (x, q)) in obs.iter().zip(q.iter_mut()).take(self.norm.len).enumerate() {
+            let v = libm::roundf((x - self.norm.mean[i]) * self.norm.gain[i]);
+            // `as` saturates and maps NaN to 0.
+            *q = (v as i32).clamp(-127, 127) as i8;
+        }
+    }
+
+    /// Runs the network on `obs` and writes [`Self::output_width`] actions into `out`. No
+    /// allocation, no panic; the same input gives the same bits on every platform.
+    pub fn infer(&self, obs: &[f32], out: &mut [f32]) -> Result<(), InferError> {
+        if obs.len() != self.norm.len {
+            return Err(InferError::ObservationLength {
+                expected: self.norm.len,
+                got: obs.len(),
+            });
+        }
+        if out.len() < self.output_width() {
+            return Err(InferError::OutputLength {
+                expected: self.output_width(),
+                got: out.len(),
+            });
+        }
+        let mut a = [0i8; MAX_WIDTH];
+        let mut b = [0i8; MAX_WIDTH];
+        self.quantise_input(obs, &mut a);
+        let (mut x, mut y) = (&mut a, &mut b);
+        for layer in &self.layers {
+            let input = &x[..layer.inputs];
+            for j in 0..layer.outputs {
+                let row = &layer.weights[j * layer.inputs..(j + 1) * layer.inputs];
+                let dot: i32 = row
+                    .iter()
+                    .zip(input)
+                    .map(|(&w, &v)| (w as i8 as i32) * (v as i32))
+                    .sum();
+                let acc = dot.wrapping_add(layer.biases[j]);
+                match layer.activation {
+                    Activation::Table { table, .. } => {
+                        let k = layer.requant[j]
+                            .apply(acc)
+                            .clamp(-ACTIVATION_TABLE_OFFSET, ACTIVATION_TABLE_OFFSET - 1);
+                        y[j] = table[(k + ACTIVATION_TABLE_OFFSET) as usize] as i8;
+                    }
+                    Activation::Linear => out[j] = acc as f32 * layer.dequant[j],
+                }
+            }
+            core::mem::swap(&mut x, &mut y);
+        }
+        Ok(())
+    }
+}
