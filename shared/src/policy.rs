@@ -15,6 +15,12 @@
 //!    written at export as `round(127 * act(k * step))`); the output is int8 in units of 1/127.
 //! 4. The last layer is linear: `out_j = acc_j as f32 * (s_in * s_j)`.
 //!
+//! Accuracy against the float network with the same (dequantised) weights on the same int8
+//! input: a hidden unit's output is off by at most `e_z + step/2 + |z| 2^-30 + 1/254` (plus
+//! `1 - tanh(2047 step)` where the table saturates), `e_z = sum_i |w_ji| e_in` being what its
+//! inputs' errors contribute; an output is off by `sum_i |w_ji| e_in` plus one f32 rounding.
+//! The unit tests check this bound on random networks of trained-like weight sizes.
+//!
 //! Everything after the input quantisation is integer arithmetic, except the last multiply,
 //! whose IEEE-754 rounding is the same everywhere. Multipliers are derived from the scales once,
 //! when the network is built, never in [`Network::infer`].
@@ -494,5 +500,167 @@ impl<'a> Network<'a> {
             core::mem::swap(&mut x, &mut y);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::TaskId;
+    use crate::testkit::{RawPolicy, Rng};
+    use std::vec::Vec;
+
+    /// Weights of the size training produces: `|w| <= c / sqrt(fan_in)` with `c` about 1.5.
+    fn trained_like(task: TaskId, hidden: &[usize], seed: u64) -> RawPolicy {
+        let mut rng = Rng(seed);
+        let mut p = RawPolicy::random(task, hidden, &mut rng);
+        for layer in &mut p.layers {
+            let n = layer.inputs as f64;
+            for s in &mut layer.scales {
+                *s = (rng.range(0.5, 1.5) / (127.0 * n.sqrt())) as f32;
+            }
+            for b in &mut layer.biases {
+                *b = rng.range(-200.0, 200.0) as i32;
+            }
+        }
+        p
+    }
+
+    /// The float network with the same (dequantised) weights, run in f64 on the same int8
+    /// input, and the bound on |int8 - float| per output that the quantisation implies:
+    ///
+    /// - a hidden unit's pre-activation differs by `e_z = sum_i |w_ji| e_in` (errors of its inputs);
+    /// - its table index is off by at most half a step (`step/2`) plus the fixed-point
+    ///   multiplier's relative error (`|z| 2^-30`), tanh is 1-Lipschitz, the table entry is
+    ///   rounded to `1/254`, and beyond the table's last index tanh saturates
+    ///   (`1 - tanh(2047 step)`): `e_y = e_z + step/2 + |z| 2^-30 + 1/254 (+ saturation)`;
+    /// - an output differs by `sum_i |w_ji| e_in` plus f32 rounding of the final multiply.
+    fn reference(net: &Network<'_>, q: &[i8]) -> (Vec<f64>, Vec<f64>) {
+        let mut x: Vec<f64> = q.iter().map(|&v| v as f64).collect();
+        let mut e_in = 0.0f64;
+        let mut bounds = Vec::new();
+        for (l, layer) in net.layers().iter().enumerate() {
+            let unit = if l == 0 { 1.0 } else { TABLE_OUTPUT_UNIT };
+            let mut y = Vec::new();
+            let mut e_out = 0.0f64;
+            bounds.clear();
+            for j in 0..layer.outputs {
+                let s = layer.scales[j] as f64;
+                let mut z = layer.biases[j] as f64 * unit * s;
+                let mut abs_w = 0.0;
+                for i in 0..layer.inputs {
+                    let w = layer.weights[j * layer.inputs + i] as i8 as f64 * s;
+                    // For l > 0 the input unit turns int8 into the real tanh output.
+                    z += w * x[i] * if l == 0 { 1.0 } else { 127.0 * unit };
+                    abs_w += w.abs();
+                }
+                let e_z = abs_w * e_in;
+                match layer.activation {
+                    Activation::Table { step, .. } => {
+                        let step = step as f64;
+                        let edge = (ACTIVATION_TABLE_OFFSET as f64 - 1.0) * step;
+                        let sat = if z.abs() + e_z + step >= edge {
+                            1.0 - edge.tanh()
+                        } else {
+                            0.0
+                        };
+                        let e = (e_z + step / 2.0 + z.abs() * 2f64.powi(-30) + 0.5 / 127.0 + sat)
+                            .min(2.0);
+                        e_out = e_out.max(e);
+                        y.push(z.tanh());
+                    }
+                    Activation::Linear => {
+                        bounds.push(e_z + z.abs() * 2f64.powi(-22) + 1e-12);
+                        y.push(z);
+                    }
+                }
+            }
+            x = y;
+            e_in = e_out;
+        }
+        (x, bounds)
+    }
+
+    #[test]
+    fn int8_agrees_with_the_float_network_within_the_quantisation_bound() {
+        let mut rng = Rng(5);
+        let mut worst_ratio = 0.0f64;
+        for (k, task) in TaskId::ALL.into_iter().cycle().take(24).enumerate() {
+            let hidden: &[usize] = [&[64, 64][..], &[32], &[128, 64, 32]][k % 3];
+            let p = trained_like(task, hidden, k as u64);
+            let net = p.network();
+            let n = net.input_width();
+            for _ in 0..200 {
+                let obs: Vec<f32> = (0..n).map(|_| rng.range(-3.0, 3.0) as f32).collect();
+                let mut q = [0i8; MAX_WIDTH];
+                net.quantise_input(&obs, &mut q);
+                let mut out = [0.0f32; 4];
+                net.infer(&obs, &mut out).unwrap();
+                let (want, bound) = reference(&net, &q[..n]);
+                for j in 0..net.output_width() {
+                    let err = (out[j] as f64 - want[j]).abs();
+                    assert!(err <= bound[j], "{task} {hidden:?} out {j}: err {err} > bound {}", bound[j]);
+                    worst_ratio = worst_ratio.max(err / bound[j]);
+                }
+            }
+        }
+        // The bound is tight enough to be a check: the worst output uses a fair part of it
+        // (0.40 of it when this was written).
+        assert!(worst_ratio > 0.1, "bound is loose: worst err/bound {worst_ratio}");
+    }
+
+    #[test]
+    fn same_input_gives_the_same_bits_and_a_pinned_checksum() {
+        let p = trained_like(TaskId::PandaUPush, &[64, 64], 11);
+        let net = p.network();
+        let mut rng = Rng(12);
+        let mut hash = 0xcbf2_9ce4_8422_2325u64;
+        for _ in 0..1000 {
+            let obs: Vec<f32> = (0..net.input_width()).map(|_| rng.range(-2.0, 2.0) as f32).collect();
+            let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
+            net.infer(&obs, &mut a).unwrap();
+            net.infer(&obs, &mut b).unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!(x.to_bits(), y.to_bits());
+                hash = (hash ^ x.to_bits() as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        // Integer arithmetic and IEEE-754 multiplies: this value is the same on every platform.
+        // A change here is a change of the inference semantics (bump the blob version).
+        assert_eq!(hash, PINNED_OUTPUT_HASH, "{hash:#x}");
+    }
+
+    const PINNED_OUTPUT_HASH: u64 = 0x824c_d8d4_de03_a140;
+
+    #[test]
+    fn fixed_point_multipliers_round_half_up_and_reject_extremes() {
+        let r = Requant::from_real(0.5).unwrap();
+        assert_eq!((r.apply(3), r.apply(-3), r.apply(4)), (2, -1, 2));
+        let r = Requant::from_real(1.0 / 3.0).unwrap();
+        assert_eq!(r.apply(300), 100);
+        assert_eq!(Requant::from_real(0.0), None);
+        assert_eq!(Requant::from_real(f64::NAN), None);
+        assert_eq!(Requant::from_real(1e-30), None);
+        assert_eq!(Requant::from_real(3e9), None);
+        assert!(Requant::from_real(1e9).is_some());
+    }
+
+    #[test]
+    fn wrong_lengths_are_errors_not_panics() {
+        let p = trained_like(TaskId::VPush, &[16], 1);
+        let net = p.network();
+        let mut out = [0.0f32; 4];
+        assert_eq!(
+            net.infer(&[0.0; 9], &mut out),
+            Err(InferError::ObservationLength { expected: 10, got: 9 })
+        );
+        assert_eq!(
+            net.infer(&[0.0; 10], &mut out[..2]),
+            Err(InferError::OutputLength { expected: 3, got: 2 })
+        );
+        // NaN and huge inputs quantise to 0 and to the int8 limits.
+        assert!(net.infer(&[f32::NAN; 10], &mut out).is_ok());
+        assert!(net.infer(&[f32::INFINITY; 10], &mut out).is_ok());
+        assert!(out.iter().all(|v| v.is_finite()));
     }
 }

@@ -33,7 +33,7 @@ pub fn tanh_table(step: f32) -> Vec<u8> {
     (0..ACTIVATION_TABLE_LEN as i64)
         .map(|i| {
             let z = (i - ACTIVATION_TABLE_OFFSET) as f64 * step as f64;
-            (127.0 * z.tanh()).round() as i8 as u8
+            libm::round(127.0 * libm::tanh(z)) as i8 as u8
         })
         .collect()
 }

@@ -1,0 +1,148 @@
+//! The kernel allocates nothing: decoding a blob, 10,000 inferences, observations and MEE
+//! evaluations, counted by a global allocator that counts on this thread only.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use shared::blob::{self, MAX_BLOB_LEN, PolicyBlob, Provenance};
+use shared::mee::min_escape_energy;
+use shared::policy::{ACTIVATION_TABLE_LEN, Activation, LayerParams, Network, ObsNorm};
+use shared::task::observation::observe;
+use shared::task::{MAX_OBSERVATION, Morphology, ShapeId, TaskId};
+use shared::wire::RobotState;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+static BYTES: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Const-initialised and without a destructor: reading it never allocates.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            BYTES.fetch_add(layout.size(), Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            BYTES.fetch_add(new_size, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn counted<R>(f: impl FnOnce() -> R) -> (R, usize, usize) {
+    let (a0, b0) = (ALLOCATIONS.load(Ordering::Relaxed), BYTES.load(Ordering::Relaxed));
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (
+        r,
+        ALLOCATIONS.load(Ordering::Relaxed) - a0,
+        BYTES.load(Ordering::Relaxed) - b0,
+    )
+}
+
+/// A 2 x 64 tanh network for `task` with patterned weights (setup: allocates freely).
+fn encoded_blob(task: TaskId) -> Vec<u8> {
+    let spec = task.spec();
+    let widths = [spec.observation.len(), 64, 64, spec.actions.len()];
+    let weights: Vec<Vec<u8>> = widths
+        .windows(2)
+        .map(|w| (0..w[0] * w[1]).map(|i| ((i * 37 + 11) % 255) as u8).collect())
+        .collect();
+    let step = 0.004f32;
+    let table: Vec<u8> = (0..ACTIVATION_TABLE_LEN)
+        .map(|k| {
+            let z = (k as f64 - 2048.0) * step as f64;
+            (127.0 * z.tanh()).round() as i8 as u8
+        })
+        .collect();
+    let scales = vec![0.001f32; 64];
+    let biases = vec![10i32; 64];
+    let params: Vec<LayerParams<'_, '_>> = (0..3)
+        .map(|l| LayerParams {
+            inputs: widths[l],
+            outputs: widths[l + 1],
+            weights: &weights[l],
+            scales: &scales,
+            biases: &biases,
+            activation: if l < 2 {
+                Activation::Table { step, table: &table }
+            } else {
+                Activation::Linear
+            },
+        })
+        .collect();
+    let norm = ObsNorm {
+        len: widths[0],
+        mean: [0.1; MAX_OBSERVATION],
+        gain: [20.0; MAX_OBSERVATION],
+    };
+    let blob = PolicyBlob {
+        morphology: Morphology::midpoint(task),
+        network: Network::new(norm, &params).unwrap(),
+        action_scale: spec.actions.iter().map(|a| a.scale as f32).collect(),
+        period_cycles: spec.timing.period_cycles,
+        provenance: Provenance {
+            seed: 1,
+            training_steps: 2,
+            success_rate: 0.5,
+        },
+    };
+    let mut buf = vec![0u8; MAX_BLOB_LEN];
+    let n = blob::encode(&blob, &mut buf).unwrap();
+    buf.truncate(n);
+    buf
+}
+
+#[test]
+fn decoding_inference_observation_and_mee_allocate_nothing() {
+    for task in TaskId::ALL {
+        let bytes = encoded_blob(task);
+        let ((), allocations, bytes_allocated) = counted(|| {
+            let blob = blob::decode(&bytes).expect("valid blob");
+            let mut state = RobotState::ZERO;
+            let mut obs = [0.0f32; MAX_OBSERVATION];
+            let mut action = [0.0f32; 4];
+            let mut total = 0.0f64;
+            for i in 0..10_000u32 {
+                state.object_pose[0] = 0.001 * i as f64;
+                state.object_pose[1] = 0.5 + 0.0001 * i as f64;
+                state.joints[2] = 0.05;
+                let n = observe(&blob.morphology, ShapeId(0), &state, &mut obs).unwrap();
+                blob.network.infer(&obs[..n], &mut action).unwrap();
+                total += min_escape_energy(&blob.morphology, ShapeId(0), &state);
+                total += action[0] as f64;
+            }
+            assert!(total.is_finite());
+        });
+        assert_eq!(
+            (allocations, bytes_allocated),
+            (0, 0),
+            "{task}: the kernel allocated"
+        );
+    }
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    // Without this, a broken counter would make the test above pass vacuously.
+    let (v, allocations, _) = counted(|| std::hint::black_box(vec![1u8; 100]));
+    assert_eq!(v.len(), 100);
+    assert!(allocations >= 1);
+}
