@@ -246,6 +246,8 @@ impl fmt::Display for NetworkError {
     }
 }
 
+impl core::error::Error for NetworkError {}
+
 /// Why [`Network::infer`] refused to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InferError {
@@ -283,6 +285,8 @@ impl fmt::Display for InferError {
         }
     }
 }
+
+impl core::error::Error for InferError {}
 
 /// A layer as given to [`Network::new`], before its multipliers are derived.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -548,10 +552,10 @@ mod tests {
                 let s = layer.scales[j] as f64;
                 let mut z = layer.biases[j] as f64 * unit * s;
                 let mut abs_w = 0.0;
-                for i in 0..layer.inputs {
+                for (i, xi) in x.iter().enumerate().take(layer.inputs) {
                     let w = layer.weights[j * layer.inputs + i] as i8 as f64 * s;
                     // For l > 0 the input unit turns int8 into the real tanh output.
-                    z += w * x[i] * if l == 0 { 1.0 } else { 127.0 * unit };
+                    z += w * xi * if l == 0 { 1.0 } else { 127.0 * unit };
                     abs_w += w.abs();
                 }
                 let e_z = abs_w * e_in;
@@ -599,14 +603,21 @@ mod tests {
                 let (want, bound) = reference(&net, &q[..n]);
                 for j in 0..net.output_width() {
                     let err = (out[j] as f64 - want[j]).abs();
-                    assert!(err <= bound[j], "{task} {hidden:?} out {j}: err {err} > bound {}", bound[j]);
+                    assert!(
+                        err <= bound[j],
+                        "{task} {hidden:?} out {j}: err {err} > bound {}",
+                        bound[j]
+                    );
                     worst_ratio = worst_ratio.max(err / bound[j]);
                 }
             }
         }
         // The bound is tight enough to be a check: the worst output uses a fair part of it
         // (0.40 of it when this was written).
-        assert!(worst_ratio > 0.1, "bound is loose: worst err/bound {worst_ratio}");
+        assert!(
+            worst_ratio > 0.1,
+            "bound is loose: worst err/bound {worst_ratio}"
+        );
     }
 
     #[test]
@@ -616,7 +627,9 @@ mod tests {
         let mut rng = Rng(12);
         let mut hash = 0xcbf2_9ce4_8422_2325u64;
         for _ in 0..1000 {
-            let obs: Vec<f32> = (0..net.input_width()).map(|_| rng.range(-2.0, 2.0) as f32).collect();
+            let obs: Vec<f32> = (0..net.input_width())
+                .map(|_| rng.range(-2.0, 2.0) as f32)
+                .collect();
             let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
             net.infer(&obs, &mut a).unwrap();
             net.infer(&obs, &mut b).unwrap();
@@ -652,11 +665,17 @@ mod tests {
         let mut out = [0.0f32; 4];
         assert_eq!(
             net.infer(&[0.0; 9], &mut out),
-            Err(InferError::ObservationLength { expected: 10, got: 9 })
+            Err(InferError::ObservationLength {
+                expected: 10,
+                got: 9
+            })
         );
         assert_eq!(
             net.infer(&[0.0; 10], &mut out[..2]),
-            Err(InferError::OutputLength { expected: 3, got: 2 })
+            Err(InferError::OutputLength {
+                expected: 3,
+                got: 2
+            })
         );
         // NaN and huge inputs quantise to 0 and to the int8 limits.
         assert!(net.infer(&[f32::NAN; 10], &mut out).is_ok());

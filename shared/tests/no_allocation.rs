@@ -46,7 +46,10 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn counted<R>(f: impl FnOnce() -> R) -> (R, usize, usize) {
-    let (a0, b0) = (ALLOCATIONS.load(Ordering::Relaxed), BYTES.load(Ordering::Relaxed));
+    let (a0, b0) = (
+        ALLOCATIONS.load(Ordering::Relaxed),
+        BYTES.load(Ordering::Relaxed),
+    );
     COUNTING.with(|c| c.set(true));
     let r = f();
     COUNTING.with(|c| c.set(false));
@@ -63,7 +66,11 @@ fn encoded_blob(task: TaskId) -> Vec<u8> {
     let widths = [spec.observation.len(), 64, 64, spec.actions.len()];
     let weights: Vec<Vec<u8>> = widths
         .windows(2)
-        .map(|w| (0..w[0] * w[1]).map(|i| ((i * 37 + 11) % 255) as u8).collect())
+        .map(|w| {
+            (0..w[0] * w[1])
+                .map(|i| ((i * 37 + 11) % 255) as u8)
+                .collect()
+        })
         .collect();
     let step = 0.004f32;
     let table: Vec<u8> = (0..ACTIVATION_TABLE_LEN)
@@ -82,7 +89,10 @@ fn encoded_blob(task: TaskId) -> Vec<u8> {
             scales: &scales,
             biases: &biases,
             activation: if l < 2 {
-                Activation::Table { step, table: &table }
+                Activation::Table {
+                    step,
+                    table: &table,
+                }
             } else {
                 Activation::Linear
             },

@@ -307,3 +307,5 @@ impl From<MorphologyError> for BlobError {
         BlobError::Morphology(e)
     }
 }
+
+impl core::error::Error for BlobError {}

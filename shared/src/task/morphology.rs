@@ -182,6 +182,8 @@ impl fmt::Display for MorphologyError {
     }
 }
 
+impl core::error::Error for MorphologyError {}
+
 /// A checked morphology: the right number of finite values, inside bounds, satisfying the task's
 /// validity rule. Values are in [`super::TaskSpec::morphology`] order and units.
 #[derive(Clone, Debug, PartialEq)]

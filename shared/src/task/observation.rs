@@ -123,6 +123,8 @@ impl core::fmt::Display for ObserveError {
     }
 }
 
+impl core::error::Error for ObserveError {}
+
 /// `(x, y)` of `p` in the planar frame at `origin` turned by `yaw`.
 pub fn to_frame(p: [f64; 2], origin: [f64; 2], yaw: f64) -> [f64; 2] {
     let (dx, dy) = (p[0] - origin[0], p[1] - origin[1]);
