@@ -1,0 +1,86 @@
+//! The scene's seeded random numbers: SplitMix64 for bits, Box-Muller (with `libm`, so the same
+//! bits on every platform) for normal draws. Everything random in a scene comes from here.
+
+/// A seeded generator; the same seed gives the same sequence everywhere.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneRng {
+    state: u64,
+    /// A second normal draw kept from the last Box-Muller pair.
+    spare: Option<u64>,
+}
+
+impl SceneRng {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        SceneRng {
+            state: seed,
+            spare: None,
+        }
+    }
+
+    /// 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`, 53 bits.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// A standard normal draw.
+    pub fn standard_normal(&mut self) -> f64 {
+        if let Some(bits) = self.spare.take() {
+            return f64::from_bits(bits);
+        }
+        // 1 - unit() is in (0, 1]: the log is finite.
+        let r = libm::sqrt(-2.0 * libm::log(1.0 - self.unit()));
+        let t = 2.0 * core::f64::consts::PI * self.unit();
+        self.spare = Some((r * libm::sin(t)).to_bits());
+        r * libm::cos(t)
+    }
+
+    /// A normal draw with mean `mean` and standard deviation `sigma`.
+    pub fn normal(&mut self, mean: f64, sigma: f64) -> f64 {
+        mean + sigma * self.standard_normal()
+    }
+
+    /// An independent generator for a sub-stream (e.g. one per episode), derived from this one.
+    pub fn fork(&mut self) -> SceneRng {
+        SceneRng::new(self.next_u64())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_draws_have_the_right_moments() {
+        let mut r = SceneRng::new(3);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| r.normal(1.0, 2.0)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        assert!((mean - 1.0).abs() < 0.02, "{mean}");
+        assert!((var - 4.0).abs() < 0.06, "{var}");
+    }
+
+    #[test]
+    fn same_seed_same_sequence() {
+        let (mut a, mut b) = (SceneRng::new(9), SceneRng::new(9));
+        for _ in 0..100 {
+            assert_eq!(a.normal(0.0, 1.0).to_bits(), b.normal(0.0, 1.0).to_bits());
+        }
+        assert_ne!(SceneRng::new(1).next_u64(), SceneRng::new(2).next_u64());
+    }
+}

@@ -1,0 +1,171 @@
+//! Catch: a basket on a table catches an object falling in the vertical (x, y) plane.
+//! Numbers *(ref)* from TASKS.md: gravity -y, table 80 wide and 0.5 thick with its top at 4.5,
+//! basket frame starting at (25, 5), object from (-30, 50) with vx ~ N(10, 3).
+
+use rapier3d::prelude::*;
+use shared::task::ShapeKind;
+use shared::task::geometry::{BASKET_PLATE_THICKNESS, BASKET_START, Basket};
+use shared::wire::{RobotState, state_flags};
+
+use super::SceneConfig;
+use crate::rng::SceneRng;
+
+/// Depth of every body across the plane (z), world units: only contacts in the plane matter.
+const DEPTH_HALF: f32 = 2.0;
+/// The table's top surface, y *(ref)*.
+pub const TABLE_TOP: f32 = 4.5;
+/// Object start *(ref)*.
+pub const OBJECT_START: [f64; 2] = [-30.0, 50.0];
+/// Object initial vx: mean and sigma *(ref)*.
+pub const OBJECT_VX: (f64, f64) = (10.0, 3.0);
+/// Plate friction *(ref)*.
+const PLATE_FRICTION: f32 = 0.6;
+
+#[derive(Debug)]
+pub struct Catch {
+    basket: RigidBodyHandle,
+    basket_collider: ColliderHandle,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    x_limits: (f64, f64),
+}
+
+/// A plate of thickness `BASKET_PLATE_THICKNESS` from `a` to `b` in the basket frame, centred
+/// on the segment.
+fn plate(a: [f64; 2], b: [f64; 2]) -> (Pose, SharedShape) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = libm::sqrt(dx * dx + dy * dy);
+    let centre = Vector::new(
+        ((a[0] + b[0]) / 2.0) as f32,
+        ((a[1] + b[1]) / 2.0) as f32,
+        0.0,
+    );
+    let angle = libm::atan2(dy, dx) as f32;
+    let half_t = (BASKET_PLATE_THICKNESS / 2.0) as f32;
+    (
+        Pose::new(centre, Vector::new(0.0, 0.0, angle)),
+        SharedShape::cuboid((len / 2.0) as f32, half_t, DEPTH_HALF),
+    )
+}
+
+impl Catch {
+    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Catch {
+        world.gravity = Vector::new(0.0, -shared::task::GRAVITY as f32, 0.0);
+        let b = Basket::from_values(config.morphology.values());
+        // Table: 80 wide, 0.5 thick, top at 4.5.
+        world.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.0, TABLE_TOP - 0.25, 0.0)),
+            ColliderBuilder::cuboid(40.0, 0.25, DEPTH_HALF).friction(PLATE_FRICTION),
+        );
+        // The bottom plate lies below the frame's origin; the walls are centred on their lines.
+        let half_t = BASKET_PLATE_THICKNESS / 2.0;
+        let bottom = plate([0.0, -half_t], [b.d0, -half_t]);
+        let right = plate([b.d0, 0.0], b.right_tip());
+        let left = plate([0.0, 0.0], b.left_tip());
+        let (basket, basket_collider) = world.insert(
+            RigidBodyBuilder::kinematic_velocity_based().translation(Vector::new(
+                BASKET_START[0] as f32,
+                BASKET_START[1] as f32,
+                0.0,
+            )),
+            ColliderBuilder::compound(vec![bottom, right, left]).friction(PLATE_FRICTION),
+        );
+        let spec = config.task().spec();
+        let shape = spec.shapes[config.shape.0 as usize];
+        let collider = match shape.kind {
+            ShapeKind::Disk { radius } => ColliderBuilder::ball(radius as f32),
+            ShapeKind::Polygon { vertices } => {
+                let pts: Vec<Vector> = vertices
+                    .iter()
+                    .flat_map(|v| {
+                        [-DEPTH_HALF, DEPTH_HALF].map(|z| Vector::new(v[0] as f32, v[1] as f32, z))
+                    })
+                    .collect();
+                ColliderBuilder::convex_hull(&pts)
+                    .expect("task polygons are convex and non-degenerate")
+            }
+            ShapeKind::Cube { half } => {
+                ColliderBuilder::cuboid(half as f32, half as f32, half as f32)
+            }
+        };
+        let vx = rng.normal(OBJECT_VX.0, OBJECT_VX.1);
+        let (object, object_collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(
+                    OBJECT_START[0] as f32,
+                    OBJECT_START[1] as f32,
+                    0.0,
+                ))
+                .linvel(Vector::new(vx as f32, 0.0, 0.0))
+                // Planar: no tilt out of the plane. z translation is held at 0 by `before_step`
+                // rather than locked: in rapier 0.36 locking z translation together with both
+                // tilts removes friction from the body's contacts entirely (measured: a sliding
+                // box keeps its speed), while either lock alone keeps it.
+                .locked_axes(LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Y)
+                .ccd_enabled(true),
+            collider
+                .mass(shape.mass as f32)
+                .friction(shape.friction as f32),
+        );
+        let j = &spec.joints[0];
+        Catch {
+            basket,
+            basket_collider,
+            object,
+            object_collider,
+            x_limits: (j.lower, j.upper),
+        }
+    }
+
+    pub fn bodies(
+        &self,
+    ) -> (
+        RigidBodyHandle,
+        ColliderHandle,
+        RigidBodyHandle,
+        ColliderHandle,
+    ) {
+        (
+            self.basket,
+            self.basket_collider,
+            self.object,
+            self.object_collider,
+        )
+    }
+
+    /// Basket velocity from `command[0]`, stopped at the world's bounds; the object's x velocity
+    /// kicked by `N(0, sigma)` *(ref)*.
+    pub fn before_step(
+        &mut self,
+        world: &mut PhysicsWorld,
+        command: &[f64],
+        sigma: f64,
+        rng: &mut SceneRng,
+    ) -> u32 {
+        let mut flags = 0;
+        let dt = world.integration_parameters.dt as f64;
+        let basket = &mut world.bodies[self.basket];
+        let x = basket.translation().x as f64;
+        let mut vx = command[0];
+        let next = x + vx * dt;
+        if next < self.x_limits.0 || next > self.x_limits.1 {
+            vx = 0.0;
+            flags |= state_flags::JOINT_LIMIT_CLIPPED;
+        }
+        basket.set_linvel(Vector::new(vx as f32, 0.0, 0.0), true);
+        let kick = rng.normal(0.0, sigma);
+        let object = &mut world.bodies[self.object];
+        let v = object.linvel();
+        object.set_linvel(Vector::new(v.x + kick as f32, v.y, 0.0), true);
+        let p = object.translation();
+        if p.z != 0.0 {
+            object.set_translation(Vector::new(p.x, p.y, 0.0), true);
+        }
+        flags
+    }
+
+    pub fn fill_state(&self, s: &mut RobotState) {
+        s.joints[0] = s.tool_pose[0];
+        s.joint_velocities[0] = s.tool_twist[0];
+    }
+}

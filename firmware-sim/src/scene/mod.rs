@@ -1,0 +1,239 @@
+//! A scene: one task's world (table, tool, object, goal), its disturbance, and its readout.
+//!
+//! Invariants: everything random is drawn from the scene's [`SceneRng`], seeded by
+//! [`SceneConfig::seed`]; the physics runs with rapier's `enhanced-determinism`; so two scenes
+//! built from the same config and driven by the same commands end in bit-identical states.
+
+mod catch;
+mod convert;
+mod vpush;
+
+use rapier3d::prelude::*;
+use shared::task::{Morphology, MorphologyError, ShapeId, TaskId};
+use shared::wire::RobotState;
+
+use crate::rng::SceneRng;
+
+/// How the tool is driven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fidelity {
+    /// The tool is a velocity-driven kinematic body: fast, for training.
+    Kinematic,
+    /// The tool rides on the simulated robot (Panda joints, scoop gripper joints), with its
+    /// limits: for hardware-in-the-loop runs.
+    Arm,
+}
+
+/// What a scene is built from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneConfig {
+    /// The design (it names the task).
+    pub morphology: Morphology,
+    /// The object's shape.
+    pub shape: ShapeId,
+    /// Seed of everything random: initial conditions and disturbances.
+    pub seed: u64,
+    /// Standard deviation of the disturbance (N or m/s per physics step, see
+    /// [`shared::task::Disturbance`]); the task's training value by default.
+    pub sigma: f64,
+    /// How the tool is driven.
+    pub fidelity: Fidelity,
+}
+
+impl SceneConfig {
+    /// A config for `morphology` with the task's training disturbance, kinematic fidelity.
+    pub fn new(morphology: Morphology, shape: ShapeId, seed: u64) -> Self {
+        let sigma = morphology.task().spec().disturbance.train_sigma;
+        SceneConfig {
+            morphology,
+            shape,
+            seed,
+            sigma,
+            fidelity: Fidelity::Kinematic,
+        }
+    }
+
+    /// The same config with disturbance `sigma`.
+    pub fn sigma(mut self, sigma: f64) -> Self {
+        self.sigma = sigma;
+        self
+    }
+
+    /// The task.
+    pub fn task(&self) -> TaskId {
+        self.morphology.task()
+    }
+}
+
+/// Why a scene could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    /// The shape index is not one of the task's shapes.
+    #[error("shape {shape} is not one of the {count} shapes of {task}")]
+    UnknownShape {
+        /// The task.
+        task: TaskId,
+        /// The index given.
+        shape: u8,
+        /// Shapes the task has.
+        count: usize,
+    },
+    /// The disturbance sigma is negative or not finite.
+    #[error("disturbance sigma {0} must be a finite number >= 0")]
+    BadSigma(f64),
+    /// The design is invalid.
+    #[error(transparent)]
+    Morphology(#[from] MorphologyError),
+    /// This task or fidelity is not built yet.
+    #[error("the {fidelity:?} fidelity of {task} is not built yet")]
+    NotBuilt {
+        /// The task.
+        task: TaskId,
+        /// The fidelity asked for.
+        fidelity: Fidelity,
+    },
+}
+
+/// The bodies of one task's world.
+#[derive(Debug)]
+enum Task {
+    Catch(catch::Catch),
+    VPush(vpush::VPush),
+}
+
+/// A running scene.
+pub struct Scene {
+    config: SceneConfig,
+    world: PhysicsWorld,
+    task: Task,
+    rng: SceneRng,
+    /// Commanded velocities in the task's action layout, SI.
+    command: [f64; shared::task::MAX_ACTION],
+    /// `RobotState::flags` bits raised by the last step.
+    flags: u32,
+    steps: u64,
+    seq: u64,
+}
+
+impl Scene {
+    /// Builds the world of `config` and draws its initial conditions from the seed.
+    pub fn new(config: SceneConfig) -> Result<Scene, SceneError> {
+        let task_id = config.task();
+        let spec = task_id.spec();
+        if spec.shape(config.shape).is_none() {
+            return Err(SceneError::UnknownShape {
+                task: task_id,
+                shape: config.shape.0,
+                count: spec.shapes.len(),
+            });
+        }
+        if !(config.sigma.is_finite() && config.sigma >= 0.0) {
+            return Err(SceneError::BadSigma(config.sigma));
+        }
+        if config.fidelity != Fidelity::Kinematic
+            || matches!(task_id, TaskId::PandaUPush | TaskId::Scoop)
+        {
+            return Err(SceneError::NotBuilt {
+                task: task_id,
+                fidelity: config.fidelity,
+            });
+        }
+        let mut rng = SceneRng::new(config.seed);
+        let mut world = PhysicsWorld::new();
+        world.integration_parameters.dt = spec.timing.physics_dt as f32;
+        let task = match task_id {
+            TaskId::Catch => Task::Catch(catch::Catch::build(&mut world, &config, &mut rng)),
+            TaskId::VPush => Task::VPush(vpush::VPush::build(&mut world, &config, &mut rng)),
+            TaskId::PandaUPush | TaskId::Scoop => unreachable!("refused above"),
+        };
+        Ok(Scene {
+            config,
+            world,
+            task,
+            rng,
+            command: [0.0; shared::task::MAX_ACTION],
+            flags: 0,
+            steps: 0,
+            seq: 0,
+        })
+    }
+
+    /// The config the scene was built from.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// Physics step, s.
+    pub fn dt(&self) -> f64 {
+        self.config.task().spec().timing.physics_dt
+    }
+
+    /// Simulated time since the scene was built, s.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt()
+    }
+
+    /// Sets the commanded tool velocities, in the task's action layout and SI units (see
+    /// [`shared::task::action`]); missing entries are 0, non-finite entries are taken as 0.
+    /// Held until the next call.
+    pub fn set_command(&mut self, velocity: &[f64]) {
+        self.command = [0.0; shared::task::MAX_ACTION];
+        for (c, v) in self.command.iter_mut().zip(velocity) {
+            *c = if v.is_finite() { *v } else { 0.0 };
+        }
+    }
+
+    /// One physics step: the tool follows the command, the object gets its disturbance.
+    pub fn step(&mut self) {
+        let sigma = self.config.sigma;
+        self.flags = match &mut self.task {
+            Task::Catch(t) => t.before_step(&mut self.world, &self.command, sigma, &mut self.rng),
+            Task::VPush(t) => t.before_step(&mut self.world, &self.command, sigma, &mut self.rng),
+        };
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// `n` physics steps.
+    pub fn step_n(&mut self, n: u32) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// The state as the robot and motion capture would report it. Each call is a new sample:
+    /// the sequence number advances.
+    pub fn state(&mut self) -> RobotState {
+        self.seq += 1;
+        let mut s = RobotState::ZERO;
+        s.seq = self.seq;
+        s.stamp_ns = (self.time() * 1e9).round() as u64;
+        s.task = self.config.task() as u16;
+        s.shape = self.config.shape.0 as u16;
+        let (tool, tool_collider, object, object_collider) = match &self.task {
+            Task::Catch(t) => t.bodies(),
+            Task::VPush(t) => t.bodies(),
+        };
+        let (tb, ob) = (&self.world.bodies[tool], &self.world.bodies[object]);
+        s.tool_pose = convert::pose(tb.position());
+        s.tool_twist = convert::twist(tb);
+        s.object_pose = convert::pose(ob.position());
+        s.object_twist = convert::twist(ob);
+        s.flags = self.flags;
+        if self
+            .world
+            .contact_pair(tool_collider, object_collider)
+            .is_some_and(|p| p.has_any_active_contact())
+        {
+            s.flags |= shared::wire::state_flags::CONTACT;
+        }
+        match &self.task {
+            Task::Catch(t) => t.fill_state(&mut s),
+            Task::VPush(t) => t.fill_state(&mut s),
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,247 @@
+//! Scene behaviour: determinism, geometry against the formulas of TASKS.md, physics sanity.
+
+use super::*;
+use shared::task::geometry::{Basket, VTool};
+use shared::wire::state_flags;
+
+fn random_morphology(task: TaskId, rng: &mut SceneRng) -> Morphology {
+    loop {
+        let v: Vec<f64> = task
+            .spec()
+            .morphology
+            .iter()
+            .map(|p| rng.uniform(p.lower, p.upper))
+            .collect();
+        if let Ok(m) = Morphology::new(task, &v) {
+            return m;
+        }
+    }
+}
+
+fn bits(s: &RobotState) -> Vec<u64> {
+    s.tool_pose
+        .iter()
+        .chain(&s.tool_twist)
+        .chain(&s.object_pose)
+        .chain(&s.object_twist)
+        .chain(&s.goal)
+        .chain(&s.joints)
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+/// Drives a scene with a fixed, varied command sequence and returns the final state.
+fn run(config: SceneConfig, steps: u32) -> RobotState {
+    let mut scene = Scene::new(config).unwrap();
+    for k in 0..steps {
+        let t = k as f64 * 0.01;
+        scene.set_command(&[libm::sin(t), libm::cos(1.3 * t), 0.2 * libm::sin(0.7 * t)]);
+        scene.step();
+    }
+    scene.state()
+}
+
+#[test]
+fn same_config_and_commands_give_bit_identical_states() {
+    for task in [TaskId::Catch, TaskId::VPush] {
+        for seed in 0..3 {
+            let mut rng = SceneRng::new(seed);
+            let config = SceneConfig::new(
+                random_morphology(task, &mut rng),
+                ShapeId(seed as u8 % 2),
+                seed,
+            );
+            let a = run(config.clone(), 600);
+            let b = run(config.clone(), 600);
+            assert_eq!(bits(&a), bits(&b), "{task} seed {seed}");
+            let other = run(
+                SceneConfig {
+                    seed: seed + 100,
+                    ..config
+                },
+                600,
+            );
+            assert_ne!(bits(&a), bits(&other), "{task}: the seed must matter");
+        }
+    }
+}
+
+/// The segment a centred cuboid of the compound covers along its local x, in the tool frame.
+fn segments(scene: &Scene) -> Vec<[[f64; 2]; 2]> {
+    let (_, tool_collider, _, _) = match &scene.task {
+        Task::Catch(t) => t.bodies(),
+        Task::VPush(t) => t.bodies(),
+    };
+    let compound = scene.world.colliders[tool_collider]
+        .shape()
+        .as_compound()
+        .expect("tools are compounds");
+    compound
+        .shapes()
+        .iter()
+        .map(|(pose, shape)| {
+            let hx = shape.as_cuboid().unwrap().half_extents.x;
+            let ends = [-hx, hx].map(|x| pose.transform_point(Vector::new(x, 0.0, 0.0)));
+            ends.map(|p| [p.x as f64, p.y as f64])
+        })
+        .collect()
+}
+
+fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+    (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4
+}
+
+#[test]
+fn tool_plates_follow_the_formulas_for_sampled_morphologies() {
+    let mut rng = SceneRng::new(42);
+    for _ in 0..20 {
+        let m = random_morphology(TaskId::Catch, &mut rng);
+        let b = Basket::from_values(m.values());
+        let segs = segments(&Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap());
+        let half_t = 0.25;
+        assert!(close(segs[0][0], [0.0, -half_t]) && close(segs[0][1], [b.d0, -half_t]));
+        assert!(
+            close(segs[1][0], [b.d0, 0.0]) && close(segs[1][1], b.right_tip()),
+            "{segs:?}"
+        );
+        assert!(
+            close(segs[2][0], [0.0, 0.0]) && close(segs[2][1], b.left_tip()),
+            "{segs:?}"
+        );
+
+        let m = random_morphology(TaskId::VPush, &mut rng);
+        let v = VTool::from_values(m.values());
+        let segs = segments(&Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap());
+        let tips = v.tips();
+        for (seg, tip) in segs.iter().zip(tips) {
+            assert!(
+                close(seg[0], [0.0, 0.0]) && close(seg[1], tip),
+                "{seg:?} vs {tip:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_falling_catch_object_follows_the_ballistic_formula_until_contact() {
+    let m = Morphology::midpoint(TaskId::Catch);
+    let mut scene = Scene::new(SceneConfig::new(m, ShapeId(0), 5).sigma(0.0)).unwrap();
+    let s0 = scene.state();
+    let (x0, y0, vx) = (s0.object_pose[0], s0.object_pose[1], s0.object_twist[0]);
+    let dt = scene.dt();
+    let g = shared::task::GRAVITY;
+    for n in 1..=150u32 {
+        scene.step();
+        let s = scene.state();
+        let t = n as f64 * dt;
+        // Symplectic Euler (rapier's integrator, with its substeps) lags the continuous
+        // parabola by at most g dt t / 2.
+        let y_continuous = y0 - g * t * t / 2.0;
+        let lag = y_continuous - s.object_pose[1];
+        assert!(
+            (-1e-3..=g * dt * t / 2.0 + 1e-3).contains(&lag),
+            "step {n}: lag {lag}"
+        );
+        assert!(
+            (s.object_pose[0] - (x0 + vx * t)).abs() < 1e-3,
+            "step {n}: x {} vs {}",
+            s.object_pose[0],
+            x0 + vx * t
+        );
+    }
+}
+
+#[test]
+fn a_square_dropped_on_the_table_comes_to_rest_at_its_half_side_above_it() {
+    let m = Morphology::midpoint(TaskId::Catch);
+    let mut scene = Scene::new(SceneConfig::new(m, ShapeId(1), 2).sigma(0.0)).unwrap();
+    scene.step_n(600);
+    let s = scene.state();
+    let speed = s.object_twist[0].hypot(s.object_twist[1]);
+    assert!(
+        (s.object_pose[1] - (4.5 + 3.0)).abs() < 0.05,
+        "y {}",
+        s.object_pose[1]
+    );
+    assert_eq!(s.object_pose[2], 0.0, "left the plane");
+    assert!(speed < 0.05, "still moving at {speed}");
+}
+
+#[test]
+fn a_vpush_object_rests_on_the_plane_and_the_tool_pushes_it() {
+    let m = Morphology::midpoint(TaskId::VPush);
+    let mut scene = Scene::new(SceneConfig::new(m, ShapeId(0), 3).sigma(0.0)).unwrap();
+    scene.step_n(240);
+    let s = scene.state();
+    assert!(
+        (s.object_pose[2] - 0.05).abs() < 2e-3,
+        "z {}",
+        s.object_pose[2]
+    );
+    let start = [s.object_pose[0], s.object_pose[1]];
+    let mut touched = false;
+    for _ in 0..(4 * 240) {
+        let s = scene.state();
+        touched |= s.flags & state_flags::CONTACT != 0;
+        let (dx, dy) = (
+            s.object_pose[0] - s.tool_pose[0],
+            s.object_pose[1] - s.tool_pose[1],
+        );
+        let d = dx.hypot(dy);
+        scene.set_command(&[0.5 * dx / d, 0.5 * dy / d, 0.0]);
+        scene.step();
+    }
+    let s = scene.state();
+    let moved = (s.object_pose[0] - start[0]).hypot(s.object_pose[1] - start[1]);
+    assert!(touched, "the tool never touched the object");
+    assert!(moved > 0.3, "object moved only {moved} m");
+}
+
+#[test]
+fn disturbance_moves_a_resting_object_and_zero_sigma_does_not() {
+    let m = Morphology::midpoint(TaskId::VPush);
+    let drift = |sigma: f64| {
+        let mut scene =
+            Scene::new(SceneConfig::new(m.clone(), ShapeId(1), 4).sigma(sigma)).unwrap();
+        let a = scene.state();
+        scene.step_n(480);
+        let b = scene.state();
+        (b.object_pose[0] - a.object_pose[0]).hypot(b.object_pose[1] - a.object_pose[1])
+    };
+    assert!(drift(0.0) < 1e-4);
+    // 5 N of noise against 0.25 N of friction on a 0.05 kg object.
+    assert!(drift(5.0) > 0.01);
+}
+
+#[test]
+fn the_basket_stops_at_the_world_bounds() {
+    let m = Morphology::midpoint(TaskId::Catch);
+    let mut scene = Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap();
+    scene.set_command(&[20.0]);
+    let mut clipped = false;
+    for _ in 0..120 {
+        scene.step();
+        let s = scene.state();
+        clipped |= s.flags & state_flags::JOINT_LIMIT_CLIPPED != 0;
+        assert!(s.joints[0] <= 40.0 + 1e-6);
+    }
+    assert!(clipped);
+}
+
+#[test]
+fn bad_configs_are_errors() {
+    let m = Morphology::midpoint(TaskId::VPush);
+    assert!(matches!(
+        Scene::new(SceneConfig::new(m.clone(), ShapeId(2), 0)),
+        Err(SceneError::UnknownShape { shape: 2, .. })
+    ));
+    assert!(matches!(
+        Scene::new(SceneConfig::new(m.clone(), ShapeId(0), 0).sigma(f64::NAN)),
+        Err(SceneError::BadSigma(_))
+    ));
+    let scoop = Morphology::midpoint(TaskId::Scoop);
+    assert!(matches!(
+        Scene::new(SceneConfig::new(scoop, ShapeId(0), 0)),
+        Err(SceneError::NotBuilt { .. })
+    ));
+}
