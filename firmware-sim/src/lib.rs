@@ -10,6 +10,7 @@
 //! Scoop, the arm fidelity, and the iceoryx2 server are still to come; asking for them is a
 //! [`scene::SceneError::NotBuilt`] error, never a silent fallback.
 
+pub mod arm;
 pub mod rng;
 pub mod scene;
 

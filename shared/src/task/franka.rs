@@ -86,9 +86,66 @@ pub struct RateLimits {
     pub jerk: f64,
 }
 
+impl RateLimits {
+    /// One step of rate limiting, after libfranka's `limitRate` for velocities: the commanded
+    /// jerk is clamped, then the acceleration, to a range that still lets the velocity stop inside
+    /// its bound, and the velocity follows. `last_v` and `last_a` are the previous output and its
+    /// acceleration; returns the new velocity and acceleration. A non-finite command is taken as
+    /// a command to stop. Never exceeds any of the three bounds when started inside them.
+    pub fn limit(&self, dt: f64, commanded: f64, last_v: f64, last_a: f64) -> (f64, f64) {
+        let target = if commanded.is_finite() {
+            commanded.clamp(-self.velocity, self.velocity)
+        } else {
+            0.0
+        };
+        let jerk = (((target - last_v) / dt - last_a) / dt).clamp(-self.jerk, self.jerk);
+        // The acceleration allowed so that the jerk limit can still bring it to zero before the
+        // velocity bound is reached.
+        let k = self.jerk / self.acceleration;
+        let max_a = (k * (self.velocity - last_v)).min(self.acceleration);
+        let min_a = (k * (-self.velocity - last_v)).max(-self.acceleration);
+        let a = (last_a + jerk * dt).clamp(min_a.min(max_a), max_a.max(min_a));
+        let v = (last_v + a * dt).clamp(-self.velocity, self.velocity);
+        (v, (v - last_v) / dt)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rate_limiting_never_exceeds_a_bound_and_reaches_the_command() {
+        let dt = 1e-3;
+        for limits in [TRANSLATION_LIMITS, ROTATION_LIMITS] {
+            let (mut v, mut a) = (0.0f64, 0.0f64);
+            let mut seed = 1u64;
+            for k in 0..20_000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                // Commands jump around wildly, including beyond the bound and NaN.
+                let cmd = match k % 1000 {
+                    0..=399 => ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 8.0,
+                    400..=699 => 0.3,
+                    700 => f64::NAN,
+                    _ => -5.0,
+                };
+                let (nv, na) = limits.limit(dt, cmd, v, a);
+                assert!(nv.abs() <= limits.velocity + 1e-12, "v {nv}");
+                assert!(na.abs() <= limits.acceleration + 1e-9, "a {na}");
+                assert!(
+                    ((na - a) / dt).abs() <= limits.jerk * (1.0 + 1e-9) + 1e-6,
+                    "jerk at {k}"
+                );
+                v = nv;
+                a = na;
+                if k % 1000 == 699 {
+                    assert!((v - 0.3).abs() < 1e-9, "did not settle on the command: {v}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn ready_pose_is_inside_the_joint_limits() {
