@@ -1,1 +1,110 @@
-//! placeholder
+//! The scoop gripper's actuated degrees of freedom (TASKS.md, Scoop): lift height z, wrist pitch,
+//! finger opening and tip flex, integrated from commanded velocities inside their joint limits.
+
+use shared::task::TaskId;
+use shared::task::action::ActionSpec;
+use shared::task::joints::JointSpec;
+use shared::wire::state_flags;
+
+/// Lift z, pitch, opening, flex.
+pub const DOF: usize = 4;
+
+/// The gripper's joint state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gripper {
+    /// Positions: z (m), pitch (rad), opening (m), flex (rad).
+    pub pos: [f64; DOF],
+    /// Velocities.
+    pub vel: [f64; DOF],
+    acc: [f64; DOF],
+    /// The lowest allowed z, m: set by the scene so the tips stay above the table.
+    pub z_floor: f64,
+}
+
+fn specs() -> (&'static [JointSpec], &'static [ActionSpec]) {
+    let s = TaskId::Scoop.spec();
+    (s.joints, s.actions)
+}
+
+impl Gripper {
+    /// A gripper at `pos` (clamped into the joint limits), at rest.
+    pub fn new(pos: [f64; DOF]) -> Self {
+        let (joints, _) = specs();
+        Gripper {
+            pos: core::array::from_fn(|i| pos[i].clamp(joints[i].lower, joints[i].upper)),
+            vel: [0.0; DOF],
+            acc: [0.0; DOF],
+            z_floor: joints[0].lower,
+        }
+    }
+
+    /// One step of `dt` seconds toward the commanded velocities. With `rate_limited` (the arm
+    /// fidelity) each velocity follows its command under the action's acceleration and jerk
+    /// limits; without, it takes the command at once (the training world). Positions stop at
+    /// their limits. Returns the [`state_flags`] bits of every clip.
+    pub fn step(&mut self, dt: f64, command: [f64; DOF], rate_limited: bool) -> u32 {
+        let (joints, actions) = specs();
+        let mut flags = 0;
+        for i in 0..DOF {
+            let cmd = if command[i].is_finite() {
+                command[i]
+            } else {
+                0.0
+            };
+            let (v, a) = if rate_limited {
+                actions[i].limits.limit(dt, cmd, self.vel[i], self.acc[i])
+            } else {
+                let v = cmd.clamp(-actions[i].limits.velocity, actions[i].limits.velocity);
+                (v, (v - self.vel[i]) / dt)
+            };
+            if (v - cmd).abs() > 1e-9 && rate_limited {
+                flags |= state_flags::CARTESIAN_LIMIT_CLIPPED;
+            }
+            let lower = if i == 0 {
+                self.z_floor.max(joints[0].lower)
+            } else {
+                joints[i].lower
+            };
+            let next = self.pos[i] + v * dt;
+            if next < lower || next > joints[i].upper {
+                // The joint runs into its end stop and rests there.
+                flags |= state_flags::JOINT_LIMIT_CLIPPED;
+                self.pos[i] = next.clamp(lower, joints[i].upper);
+                self.vel[i] = 0.0;
+                self.acc[i] = 0.0;
+                continue;
+            }
+            self.pos[i] = next;
+            self.vel[i] = v;
+            self.acc[i] = a;
+        }
+        flags
+    }
+
+    /// Stops every joint at once.
+    pub fn halt(&mut self) {
+        self.vel = [0.0; DOF];
+        self.acc = [0.0; DOF];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joints_stop_at_their_limits_and_follow_commands_inside() {
+        let mut g = Gripper::new([0.1, 0.0, 0.05, 0.0]);
+        for _ in 0..2000 {
+            g.step(1e-3, [1.0, -10.0, 1.0, f64::NAN], true);
+        }
+        let (joints, _) = specs();
+        assert!((g.pos[0] - joints[0].upper).abs() < 1e-9, "{:?}", g.pos);
+        assert!((g.pos[1] - joints[1].lower).abs() < 1e-9);
+        assert!((g.pos[2] - joints[2].upper).abs() < 1e-9);
+        assert_eq!(g.pos[3], 0.0);
+        let mut g = Gripper::new([0.1, 0.0, 0.05, 0.0]);
+        g.step(1e-3, [0.1, 0.0, 0.0, 0.0], false);
+        assert!((g.pos[0] - 0.1001).abs() < 1e-12);
+    }
+}

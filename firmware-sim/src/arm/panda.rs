@@ -53,9 +53,9 @@ pub fn jacobian(q: &[f64; JOINTS]) -> Jacobian {
     let f = frames(q);
     let p = f[JOINTS].translation.vector;
     let mut j = Jacobian::zeros();
-    for i in 0..JOINTS {
-        let z = f[i].rotation * Vector3::z();
-        let v = z.cross(&(p - f[i].translation.vector));
+    for (i, frame) in f.iter().take(JOINTS).enumerate() {
+        let z = frame.rotation * Vector3::z();
+        let v = z.cross(&(p - frame.translation.vector));
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
     }

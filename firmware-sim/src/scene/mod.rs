@@ -6,6 +6,8 @@
 
 mod catch;
 mod convert;
+mod scoop;
+mod upush;
 mod vpush;
 
 use rapier3d::prelude::*;
@@ -84,13 +86,13 @@ pub enum SceneError {
     /// The design is invalid.
     #[error(transparent)]
     Morphology(#[from] MorphologyError),
-    /// This task or fidelity is not built yet.
-    #[error("the {fidelity:?} fidelity of {task} is not built yet")]
-    NotBuilt {
-        /// The task.
-        task: TaskId,
-        /// The fidelity asked for.
-        fidelity: Fidelity,
+    /// The arm cannot reach the reset pose (Panda-UPush, arm fidelity).
+    #[error("the Panda cannot reach the reset pose ({x:.3}, {y:.3})")]
+    Unreachable {
+        /// Flange x, m.
+        x: f64,
+        /// Flange y, m.
+        y: f64,
     },
 }
 
@@ -99,6 +101,47 @@ pub enum SceneError {
 enum Task {
     Catch(catch::Catch),
     VPush(vpush::VPush),
+    UPush(upush::UPush),
+    Scoop(scoop::Scoop),
+}
+
+/// Calls the same method on whichever task the scene holds.
+macro_rules! each_task {
+    ($task:expr, $t:ident => $body:expr) => {
+        match $task {
+            Task::Catch($t) => $body,
+            Task::VPush($t) => $body,
+            Task::UPush($t) => $body,
+            Task::Scoop($t) => $body,
+        }
+    };
+}
+
+/// The robot-side rate limits of a tool without an arm model (Catch, VPush at the arm
+/// fidelity): each action axis under its [`shared::task::action::ActionSpec::limits`].
+#[derive(Clone, Debug, Default)]
+struct ActionLimiter {
+    v: [f64; shared::task::MAX_ACTION],
+    a: [f64; shared::task::MAX_ACTION],
+}
+
+impl ActionLimiter {
+    fn apply(
+        &mut self,
+        task: TaskId,
+        dt: f64,
+        command: &mut [f64; shared::task::MAX_ACTION],
+    ) -> u32 {
+        let mut flags = 0;
+        for (k, spec) in task.spec().actions.iter().enumerate() {
+            let (v, a) = spec.limits.limit(dt, command[k], self.v[k], self.a[k]);
+            if (v - command[k]).abs() > 1e-9 {
+                flags |= shared::wire::state_flags::CARTESIAN_LIMIT_CLIPPED;
+            }
+            (self.v[k], self.a[k], command[k]) = (v, a, v);
+        }
+        flags
+    }
 }
 
 /// A running scene.
@@ -109,6 +152,8 @@ pub struct Scene {
     rng: SceneRng,
     /// Commanded velocities in the task's action layout, SI.
     command: [f64; shared::task::MAX_ACTION],
+    /// Rate limits of a tool without an arm model, at the arm fidelity.
+    limiter: Option<ActionLimiter>,
     /// `RobotState::flags` bits raised by the last step.
     flags: u32,
     steps: u64,
@@ -130,28 +175,25 @@ impl Scene {
         if !(config.sigma.is_finite() && config.sigma >= 0.0) {
             return Err(SceneError::BadSigma(config.sigma));
         }
-        if config.fidelity != Fidelity::Kinematic
-            || matches!(task_id, TaskId::PandaUPush | TaskId::Scoop)
-        {
-            return Err(SceneError::NotBuilt {
-                task: task_id,
-                fidelity: config.fidelity,
-            });
-        }
         let mut rng = SceneRng::new(config.seed);
         let mut world = PhysicsWorld::new();
         world.integration_parameters.dt = spec.timing.physics_dt as f32;
         let task = match task_id {
             TaskId::Catch => Task::Catch(catch::Catch::build(&mut world, &config, &mut rng)),
             TaskId::VPush => Task::VPush(vpush::VPush::build(&mut world, &config, &mut rng)),
-            TaskId::PandaUPush | TaskId::Scoop => unreachable!("refused above"),
+            TaskId::PandaUPush => Task::UPush(upush::UPush::build(&mut world, &config, &mut rng)?),
+            TaskId::Scoop => Task::Scoop(scoop::Scoop::build(&mut world, &config, &mut rng)),
         };
+        let limiter = (config.fidelity == Fidelity::Arm
+            && matches!(task_id, TaskId::Catch | TaskId::VPush))
+        .then(ActionLimiter::default);
         Ok(Scene {
             config,
             world,
             task,
             rng,
             command: [0.0; shared::task::MAX_ACTION],
+            limiter,
             flags: 0,
             steps: 0,
             seq: 0,
@@ -186,10 +228,15 @@ impl Scene {
     /// One physics step: the tool follows the command, the object gets its disturbance.
     pub fn step(&mut self) {
         let sigma = self.config.sigma;
-        self.flags = match &mut self.task {
-            Task::Catch(t) => t.before_step(&mut self.world, &self.command, sigma, &mut self.rng),
-            Task::VPush(t) => t.before_step(&mut self.world, &self.command, sigma, &mut self.rng),
-        };
+        let mut command = self.command;
+        let mut flags = 0;
+        let dt = self.dt();
+        if let Some(limiter) = &mut self.limiter {
+            flags |= limiter.apply(self.config.task(), dt, &mut command);
+        }
+        let (world, rng) = (&mut self.world, &mut self.rng);
+        flags |= each_task!(&mut self.task, t => t.before_step(world, &command, sigma, rng));
+        self.flags = flags;
         self.world.step();
         self.steps += 1;
     }
@@ -210,10 +257,8 @@ impl Scene {
         s.stamp_ns = (self.time() * 1e9).round() as u64;
         s.task = self.config.task() as u16;
         s.shape = self.config.shape.0 as u16;
-        let (tool, tool_collider, object, object_collider) = match &self.task {
-            Task::Catch(t) => t.bodies(),
-            Task::VPush(t) => t.bodies(),
-        };
+        let (tool, tool_collider, object, object_collider) =
+            each_task!(&self.task, t => t.bodies());
         let (tb, ob) = (&self.world.bodies[tool], &self.world.bodies[object]);
         s.tool_pose = convert::pose(tb.position());
         s.tool_twist = convert::twist(tb);
@@ -227,11 +272,22 @@ impl Scene {
         {
             s.flags |= shared::wire::state_flags::CONTACT;
         }
-        match &self.task {
-            Task::Catch(t) => t.fill_state(&mut s),
-            Task::VPush(t) => t.fill_state(&mut s),
-        }
+        each_task!(&self.task, t => t.fill_state(&mut s));
         s
+    }
+
+    /// Stops the tool at once and drops the command (the robot's communication reflex); the
+    /// next [`Self::set_command`] moves it again.
+    pub fn halt(&mut self) {
+        self.command = [0.0; shared::task::MAX_ACTION];
+        if let Some(l) = &mut self.limiter {
+            *l = ActionLimiter::default();
+        }
+        match &mut self.task {
+            Task::UPush(t) => t.halt(&mut self.world),
+            Task::Scoop(t) => t.halt(),
+            Task::Catch(_) | Task::VPush(_) => {}
+        }
     }
 }
 

@@ -35,7 +35,22 @@ fn run(config: SceneConfig, steps: u32) -> RobotState {
     let mut scene = Scene::new(config).unwrap();
     for k in 0..steps {
         let t = k as f64 * 0.01;
-        scene.set_command(&[libm::sin(t), libm::cos(1.3 * t), 0.2 * libm::sin(0.7 * t)]);
+        let a = [
+            libm::sin(t),
+            libm::cos(1.3 * t),
+            libm::sin(0.7 * t),
+            libm::cos(0.3 * t),
+        ];
+        let cmd: Vec<f64> = scene
+            .config
+            .task()
+            .spec()
+            .actions
+            .iter()
+            .zip(a)
+            .map(|(s, a)| s.scale * a)
+            .collect();
+        scene.set_command(&cmd);
         scene.step();
     }
     scene.state()
@@ -68,10 +83,7 @@ fn same_config_and_commands_give_bit_identical_states() {
 
 /// The segment a centred cuboid of the compound covers along its local x, in the tool frame.
 fn segments(scene: &Scene) -> Vec<[[f64; 2]; 2]> {
-    let (_, tool_collider, _, _) = match &scene.task {
-        Task::Catch(t) => t.bodies(),
-        Task::VPush(t) => t.bodies(),
-    };
+    let (_, tool_collider, _, _) = each_task!(&scene.task, t => t.bodies());
     let compound = scene.world.colliders[tool_collider]
         .shape()
         .as_compound()
@@ -241,7 +253,144 @@ fn bad_configs_are_errors() {
     ));
     let scoop = Morphology::midpoint(TaskId::Scoop);
     assert!(matches!(
-        Scene::new(SceneConfig::new(scoop, ShapeId(0), 0)),
-        Err(SceneError::NotBuilt { .. })
+        Scene::new(SceneConfig::new(scoop, ShapeId(11), 0)),
+        Err(SceneError::UnknownShape { count: 11, .. })
     ));
+}
+
+#[test]
+fn u_tool_plates_follow_the_formulas_for_sampled_morphologies() {
+    use shared::task::geometry::UTool;
+    let mut rng = SceneRng::new(8);
+    for _ in 0..20 {
+        let m = random_morphology(TaskId::PandaUPush, &mut rng);
+        let u = UTool::from_values(m.values());
+        let [apex, knee, tip] = u.upper_polyline();
+        let mirror = |p: [f64; 2]| [p[0], -p[1]];
+        let mut want = std::vec![
+            [apex, knee],
+            [knee, tip],
+            [mirror(apex), mirror(knee)],
+            [mirror(knee), mirror(tip)]
+        ];
+        if u.l2 < 1e-4 {
+            want.retain(|s| s[0] != knee && s[0] != mirror(knee));
+        }
+        let segs = segments(&Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap());
+        assert_eq!(segs.len(), want.len());
+        for (seg, w) in segs.iter().zip(&want) {
+            assert!(
+                close(seg[0], w[0]) && close(seg[1], w[1]),
+                "{seg:?} vs {w:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn scoop_tip_segments_follow_the_arc() {
+    use shared::task::geometry::ScoopTip;
+    let mut rng = SceneRng::new(9);
+    for _ in 0..10 {
+        let m = random_morphology(TaskId::Scoop, &mut rng);
+        let tip = ScoopTip::from_values(m.values());
+        let scene = Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap();
+        let (_, tip_collider, _, _) = each_task!(&scene.task, t => t.bodies());
+        let compound = scene.world.colliders[tip_collider]
+            .shape()
+            .as_compound()
+            .unwrap();
+        let pts = tip.polyline(0.0, 0.0);
+        for (k, (pose, shape)) in compound.shapes().iter().enumerate() {
+            let hx = shape.as_cuboid().unwrap().half_extents.x;
+            let ends = [-hx, hx].map(|x| pose.transform_point(Vector::new(x, 0.0, 0.0)));
+            for (e, p) in ends.iter().zip([pts[k], pts[k + 1]]) {
+                assert!(
+                    (e.x as f64 - p[0]).abs() < 1e-5 && (e.z as f64 - p[1]).abs() < 1e-5,
+                    "segment {k}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn upush_objects_rest_on_the_table_and_the_tool_pushes_them_at_both_fidelities() {
+    for fidelity in [Fidelity::Kinematic, Fidelity::Arm] {
+        for shape in 0..5u8 {
+            let mut config =
+                SceneConfig::new(Morphology::midpoint(TaskId::PandaUPush), ShapeId(shape), 11)
+                    .sigma(0.0);
+            config.fidelity = fidelity;
+            let mut scene = Scene::new(config).unwrap();
+            scene.step_n(200);
+            let s = scene.state();
+            assert!(
+                (s.object_pose[2] - 0.032).abs() < 2e-3,
+                "{fidelity:?} shape {shape}: z {}",
+                s.object_pose[2]
+            );
+            let start = [s.object_pose[0], s.object_pose[1]];
+            let tool_z = s.tool_pose[2];
+            let mut touched = false;
+            for _ in 0..3000 {
+                let s = scene.state();
+                touched |= s.flags & state_flags::CONTACT != 0;
+                let (dx, dy) = (
+                    s.object_pose[0] - s.tool_pose[0],
+                    s.object_pose[1] - s.tool_pose[1],
+                );
+                let d = dx.hypot(dy);
+                scene.set_command(&[0.15 * dx / d, 0.15 * dy / d, 0.0]);
+                scene.step();
+            }
+            let s = scene.state();
+            let moved = (s.object_pose[0] - start[0]).hypot(s.object_pose[1] - start[1]);
+            assert!(
+                touched && moved > 0.05,
+                "{fidelity:?} shape {shape}: moved {moved}"
+            );
+            assert!(
+                (s.tool_pose[2] - tool_z).abs() < 5e-3,
+                "{fidelity:?}: tool height drifted"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_arm_fidelity_reports_joints_inside_their_limits() {
+    let mut config = SceneConfig::new(Morphology::midpoint(TaskId::PandaUPush), ShapeId(0), 2);
+    config.fidelity = Fidelity::Arm;
+    let mut scene = Scene::new(config).unwrap();
+    scene.set_command(&[0.2, 0.2, 1.0]);
+    for _ in 0..3000 {
+        scene.step();
+        let s = scene.state();
+        assert!(shared::task::joints::inside_limits(
+            TaskId::PandaUPush.spec().joints,
+            &s.joints
+        ));
+    }
+}
+
+#[test]
+fn a_scripted_scoop_lifts_the_cube() {
+    // Hooked tips: 0.05 m bent by 40 per m (2 rad). Lower onto the floor, close under the cube,
+    // then lift: a sanity check that the world can do the task at all.
+    let m = Morphology::new(TaskId::Scoop, &[0.05, 40.0]).unwrap();
+    let mut scene = Scene::new(SceneConfig::new(m, ShapeId(5), 3).sigma(0.0)).unwrap();
+    scene.set_command(&[-0.1, 0.0, 0.0, 0.0]);
+    scene.step_n(100);
+    scene.set_command(&[0.0, 0.0, 0.1, 0.0]);
+    scene.step_n(400);
+    let before = scene.state().object_pose[2];
+    scene.set_command(&[0.2, 0.0, 0.0, 0.0]);
+    scene.step_n(400);
+    let after = scene.state().object_pose[2];
+    assert!(
+        after - before > 0.04,
+        "cube rose only {} m (from {before})",
+        after - before
+    );
 }

@@ -1,0 +1,234 @@
+//! Scoop: a scoop gripper lifts a small cube off a table (3-D, gravity). The gripper's frame is
+//! at the middle between the fingers' lower ends; the fingers are plates above it, the tips arcs
+//! below it (`shared::task::geometry::ScoopTip`), flexing about the fingers' lower ends.
+
+use rapier3d::prelude::*;
+use shared::task::ShapeKind;
+use shared::task::geometry::{
+    SCOOP_FINGER_LENGTH, SCOOP_PLATE_THICKNESS, SCOOP_PLATE_WIDTH, ScoopTip,
+};
+use shared::wire::RobotState;
+
+use super::{Fidelity, SceneConfig};
+use crate::arm::gripper::Gripper;
+use crate::rng::SceneRng;
+
+/// Table friction.
+const TABLE_FRICTION: f32 = 0.8;
+/// Finger and tip friction.
+const FINGER_FRICTION: f32 = 0.8;
+/// Start opening: wider than the largest cube (0.04 m) with room for the tips' inward bend, m.
+pub const START_OPENING: f64 = 0.09;
+/// The tips' lowest point stays this far above the table, m.
+const TABLE_CLEARANCE: f64 = 0.001;
+/// The start height's gap between the tips' lowest point and the table, m.
+const START_GAP: f64 = 0.003;
+/// Sigma of the cube's start offset across the fingers, m.
+const START_OFFSET_SIGMA: f64 = 0.003;
+
+#[derive(Debug)]
+pub struct Scoop {
+    /// Right finger, left finger, right tip, left tip.
+    parts: [RigidBodyHandle; 4],
+    /// The compound of the right tip stands for the tool in contact checks.
+    tool_collider: ColliderHandle,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    tip: ScoopTip,
+    pub gripper: Gripper,
+    rate_limited: bool,
+}
+
+/// The right tip's segments at zero flex, in the tip's frame (origin at the finger's lower end).
+fn tip_segments(tip: &ScoopTip) -> Vec<(Pose, SharedShape)> {
+    let pts = tip.polyline(0.0, 0.0);
+    pts.windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
+            let len = libm::hypot(dx, dz);
+            let centre = Vector::new(
+                ((a[0] + b[0]) / 2.0) as f32,
+                0.0,
+                ((a[1] + b[1]) / 2.0) as f32,
+            );
+            // Turn the cuboid's x onto the segment: about y by atan2(-dz, dx).
+            let angle = libm::atan2(-dz, dx) as f32;
+            (
+                Pose::new(centre, Vector::new(0.0, angle, 0.0)),
+                SharedShape::cuboid(
+                    (len / 2.0) as f32,
+                    (SCOOP_PLATE_WIDTH / 2.0) as f32,
+                    (SCOOP_PLATE_THICKNESS / 2.0) as f32,
+                ),
+            )
+        })
+        .collect()
+}
+
+/// The lowest point of the tips below the gripper frame at flex `flex`, m (negative).
+fn tip_bottom(tip: &ScoopTip, flex: f64) -> f64 {
+    tip.polyline(0.0, flex)
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn pose_xz(x: f64, z: f64, pitch: f64) -> Pose {
+    Pose::new(
+        Vector::new(x as f32, 0.0, z as f32),
+        Vector::new(0.0, pitch as f32, 0.0),
+    )
+}
+
+impl Scoop {
+    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Scoop {
+        world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
+        world.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
+            ColliderBuilder::cuboid(0.5, 0.5, 0.05).friction(TABLE_FRICTION),
+        );
+        let tip = ScoopTip::from_values(config.morphology.values());
+        let spec = config.task().spec();
+        let shape = spec.shapes[config.shape.0 as usize];
+        let half = match shape.kind {
+            ShapeKind::Cube { half } => half,
+            _ => shape.kind.bounding_radius(),
+        };
+        let z0 = -tip_bottom(&tip, 0.0) + START_GAP;
+        let mut gripper = Gripper::new([z0, 0.0, START_OPENING, 0.0]);
+        gripper.z_floor = -tip_bottom(&tip, 0.0) + TABLE_CLEARANCE;
+
+        let finger = || {
+            ColliderBuilder::cuboid(
+                (SCOOP_PLATE_THICKNESS / 2.0) as f32,
+                (SCOOP_PLATE_WIDTH / 2.0) as f32,
+                (SCOOP_FINGER_LENGTH / 2.0) as f32,
+            )
+            .translation(Vector::new(0.0, 0.0, (SCOOP_FINGER_LENGTH / 2.0) as f32))
+            .friction(FINGER_FRICTION)
+        };
+        let right_tip = tip_segments(&tip);
+        let left_tip: Vec<(Pose, SharedShape)> = right_tip
+            .iter()
+            .map(|(p, s)| {
+                // Mirror in x: the centre's x flips, the angle about y flips.
+                let (axis, angle) = p.rotation.to_axis_angle();
+                let mirrored = Pose::new(
+                    Vector::new(-p.translation.x, p.translation.y, p.translation.z),
+                    Vector::new(0.0, -axis.y * angle, 0.0),
+                );
+                (mirrored, s.clone())
+            })
+            .collect();
+        let body = || RigidBodyBuilder::kinematic_position_based();
+        let (rf, _) = world.insert(body(), finger());
+        let (lf, _) = world.insert(body(), finger());
+        let (rt, tool_collider) = world.insert(
+            body(),
+            ColliderBuilder::compound(right_tip).friction(FINGER_FRICTION),
+        );
+        let (lt, _) = world.insert(
+            body(),
+            ColliderBuilder::compound(left_tip).friction(FINGER_FRICTION),
+        );
+
+        let x0 = rng.normal(0.0, START_OFFSET_SIGMA);
+        let (object, object_collider) = world.insert(
+            RigidBodyBuilder::dynamic().translation(Vector::new(x0 as f32, 0.0, half as f32)),
+            ColliderBuilder::cuboid(half as f32, half as f32, half as f32)
+                .mass(shape.mass as f32)
+                .friction(shape.friction as f32),
+        );
+        let scoop = Scoop {
+            parts: [rf, lf, rt, lt],
+            tool_collider,
+            object,
+            object_collider,
+            tip,
+            gripper,
+            rate_limited: config.fidelity == Fidelity::Arm,
+        };
+        scoop.place_parts(world, true);
+        scoop
+    }
+
+    /// Poses of the four parts from the gripper's joints: `teleport` at reset, otherwise as the
+    /// kinematic targets of the next step (so contacts see their velocities).
+    fn place_parts(&self, world: &mut PhysicsWorld, teleport: bool) {
+        let [z, pitch, opening, flex] = self.gripper.pos;
+        let (c, s) = (libm::cos(pitch), libm::sin(pitch));
+        // Ry(pitch) maps the gripper's x to (cos, -sin) in world (x, z).
+        let at = |x: f64| (x * c, z - x * s);
+        let (rx, rz) = at(opening / 2.0);
+        let (lx, lz) = at(-opening / 2.0);
+        let poses = [
+            pose_xz(rx, rz, pitch),
+            pose_xz(lx, lz, pitch),
+            pose_xz(rx, rz, pitch + flex),
+            pose_xz(lx, lz, pitch - flex),
+        ];
+        for (h, p) in self.parts.iter().zip(poses) {
+            let b = &mut world.bodies[*h];
+            if teleport {
+                b.set_position(p, true);
+            } else {
+                b.set_next_kinematic_position(p);
+            }
+        }
+    }
+
+    pub fn bodies(
+        &self,
+    ) -> (
+        RigidBodyHandle,
+        ColliderHandle,
+        RigidBodyHandle,
+        ColliderHandle,
+    ) {
+        (
+            self.parts[0],
+            self.tool_collider,
+            self.object,
+            self.object_collider,
+        )
+    }
+
+    /// The gripper follows `(v_lift, omega_pitch, v_close, omega_flex)`; closing is positive
+    /// `v_close` (the opening shrinks); the cube gets a force `N(0, sigma)` per axis *(ref)*.
+    pub fn before_step(
+        &mut self,
+        world: &mut PhysicsWorld,
+        command: &[f64],
+        sigma: f64,
+        rng: &mut SceneRng,
+    ) -> u32 {
+        let dt = world.integration_parameters.dt as f64;
+        self.gripper.z_floor = -tip_bottom(&self.tip, self.gripper.pos[3]) + TABLE_CLEARANCE;
+        let cmd = [command[0], command[1], -command[2], command[3]];
+        let flags = self.gripper.step(dt, cmd, self.rate_limited);
+        self.place_parts(world, false);
+        let f = [
+            rng.normal(0.0, sigma),
+            rng.normal(0.0, sigma),
+            rng.normal(0.0, sigma),
+        ];
+        let object = &mut world.bodies[self.object];
+        object.reset_forces(false);
+        object.add_force(Vector::new(f[0] as f32, f[1] as f32, f[2] as f32), true);
+        flags
+    }
+
+    /// Stops the gripper at once.
+    pub fn halt(&mut self) {
+        self.gripper.halt();
+    }
+
+    pub fn fill_state(&self, s: &mut RobotState) {
+        let g = &self.gripper;
+        s.tool_pose = [0.0, 0.0, g.pos[0], 0.0, g.pos[1], 0.0];
+        s.tool_twist = [0.0, 0.0, g.vel[0], 0.0, g.vel[1], 0.0];
+        s.joints[..4].copy_from_slice(&g.pos);
+        s.joint_velocities[..4].copy_from_slice(&g.vel);
+    }
+}

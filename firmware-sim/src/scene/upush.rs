@@ -1,0 +1,234 @@
+//! Panda-UPush: a U-shaped tool on a Franka Panda pushes an object on a table to a goal.
+//! Table top at z = 0 (the Panda's base plane); the tool's frame is at the flange, 0.12 m above
+//! the table *(ref)*, and its plates hang down to the objects' height.
+
+use std::f64::consts::FRAC_PI_2;
+
+use rapier3d::prelude::*;
+use shared::task::ShapeKind;
+use shared::task::geometry::{U_HEIGHT, U_THICKNESS, U_TIP_HEIGHT, UTool};
+use shared::wire::RobotState;
+
+use super::{Fidelity, SceneConfig, SceneError};
+use crate::arm::panda::{self, Panda};
+use crate::rng::SceneRng;
+
+/// Table friction *(ref)*.
+pub const TABLE_FRICTION: f32 = 40.0 / 77.0;
+/// Tool plate friction *(ref)*.
+const TOOL_FRICTION: f32 = 0.2;
+/// Gap between the plates' lower edge and the table, m.
+const PLATE_CLEARANCE: f64 = 0.002;
+/// Start yaw of the tool: its opening faces -y, toward the object and goal (the reference
+/// resets put both at lower y than the end effector).
+pub const START_YAW: f64 = -FRAC_PI_2;
+/// Shortest distance between goal and object at reset *(ref)*.
+const MIN_GOAL_DISTANCE: f64 = 0.1;
+
+#[derive(Debug)]
+pub struct UPush {
+    tool: RigidBodyHandle,
+    tool_collider: ColliderHandle,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    goal: [f64; 2],
+    /// The arm (arm fidelity only).
+    pub arm: Option<Panda>,
+}
+
+/// The tool's plates in the tool frame (x along the U's axis, z up, origin at the flange).
+fn plates(u: &UTool) -> Vec<(Pose, SharedShape)> {
+    let [apex, knee, tip] = u.upper_polyline();
+    let z = (-(U_TIP_HEIGHT - PLATE_CLEARANCE - U_HEIGHT / 2.0)) as f32;
+    let mut out = Vec::new();
+    for side in [1.0, -1.0] {
+        for (a, b) in [(apex, knee), (knee, tip)] {
+            let (ax, ay, bx, by) = (a[0], side * a[1], b[0], side * b[1]);
+            let len = libm::hypot(bx - ax, by - ay);
+            if len < 1e-4 {
+                continue;
+            }
+            let centre = Vector::new(((ax + bx) / 2.0) as f32, ((ay + by) / 2.0) as f32, z);
+            let angle = libm::atan2(by - ay, bx - ax) as f32;
+            out.push((
+                Pose::new(centre, Vector::new(0.0, 0.0, angle)),
+                SharedShape::cuboid(
+                    (len / 2.0) as f32,
+                    (U_THICKNESS / 2.0) as f32,
+                    (U_HEIGHT / 2.0) as f32,
+                ),
+            ));
+        }
+    }
+    out
+}
+
+/// The tool frame from the flange: the flange points down, the tool's z points up, so the tool is
+/// the flange turned half a turn about its x axis.
+fn tool_pose_from_flange(f: &panda::Transform) -> Pose {
+    let flip = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Vector3::x_axis(),
+        std::f64::consts::PI,
+    );
+    let r = f.rotation * flip;
+    let t = f.translation.vector;
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        rapier3d::math::Rotation::from_xyzw(r.i as f32, r.j as f32, r.k as f32, r.w as f32),
+    )
+}
+
+impl UPush {
+    pub fn build(
+        world: &mut PhysicsWorld,
+        config: &SceneConfig,
+        rng: &mut SceneRng,
+    ) -> Result<UPush, SceneError> {
+        world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
+        world.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.5, 0.0, -0.05)),
+            ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(TABLE_FRICTION),
+        );
+        // Resets *(ref)*.
+        let ee = [rng.uniform(0.3, 0.6), rng.uniform(0.2, 0.3)];
+        let obj = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
+        let goal = loop {
+            let g = [rng.uniform(0.35, 0.55), rng.uniform(-0.3, obj[1] - 0.08)];
+            if libm::hypot(g[0] - obj[0], g[1] - obj[1]) >= MIN_GOAL_DISTANCE {
+                break g;
+            }
+        };
+
+        let u = UTool::from_values(config.morphology.values());
+        let (arm, tool_builder) = match config.fidelity {
+            Fidelity::Kinematic => (
+                None,
+                RigidBodyBuilder::kinematic_velocity_based()
+                    .translation(Vector::new(ee[0] as f32, ee[1] as f32, U_TIP_HEIGHT as f32))
+                    .rotation(Vector::new(0.0, 0.0, START_YAW as f32)),
+            ),
+            Fidelity::Arm => {
+                let mut arm = Panda::ready();
+                // The tool's yaw is the flange's (the tool is the flange turned about its own x).
+                if !arm.place(ee[0], ee[1], U_TIP_HEIGHT, START_YAW) {
+                    return Err(SceneError::Unreachable { x: ee[0], y: ee[1] });
+                }
+                let pose = tool_pose_from_flange(&arm.flange());
+                (
+                    Some(arm),
+                    RigidBodyBuilder::kinematic_position_based().pose(pose),
+                )
+            }
+        };
+        let (tool, tool_collider) = world.insert(
+            tool_builder,
+            ColliderBuilder::compound(plates(&u)).friction(TOOL_FRICTION),
+        );
+
+        let spec = config.task().spec();
+        let shape = spec.shapes[config.shape.0 as usize];
+        let h = (shape.height / 2.0) as f32;
+        let collider = match shape.kind {
+            ShapeKind::Disk { radius } => ColliderBuilder::cylinder(h, radius as f32)
+                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+            ShapeKind::Polygon { vertices } => {
+                let pts: Vec<Vector> = vertices
+                    .iter()
+                    .flat_map(|p| [-h, h].map(|z| Vector::new(p[0] as f32, p[1] as f32, z)))
+                    .collect();
+                ColliderBuilder::convex_hull(&pts)
+                    .expect("task polygons are convex and non-degenerate")
+            }
+            ShapeKind::Cube { half } => {
+                ColliderBuilder::cuboid(half as f32, half as f32, half as f32)
+            }
+        };
+        let yaw = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        let (object, object_collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(obj[0] as f32, obj[1] as f32, h))
+                .rotation(Vector::new(0.0, 0.0, yaw as f32))
+                .locked_axes(LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Y),
+            collider
+                .mass(shape.mass as f32)
+                .friction(shape.friction as f32),
+        );
+        Ok(UPush {
+            tool,
+            tool_collider,
+            object,
+            object_collider,
+            goal,
+            arm,
+        })
+    }
+
+    pub fn bodies(
+        &self,
+    ) -> (
+        RigidBodyHandle,
+        ColliderHandle,
+        RigidBodyHandle,
+        ColliderHandle,
+    ) {
+        (
+            self.tool,
+            self.tool_collider,
+            self.object,
+            self.object_collider,
+        )
+    }
+
+    /// The tool follows the planar twist `(vx, vy, wz)`: directly (kinematic) or through the arm;
+    /// the object gets a force `N(0, sigma)` per horizontal axis *(ref)*.
+    pub fn before_step(
+        &mut self,
+        world: &mut PhysicsWorld,
+        command: &[f64],
+        sigma: f64,
+        rng: &mut SceneRng,
+    ) -> u32 {
+        let dt = world.integration_parameters.dt as f64;
+        let mut flags = 0;
+        let tool = &mut world.bodies[self.tool];
+        match &mut self.arm {
+            None => {
+                tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);
+                tool.set_angvel(Vector::new(0.0, 0.0, command[2] as f32), true);
+            }
+            Some(arm) => {
+                flags |= arm.step(dt, [command[0], command[1], command[2]]);
+                tool.set_next_kinematic_position(tool_pose_from_flange(&arm.flange()));
+            }
+        }
+        let (fx, fy) = (rng.normal(0.0, sigma), rng.normal(0.0, sigma));
+        let object = &mut world.bodies[self.object];
+        object.reset_forces(false);
+        object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
+        flags
+    }
+
+    /// Brakes the arm at once (the communication reflex).
+    pub fn halt(&mut self, world: &mut PhysicsWorld) {
+        if let Some(arm) = &mut self.arm {
+            arm.halt();
+        }
+        let tool = &mut world.bodies[self.tool];
+        if tool.is_kinematic() && self.arm.is_none() {
+            tool.set_linvel(Vector::ZERO, true);
+            tool.set_angvel(Vector::ZERO, true);
+        }
+    }
+
+    pub fn fill_state(&self, s: &mut RobotState) {
+        s.goal = [self.goal[0], self.goal[1], 0.0];
+        if let Some(arm) = &self.arm {
+            s.joints = arm.q;
+            s.joint_velocities = arm.dq;
+            // A position-based kinematic body reports the velocity rapier derived from its
+            // motion; the arm's own twist is the exact one.
+            let t = arm.twist();
+            s.tool_twist = [t[0], t[1], t[2], t[3], t[4], t[5]];
+        }
+    }
+}
