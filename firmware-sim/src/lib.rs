@@ -13,6 +13,7 @@
 pub mod arm;
 pub mod rng;
 pub mod scene;
+pub mod serve;
 
 pub use rng::SceneRng;
 pub use scene::{Fidelity, Scene, SceneConfig, SceneError};

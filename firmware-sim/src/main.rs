@@ -1,10 +1,13 @@
-//! `firmware-sim`: the simulated robot's command line. Built so far: `bench`, raw scene stepping.
+//! `firmware-sim`: the simulated robot's command line: `serve` a scene over iceoryx2, or `bench`
+//! raw scene stepping.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use clap::{Parser, Subcommand};
-use firmware_sim::{Scene, SceneConfig};
+use clap::{Parser, Subcommand, ValueEnum};
+use firmware_sim::serve::{self, Faults, Mode, ServeConfig};
+use firmware_sim::{Fidelity, Scene, SceneConfig};
 use shared::task::{Morphology, ShapeId, TaskId};
 
 /// The simulated Franka Panda, U tool and scoop gripper of CageCoOpt, and the training worlds.
@@ -15,11 +18,95 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModeArg {
+    /// A cycle ends when the command answering its state arrives (deterministic).
+    Lockstep,
+    /// A cycle every 1 ms of wall-clock time.
+    Free,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FidelityArg {
+    /// The tool as a velocity-driven kinematic body (the training world).
+    Kinematic,
+    /// The tool on the simulated robot, under its limits (the hardware-in-the-loop world).
+    Arm,
+}
+
+#[derive(Debug, clap::Args)]
+struct SceneArgs {
+    /// The task (catch, vpush, panda-upush, scoop).
+    #[arg(long, value_parser = parse_task)]
+    task: TaskId,
+    /// Morphology values in schema order, comma-separated (`codesign tasks` lists them);
+    /// the middle of every bound by default.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    morphology: Option<Vec<f64>>,
+    /// Object shape: name or index (`codesign tasks` lists them).
+    #[arg(long, default_value = "0")]
+    shape: String,
+    /// Seed of the scene's initial conditions and disturbances.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Disturbance sigma; the task's training value by default.
+    #[arg(long, allow_negative_numbers = true)]
+    sigma: Option<f64>,
+    /// Tool fidelity.
+    #[arg(long, value_enum, default_value_t = FidelityArg::Arm)]
+    fidelity: FidelityArg,
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Serve a scene over iceoryx2 as the robot: a state per 1 ms cycle, commands applied.
+    Serve {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// iceoryx2 service name prefix (states on `<name>/robot_state`, commands on
+        /// `<name>/command`).
+        #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
+        service: String,
+        /// Pacing.
+        #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+        mode: ModeArg,
+        /// Stop after this many cycles (default: run until interrupted).
+        #[arg(long)]
+        cycles: Option<u64>,
+        /// Lock-step: wall-clock ms to wait for a cycle's command before counting it missing.
+        #[arg(long, default_value_t = 1000)]
+        cycle_timeout_ms: u64,
+        /// Fault injection: probability that a state is dropped.
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
+        /// Fault injection: probability that a state is delayed (published out of order).
+        #[arg(long, default_value_t = 0.0)]
+        delay: f64,
+        /// Fault injection: how many cycles a delayed state is late.
+        #[arg(long, default_value_t = 5)]
+        delay_cycles: u32,
+        /// Fault injection: sigma of sensor noise on the object's x, y (m) and yaw (rad).
+        #[arg(long, default_value_t = 0.0)]
+        noise: f64,
+        /// Fault injection: freeze (no state, no step) at this cycle ...
+        #[arg(long)]
+        freeze_at: Option<u64>,
+        /// ... for this many ms.
+        #[arg(long, default_value_t = 100)]
+        freeze_ms: u64,
+        /// Fault injection: abort the process at this cycle, as a crash (no cleanup).
+        #[arg(long)]
+        abort_at: Option<u64>,
+        /// Seed of the fault injection.
+        #[arg(long, default_value_t = 0)]
+        fault_seed: u64,
+        /// Write the last state and the run's counters to this JSON file (atomically).
+        #[arg(long)]
+        final_state: Option<PathBuf>,
+    },
     /// Measure raw scene stepping on one core: simulated seconds per wall-clock second.
     Bench {
-        /// Tasks to measure (catch, vpush); all built ones by default.
+        /// Tasks to measure (catch, vpush, panda-upush, scoop); all by default.
         #[arg(long, value_parser = parse_task)]
         task: Vec<TaskId>,
         /// Simulated seconds per run.
@@ -33,6 +120,149 @@ enum Command {
 
 fn parse_task(s: &str) -> Result<TaskId, String> {
     s.parse::<TaskId>().map_err(|e| e.to_string())
+}
+
+fn probability(name: &str, p: f64) -> Result<f64, String> {
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err(format!("--{name} {p} must be a probability in [0, 1]"))
+    }
+}
+
+impl SceneArgs {
+    fn config(&self) -> Result<SceneConfig, String> {
+        let spec = self.task.spec();
+        let morphology = match &self.morphology {
+            None => Morphology::midpoint(self.task),
+            Some(v) => Morphology::new(self.task, v).map_err(|e| format!("--morphology: {e}"))?,
+        };
+        let shape = match self.shape.parse::<u8>() {
+            Ok(i) if (i as usize) < spec.shapes.len() => ShapeId(i),
+            _ => spec.shape_by_name(&self.shape).ok_or_else(|| {
+                let names: Vec<&str> = spec.shapes.iter().map(|s| s.name).collect();
+                format!(
+                    "--shape '{}' is not a shape of {} (names: {}; or an index below {})",
+                    self.shape,
+                    self.task,
+                    names.join(", "),
+                    names.len()
+                )
+            })?,
+        };
+        let mut config = SceneConfig::new(morphology, shape, self.seed);
+        if let Some(sigma) = self.sigma {
+            if !(sigma.is_finite() && sigma >= 0.0) {
+                return Err(format!("--sigma {sigma} must be a finite number >= 0"));
+            }
+            config = config.sigma(sigma);
+        }
+        config.fidelity = match self.fidelity {
+            FidelityArg::Kinematic => Fidelity::Kinematic,
+            FidelityArg::Arm => Fidelity::Arm,
+        };
+        Ok(config)
+    }
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder and a rename, so a reader
+/// never sees half a file and an old file is replaced only by a whole new one.
+fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
+    let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("{}: {e}", path.display())
+        })
+}
+
+fn state_json(summary: &serve::ServeSummary) -> String {
+    let s = summary.last_state.unwrap_or(shared::wire::RobotState::ZERO);
+    serde_json::json!({
+        "cycles": summary.cycles,
+        "commands": summary.commands,
+        "missed": summary.missed,
+        "reflex_stops": summary.reflex_stops,
+        "wrong_task": summary.wrong_task,
+        "clipped": summary.clipped,
+        "dropped": summary.dropped,
+        "delayed": summary.delayed,
+        "overruns": summary.overruns,
+        "last_state": {
+            "seq": s.seq, "stamp_ns": s.stamp_ns, "flags": s.flags,
+            "tool_pose": s.tool_pose, "tool_twist": s.tool_twist,
+            "object_pose": s.object_pose, "object_twist": s.object_twist,
+            "goal": s.goal, "joints": s.joints, "joint_velocities": s.joint_velocities,
+        },
+    })
+    .to_string()
+}
+
+fn run_serve(cmd: Command) -> Result<(), String> {
+    let Command::Serve {
+        scene,
+        service,
+        mode,
+        cycles,
+        cycle_timeout_ms,
+        drop,
+        delay,
+        delay_cycles,
+        noise,
+        freeze_at,
+        freeze_ms,
+        abort_at,
+        fault_seed,
+        final_state,
+    } = cmd
+    else {
+        unreachable!("called for serve only");
+    };
+    if !(noise.is_finite() && noise >= 0.0) {
+        return Err(format!("--noise {noise} must be a finite number >= 0"));
+    }
+    let (drop, delay) = (probability("drop", drop)?, probability("delay", delay)?);
+    if drop + delay > 1.0 {
+        return Err("--drop plus --delay must not exceed 1".into());
+    }
+    let config = ServeConfig {
+        scene: scene.config()?,
+        service,
+        mode: match mode {
+            ModeArg::Lockstep => Mode::LockStep,
+            ModeArg::Free => Mode::FreeRun,
+        },
+        cycles,
+        cycle_timeout: Duration::from_millis(cycle_timeout_ms),
+        faults: Faults {
+            seed: fault_seed,
+            drop,
+            delay,
+            delay_cycles,
+            noise,
+            freeze_at,
+            freeze_ms,
+            abort_at,
+        },
+    };
+    let summary = serve::serve(&config).map_err(|e| e.to_string())?;
+    eprintln!(
+        "firmware-sim: {} cycles, {} commands, {} missed, {} reflex stops, {} clipped, {} wrong-task commands, {} dropped, {} delayed, {} overruns",
+        summary.cycles,
+        summary.commands,
+        summary.missed,
+        summary.reflex_stops,
+        summary.clipped,
+        summary.wrong_task,
+        summary.dropped,
+        summary.delayed,
+        summary.overruns
+    );
+    if let Some(path) = final_state {
+        write_atomically(&path, &state_json(&summary))?;
+    }
+    Ok(())
 }
 
 /// The authors' Python environments measured on this kind of machine (issue text): env steps
@@ -56,27 +286,32 @@ fn bench(tasks: Vec<TaskId>, sim_seconds: f64, repeats: u32) -> Result<(), Strin
         return Err("--repeats must be at least 1".into());
     }
     let tasks = if tasks.is_empty() {
-        vec![TaskId::Catch, TaskId::VPush]
+        TaskId::ALL.to_vec()
     } else {
         tasks
     };
-    println!("task      fidelity   sim-s/wall-s (median of {repeats})   authors' Python   ratio");
-    for task in tasks {
+    println!(
+        "task         fidelity   sim-s/wall-s (median of {repeats})   authors' Python   ratio"
+    );
+    for (task, fidelity) in tasks
+        .into_iter()
+        .flat_map(|t| [(t, Fidelity::Kinematic), (t, Fidelity::Arm)])
+    {
+        let actions = task.spec().actions;
         let mut rates = Vec::new();
         for r in 0..repeats {
-            let config = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), r as u64);
+            let mut config = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), r as u64);
+            config.fidelity = fidelity;
             let mut scene = Scene::new(config).map_err(|e| e.to_string())?;
             let steps = (sim_seconds / scene.dt()).ceil() as u64;
+            let mut cmd = [0.0; shared::task::MAX_ACTION];
             let start = Instant::now();
             for k in 0..steps {
                 // A moving tool, so contacts and the solver are exercised, not a resting world.
                 let t = k as f64 * scene.dt();
-                let a = task.spec().actions;
-                let cmd: Vec<f64> = a
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| s.scale * (t * (1.0 + i as f64)).sin())
-                    .collect();
+                for (i, (c, s)) in cmd.iter_mut().zip(actions).enumerate() {
+                    *c = s.scale * (t * (1.0 + i as f64)).sin();
+                }
                 scene.set_command(&cmd);
                 scene.step();
             }
@@ -86,8 +321,9 @@ fn bench(tasks: Vec<TaskId>, sim_seconds: f64, repeats: u32) -> Result<(), Strin
         let median = rates[rates.len() / 2];
         let reference = reference_sim_rate(task);
         println!(
-            "{:<9} kinematic  {:>12.0}                       {:>8.0}      {:>6.1}x",
+            "{:<12} {:<10} {:>12.0}                       {:>8.0}      {:>6.1}x",
             task.name(),
+            format!("{fidelity:?}").to_lowercase(),
             median,
             reference,
             median / reference
@@ -99,6 +335,7 @@ fn bench(tasks: Vec<TaskId>, sim_seconds: f64, repeats: u32) -> Result<(), Strin
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        cmd @ Command::Serve { .. } => run_serve(cmd),
         Command::Bench {
             task,
             sim_seconds,

@@ -12,6 +12,23 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 use crate::task::MAX_ACTION;
 
+/// How the two iceoryx2 publish-subscribe services of one robot are named and sized. Both sides
+/// build them from these numbers, so `open_or_create` always finds what it expects.
+pub mod service {
+    /// The robot's states: `<name>/robot_state`, published by the robot.
+    pub const STATE_SUFFIX: &str = "robot_state";
+    /// The runtime's commands: `<name>/command`, published by the runtime.
+    pub const COMMAND_SUFFIX: &str = "command";
+    /// The runtime's telemetry: `<name>/telemetry`.
+    pub const TELEMETRY_SUFFIX: &str = "telemetry";
+    /// Samples a subscriber buffers; the reader drains them and keeps the newest.
+    pub const SUBSCRIBER_BUFFER: usize = 8;
+    /// Samples a late subscriber receives on connecting (the newest state or command).
+    pub const HISTORY: usize = 1;
+    /// Default service name prefix.
+    pub const DEFAULT_NAME: &str = "cagecoopt/robot";
+}
+
 /// Bits of [`RobotState::flags`].
 pub mod state_flags {
     /// The robot stopped itself: 20 consecutive commands were missing (Franka's

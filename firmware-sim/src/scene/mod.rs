@@ -241,6 +241,11 @@ impl Scene {
         self.steps += 1;
     }
 
+    /// The [`shared::wire::state_flags`] the last step raised (limit clips).
+    pub fn last_flags(&self) -> u32 {
+        self.flags
+    }
+
     /// `n` physics steps.
     pub fn step_n(&mut self, n: u32) {
         for _ in 0..n {

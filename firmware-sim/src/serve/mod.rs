@@ -1,0 +1,367 @@
+//! `firmware-sim serve`: one scene served over iceoryx2 as a robot would serve itself to a lab
+//! PC (REALTIME.md): a state every 1 ms cycle, the newest command applied, a missing command
+//! extrapolated from the last one, and after [`REFLEX_MISSED_COMMANDS`] missing commands in a row
+//! a reflex stop reported in the state flags, cleared when commands return.
+//!
+//! Modes: lock-step (a cycle ends when the command answering its state arrives, or after a
+//! wall-clock timeout counts it missing: deterministic, as fast as both sides go) and free-run
+//! (1 kHz on the wall clock). Fault injection draws from its own seeded generator, so a faulty run
+//! is as repeatable as a clean one in lock-step.
+
+mod ipc;
+
+pub use ipc::{IpcError, RobotPorts, service_name};
+
+use std::time::{Duration, Instant};
+
+use shared::task::CONTROL_PERIOD_NS;
+use shared::task::franka::REFLEX_MISSED_COMMANDS;
+use shared::wire::{Command, RobotState, state_flags};
+
+use crate::rng::SceneRng;
+use crate::scene::{Scene, SceneConfig, SceneError};
+
+/// How cycles are paced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// A cycle ends when its command arrives (or its timeout passes).
+    LockStep,
+    /// A cycle every 1 ms of wall-clock time.
+    FreeRun,
+}
+
+/// Faults to inject, all drawn from `seed`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Faults {
+    /// Seed of the fault generator.
+    pub seed: u64,
+    /// Probability that a state is never published.
+    pub drop: f64,
+    /// Probability that a state is published `delay_cycles` late instead (out of order).
+    pub delay: f64,
+    /// How late a delayed state comes, cycles.
+    pub delay_cycles: u32,
+    /// Sigma of Gaussian noise on the published object position (m) and yaw (rad).
+    pub noise: f64,
+    /// At this cycle the robot freezes for `freeze_ms` (no state, no step).
+    pub freeze_at: Option<u64>,
+    /// Length of the freeze, ms.
+    pub freeze_ms: u64,
+    /// At this cycle the process aborts (no cleanup, as a crash).
+    pub abort_at: Option<u64>,
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Faults {
+            seed: 0,
+            drop: 0.0,
+            delay: 0.0,
+            delay_cycles: 5,
+            noise: 0.0,
+            freeze_at: None,
+            freeze_ms: 0,
+            abort_at: None,
+        }
+    }
+}
+
+/// Everything `serve` needs.
+#[derive(Clone, Debug)]
+pub struct ServeConfig {
+    /// The scene.
+    pub scene: SceneConfig,
+    /// The service name prefix.
+    pub service: String,
+    /// Pacing.
+    pub mode: Mode,
+    /// Stop after this many cycles (None: until interrupted).
+    pub cycles: Option<u64>,
+    /// Lock-step: how long to wait for a cycle's command before counting it missing.
+    pub cycle_timeout: Duration,
+    /// Faults to inject.
+    pub faults: Faults,
+}
+
+/// What a served run did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ServeSummary {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Commands applied.
+    pub commands: u64,
+    /// Cycles without a fresh command.
+    pub missed: u64,
+    /// Reflex stops.
+    pub reflex_stops: u64,
+    /// Commands refused for naming another task.
+    pub wrong_task: u64,
+    /// Cycles in which the robot clipped the command to a limit.
+    pub clipped: u64,
+    /// States dropped and delayed by fault injection.
+    pub dropped: u64,
+    /// States delayed by fault injection.
+    pub delayed: u64,
+    /// Free-run: cycles that started late.
+    pub overruns: u64,
+    /// The last state.
+    pub last_state: Option<RobotState>,
+}
+
+/// Why serving failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The scene could not be built.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// iceoryx2 failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+}
+
+/// The robot side of the 1 ms cycle, independent of transport and pacing: which command
+/// applies, the reflex, and how far the physics advances.
+pub struct Robot {
+    scene: Scene,
+    /// Nanoseconds of simulated time not yet stepped.
+    pending_ns: u64,
+    physics_dt_ns: u64,
+    missed_in_a_row: u32,
+    reflex: bool,
+    last_applied_seq: u64,
+    cycle: u64,
+    /// Counters.
+    pub summary: ServeSummary,
+}
+
+impl Robot {
+    /// A robot over a new scene.
+    pub fn new(config: SceneConfig) -> Result<Robot, SceneError> {
+        let scene = Scene::new(config)?;
+        let physics_dt_ns = (scene.dt() * 1e9).round() as u64;
+        Ok(Robot {
+            scene,
+            pending_ns: 0,
+            physics_dt_ns,
+            missed_in_a_row: 0,
+            reflex: false,
+            last_applied_seq: 0,
+            cycle: 0,
+            summary: ServeSummary::default(),
+        })
+    }
+
+    /// The state that opens the current cycle: sequence number = cycle + 1, stamped with the
+    /// cycle's start on the robot's clock.
+    pub fn state(&mut self) -> RobotState {
+        let mut s = self.scene.state();
+        s.seq = self.cycle + 1;
+        s.stamp_ns = self.cycle * CONTROL_PERIOD_NS;
+        if self.reflex {
+            s.flags |= state_flags::REFLEX_STOP;
+        }
+        s
+    }
+
+    /// Ends the current cycle with `command` (the one answering its state, or None if none came):
+    /// applies it or extrapolates the last one, runs the reflex, and advances the physics by 1 ms.
+    pub fn finish_cycle(&mut self, command: Option<&Command>) {
+        let task = self.scene.config().task() as u16;
+        match command {
+            Some(c) if c.task != task => {
+                self.summary.wrong_task += 1;
+                self.miss();
+            }
+            Some(c) => {
+                self.summary.commands += 1;
+                self.missed_in_a_row = 0;
+                self.reflex = false;
+                self.last_applied_seq = c.seq;
+                self.scene.set_command(&c.velocity);
+            }
+            None => self.miss(),
+        }
+        self.pending_ns += CONTROL_PERIOD_NS;
+        while self.pending_ns >= self.physics_dt_ns {
+            self.scene.step();
+            self.pending_ns -= self.physics_dt_ns;
+        }
+        if self.scene.last_flags()
+            & (state_flags::JOINT_LIMIT_CLIPPED | state_flags::CARTESIAN_LIMIT_CLIPPED)
+            != 0
+        {
+            self.summary.clipped += 1;
+        }
+        self.cycle += 1;
+        self.summary.cycles = self.cycle;
+    }
+
+    fn miss(&mut self) {
+        self.summary.missed += 1;
+        self.missed_in_a_row += 1;
+        if self.missed_in_a_row >= REFLEX_MISSED_COMMANDS && !self.reflex {
+            self.reflex = true;
+            self.summary.reflex_stops += 1;
+            self.scene.halt();
+        }
+    }
+
+    /// The newest sequence number a command was applied for.
+    pub fn last_applied_seq(&self) -> u64 {
+        self.last_applied_seq
+    }
+
+    /// Cycles run.
+    pub fn cycle(&self) -> u64 {
+        self.cycle
+    }
+}
+
+/// Faults between the robot and the wire.
+struct Injector {
+    faults: Faults,
+    rng: SceneRng,
+    held: std::collections::VecDeque<(u64, RobotState)>,
+}
+
+impl Injector {
+    /// What to publish this cycle: the state (possibly noisy), unless dropped or delayed, plus
+    /// any delayed state now due.
+    fn outgoing(
+        &mut self,
+        cycle: u64,
+        mut state: RobotState,
+        summary: &mut ServeSummary,
+        out: &mut Vec<RobotState>,
+    ) {
+        let f = &self.faults;
+        if f.noise > 0.0 {
+            state.object_pose[0] += self.rng.normal(0.0, f.noise);
+            state.object_pose[1] += self.rng.normal(0.0, f.noise);
+            state.object_pose[5] += self.rng.normal(0.0, f.noise);
+        }
+        let roll = self.rng.unit();
+        if roll < f.drop {
+            summary.dropped += 1;
+        } else if roll < f.drop + f.delay {
+            summary.delayed += 1;
+            self.held.push_back((cycle + f.delay_cycles as u64, state));
+        } else {
+            out.push(state);
+        }
+        while self.held.front().is_some_and(|(due, _)| *due <= cycle) {
+            if let Some((_, s)) = self.held.pop_front() {
+                out.push(s);
+            }
+        }
+    }
+}
+
+/// Serves `config` until its cycle count is reached, or forever. Returns the run's summary.
+pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
+    let mut robot = Robot::new(config.scene.clone())?;
+    let ports = RobotPorts::open(&config.service)?;
+    let mut injector = Injector {
+        rng: SceneRng::new(config.faults.seed),
+        faults: config.faults.clone(),
+        held: Default::default(),
+    };
+    let mut outgoing = Vec::with_capacity(16);
+    let period = Duration::from_nanos(CONTROL_PERIOD_NS);
+    let mut next_deadline = Instant::now() + period;
+    let mut newest: Option<Command> = None;
+    loop {
+        let cycle = robot.cycle();
+        if config.cycles.is_some_and(|n| cycle >= n) {
+            break;
+        }
+        if config.faults.abort_at == Some(cycle) {
+            eprintln!("firmware-sim: aborting at cycle {cycle} (fault injection)");
+            std::process::abort();
+        }
+        if config.faults.freeze_at == Some(cycle) {
+            std::thread::sleep(Duration::from_millis(config.faults.freeze_ms));
+        }
+        let state = robot.state();
+        outgoing.clear();
+        injector.outgoing(cycle, state, &mut robot.summary, &mut outgoing);
+        for s in &outgoing {
+            ports.publish(s)?;
+        }
+        let command = match config.mode {
+            Mode::LockStep => wait_for(&ports, &state, cycle == 0, config.cycle_timeout)?,
+            Mode::FreeRun => {
+                let now = Instant::now();
+                if now < next_deadline {
+                    sleep_until(next_deadline);
+                } else if now > next_deadline + period {
+                    robot.summary.overruns += 1;
+                }
+                next_deadline += period;
+                let last = robot.last_applied_seq();
+                ports.drain_commands(|c| {
+                    if c.seq > last && newest.is_none_or(|n| c.seq >= n.seq) {
+                        newest = Some(*c);
+                    }
+                })?;
+                newest.take()
+            }
+        };
+        robot.finish_cycle(command.as_ref());
+        robot.summary.last_state = Some(state);
+        if ports.node.wait(Duration::ZERO).is_err() {
+            break;
+        }
+    }
+    Ok(robot.summary)
+}
+
+/// How often the first state is published again while the runtime is not there yet.
+const FIRST_STATE_REPEAT: Duration = Duration::from_millis(5);
+
+/// Lock-step: waits for the command answering `state`. The very first cycle waits without a
+/// timeout, for the runtime to start, and publishes its state again every few milliseconds so
+/// that a subscriber that connects late sees it (the sequence number tells repeats apart).
+fn wait_for(
+    ports: &RobotPorts,
+    state: &RobotState,
+    first: bool,
+    timeout: Duration,
+) -> Result<Option<Command>, ServeError> {
+    let seq = state.seq;
+    let start = Instant::now();
+    let mut last_publish = start;
+    let mut found = None;
+    loop {
+        ports.drain_commands(|c| {
+            if c.seq == seq {
+                found = Some(*c);
+            }
+        })?;
+        if found.is_some() {
+            return Ok(found);
+        }
+        if !first && start.elapsed() >= timeout {
+            return Ok(None);
+        }
+        if ports.node.wait(Duration::ZERO).is_err() {
+            return Ok(None);
+        }
+        if first && last_publish.elapsed() >= FIRST_STATE_REPEAT {
+            ports.publish(state)?;
+            last_publish = Instant::now();
+        }
+        std::thread::sleep(Duration::from_micros(20));
+    }
+}
+
+/// Sleeps most of the way, then spins: `sleep` alone wakes late by the scheduler's slack.
+fn sleep_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline > now + Duration::from_micros(200) {
+        std::thread::sleep(deadline - now - Duration::from_micros(200));
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
+    }
+}
