@@ -6,9 +6,17 @@
 //! and the hardware-in-the-loop tests (the `firmware-sim` binary over iceoryx2), so the gap
 //! between the two is measured rather than hidden.
 //!
-//! Built so far: the planar worlds (Catch and VPush) at the kinematic fidelity. Panda-UPush and
-//! Scoop, the arm fidelity, and the iceoryx2 server are still to come; asking for them is a
-//! [`scene::SceneError::NotBuilt`] error, never a silent fallback.
+//! - [`scene`]: the worlds, at two fidelities: `kinematic` (the tool as a velocity-driven body,
+//!   the task's training physics step) and `arm` (the tool on the simulated robot under its
+//!   limits, physics every 1 ms control cycle);
+//! - [`arm`]: the simulated Franka Panda (DH kinematics, damped least squares, Franka's limits)
+//!   and the scoop gripper's joints;
+//! - [`serve`]: the robot over iceoryx2, lock-step or free-run, with the communication reflex and
+//!   fault injection;
+//! - [`rng`]: the seeded generator everything random is drawn from.
+//!
+//! Nothing here runs in parallel: a scene is one thread's work, and parallel training runs one
+//! scene per environment, so results cannot depend on a thread count.
 
 pub mod arm;
 pub mod rng;

@@ -16,6 +16,14 @@ use shared::wire::RobotState;
 
 use crate::rng::SceneRng;
 
+/// The physics step of a scene, s.
+fn physics_dt(config: &SceneConfig) -> f64 {
+    match config.fidelity {
+        Fidelity::Kinematic => config.task().spec().timing.physics_dt,
+        Fidelity::Arm => shared::task::ARM_PHYSICS_DT,
+    }
+}
+
 /// How the tool is driven.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fidelity {
@@ -177,7 +185,7 @@ impl Scene {
         }
         let mut rng = SceneRng::new(config.seed);
         let mut world = PhysicsWorld::new();
-        world.integration_parameters.dt = spec.timing.physics_dt as f32;
+        world.integration_parameters.dt = physics_dt(&config) as f32;
         let task = match task_id {
             TaskId::Catch => Task::Catch(catch::Catch::build(&mut world, &config, &mut rng)),
             TaskId::VPush => Task::VPush(vpush::VPush::build(&mut world, &config, &mut rng)),
@@ -205,9 +213,10 @@ impl Scene {
         &self.config
     }
 
-    /// Physics step, s.
+    /// Physics step, s: the task's training step at the kinematic fidelity, 1 ms at the arm
+    /// fidelity.
     pub fn dt(&self) -> f64 {
-        self.config.task().spec().timing.physics_dt
+        physics_dt(&self.config)
     }
 
     /// Simulated time since the scene was built, s.

@@ -32,6 +32,9 @@ pub const MAX_OBSERVATION: usize = 32;
 pub const MAX_ACTION: usize = 4;
 /// The period of the real-time control loop, ns (1 kHz, the Franka interface rate).
 pub const CONTROL_PERIOD_NS: u64 = 1_000_000;
+/// The physics step of the hardware-in-the-loop world, s: one per control cycle, so the robot
+/// model integrates at the rate it is commanded.
+pub const ARM_PHYSICS_DT: f64 = CONTROL_PERIOD_NS as f64 * 1e-9;
 
 /// One of the paper's four tasks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -128,7 +131,8 @@ pub struct Disturbance {
 /// The time base of a task's simulation and policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Timing {
-    /// Physics step of the training world, s.
+    /// Physics step of the training world (the kinematic fidelity), s. The hardware-in-the-loop
+    /// world (the arm fidelity) steps every 1 ms control cycle instead ([`ARM_PHYSICS_DT`]).
     pub physics_dt: f64,
     /// Physics steps per policy action in the training world.
     pub steps_per_action: u32,
@@ -250,10 +254,11 @@ static PANDA_UPUSH: TaskSpec = TaskSpec {
         train_sigma: 1.8,
         sweep_max_sigma: 3.6,
     },
-    // Policy at 20 Hz (TASKS.md), physics at 1 kHz so the training world steps like the arm.
+    // Policy at 20 Hz (TASKS.md); the training world steps physics at 200 Hz, 10 steps per action
+    // (the reference's PyBullet world runs 240 Hz); the arm fidelity steps at 1 kHz.
     timing: Timing {
-        physics_dt: 1.0 / 1000.0,
-        steps_per_action: 50,
+        physics_dt: 1.0 / 200.0,
+        steps_per_action: 10,
         horizon_actions: 400,
         period_cycles: 50,
     },
