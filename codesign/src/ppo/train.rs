@@ -301,14 +301,14 @@ impl Trainer {
             })
             .collect();
         let mut adv = vec![0.0; batch];
-        for i in 0..n {
+        for (i, next_value) in next_values.iter().enumerate() {
             let mut last = 0.0;
             for t in (0..t_len).rev() {
                 let row = t * n + i;
                 let next_v = if t + 1 < t_len {
                     values[row + n]
                 } else {
-                    next_values[i]
+                    *next_value
                 };
                 let live = if dones[row] { 0.0 } else { 1.0 };
                 let delta = rewards[row] + cfg.gamma * next_v * live - values[row];
