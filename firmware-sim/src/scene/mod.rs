@@ -5,6 +5,8 @@
 //! built from the same config and driven by the same commands end in bit-identical states.
 
 mod catch;
+/// The Catch table's top surface, y *(ref)*.
+pub use catch::TABLE_TOP as CATCH_TABLE_TOP;
 mod convert;
 mod scoop;
 mod upush;

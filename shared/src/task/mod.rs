@@ -288,7 +288,9 @@ static SCOOP: TaskSpec = TaskSpec {
         horizon_actions: 100,
         period_cycles: 10,
     },
-    mee_reward_weight: 1.0,
+    // MEE here is m g h with m = 0.1 kg and h about 0.01 m, so 0.01 J: a weight of 100 makes
+    // the caging term about 1 per step, the size of the other terms.
+    mee_reward_weight: 100.0,
     success_reward: 100.0,
     score_success_weight: 1.0 - 1.0 / 2000.0,
 };
