@@ -4,5 +4,8 @@
 //! - [`cli`]: the `codesign` command line.
 
 pub mod cli;
+pub mod config;
 pub mod env;
+pub mod eval;
+pub mod io;
 pub mod ppo;

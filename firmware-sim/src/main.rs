@@ -137,18 +137,20 @@ impl SceneArgs {
             None => Morphology::midpoint(self.task),
             Some(v) => Morphology::new(self.task, v).map_err(|e| format!("--morphology: {e}"))?,
         };
-        let shape = match self.shape.parse::<u8>() {
-            Ok(i) if (i as usize) < spec.shapes.len() => ShapeId(i),
-            _ => spec.shape_by_name(&self.shape).ok_or_else(|| {
-                let names: Vec<&str> = spec.shapes.iter().map(|s| s.name).collect();
-                format!(
-                    "--shape '{}' is not a shape of {} (names: {}; or an index below {})",
-                    self.shape,
-                    self.task,
-                    names.join(", "),
-                    names.len()
-                )
-            })?,
+        let shape = match spec.parse_shape(&self.shape) {
+            Some(s) => s,
+            None => {
+                return Err({
+                    let names: Vec<&str> = spec.shapes.iter().map(|s| s.name).collect();
+                    format!(
+                        "--shape '{}' is not a shape of {} (names: {}; or an index below {})",
+                        self.shape,
+                        self.task,
+                        names.join(", "),
+                        names.len()
+                    )
+                });
+            }
         };
         let mut config = SceneConfig::new(morphology, shape, self.seed);
         if let Some(sigma) = self.sigma {

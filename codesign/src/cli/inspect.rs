@@ -1,6 +1,6 @@
 //! `codesign inspect FILE.blob`: decode a blob with every check and print its header.
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::Path;
 
 use serde_json::json;
@@ -8,32 +8,7 @@ use shared::blob::{self, MAX_BLOB_LEN, PolicyBlob};
 use shared::policy::Activation;
 
 use super::CliError;
-
-/// Reads a file of at most `max` bytes, naming the file in every error.
-pub fn read_bounded(path: &Path, max: usize, what: &'static str) -> Result<Vec<u8>, CliError> {
-    let read_err = |source| CliError::Read {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(read_err)?;
-    let mut bytes = Vec::new();
-    // Read one byte past the limit to tell "at the limit" from "over it" without trusting metadata.
-    file.take(max as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(read_err)?;
-    if bytes.len() > max {
-        let len = std::fs::metadata(path)
-            .map(|m| m.len())
-            .unwrap_or(bytes.len() as u64);
-        return Err(CliError::TooLarge {
-            path: path.to_path_buf(),
-            len,
-            what,
-            max,
-        });
-    }
-    Ok(bytes)
-}
+use crate::io::read_bounded;
 
 pub fn run(path: &Path, as_json: bool, out: &mut impl Write) -> Result<(), CliError> {
     let bytes = read_bounded(path, MAX_BLOB_LEN, "policy blob")?;

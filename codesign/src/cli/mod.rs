@@ -1,9 +1,14 @@
 //! The `codesign` command line: one file per subcommand.
 
+mod args;
+pub mod evaluate;
 mod inspect;
 mod tasks;
+pub mod train;
 
 use std::path::PathBuf;
+
+use std::io::Write;
 
 use clap::{Parser, Subcommand};
 use shared::task::TaskId;
@@ -27,6 +32,73 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Train one universal (morphology- and shape-conditioned) policy for a task with PPO.
+    Train {
+        /// The task (catch, vpush, panda-upush, scoop).
+        #[arg(long, value_parser = parse_task)]
+        task: TaskId,
+        /// Environment steps (default: the task's, see `--config`).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Seed of everything random in the run.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Disturbance sigma (default: the task's training value).
+        #[arg(long)]
+        sigma: Option<f64>,
+        /// Train without the MEE reward term (w_E = 0), the paper's ablation.
+        #[arg(long)]
+        no_mee: bool,
+        /// JSON file overriding any of the task's training defaults (printed to
+        /// `<out>/config.json` for every run).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Run folder: config.json, metrics.csv, checkpoint.bin.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue the run in `--out` from its last checkpoint (bit-identical to never stopping).
+        #[arg(long)]
+        resume: bool,
+        /// Environments stepped in parallel (default: the config's).
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Write a checkpoint about every this many steps (rounded to whole updates).
+        #[arg(long)]
+        checkpoint_every: Option<u64>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Evaluate a trained policy: success rate with its 95% interval, and mean MEE.
+    Evaluate {
+        /// Checkpoint of a `train` run (`<out>/checkpoint.bin`).
+        #[arg(long)]
+        policy: PathBuf,
+        /// The task the policy is for.
+        #[arg(long, value_parser = parse_task)]
+        task: TaskId,
+        /// Pin the design (values in schema order, comma-separated); random per episode otherwise.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        morphology: Option<Vec<f64>>,
+        /// Pin the shape (name or index); random per episode otherwise.
+        #[arg(long)]
+        shape: Option<String>,
+        /// Episodes.
+        #[arg(long, default_value_t = 250)]
+        episodes: usize,
+        /// Disturbance sigma (default: the one the policy trained with).
+        #[arg(long, allow_negative_numbers = true)]
+        sigma: Option<f64>,
+        /// Seed of the episodes.
+        #[arg(long, default_value_t = 12345)]
+        seed: u64,
+        /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
+        #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
+        fidelity: String,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -45,26 +117,12 @@ pub fn parse_task(s: &str) -> Result<TaskId, String> {
 /// What a subcommand can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// A file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// A file is larger than anything it could validly be.
-    #[error("{path}: {len} bytes is larger than any valid {what} ({max} bytes at most)")]
-    TooLarge {
-        /// The file.
-        path: PathBuf,
-        /// Its size.
-        len: u64,
-        /// What it should be.
-        what: &'static str,
-        /// The limit.
-        max: usize,
-    },
+    /// A file could not be read or written.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+    /// A subcommand's own error, already worded for the user.
+    #[error("{0}")]
+    Message(String),
     /// A blob is malformed.
     #[error("{path}: {source}")]
     Blob {
@@ -81,5 +139,70 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Tasks { task, json } => tasks::run(task, json, &mut out),
         Command::Inspect { blob, json } => inspect::run(&blob, json, &mut out),
+        Command::Train {
+            task,
+            steps,
+            seed,
+            sigma,
+            no_mee,
+            config,
+            out: dir,
+            resume,
+            envs,
+            checkpoint_every,
+            quiet,
+        } => {
+            let c = train::run(train::TrainArgs {
+                task,
+                steps,
+                seed,
+                sigma,
+                no_mee,
+                config,
+                out: dir.clone(),
+                resume,
+                envs,
+                checkpoint_every,
+                quiet,
+            })
+            .map_err(CliError::Message)?;
+            let m = c.state.recent.iter().filter(|r| r.success).count() as f64
+                / c.state.recent.len().max(1) as f64;
+            let _ = writeln!(
+                out,
+                "{task}: {} steps, {} episodes, success over the last {} episodes {m:.3}; checkpoint {}",
+                c.state.global_step,
+                c.state.episodes,
+                c.state.recent.len(),
+                dir.join(train::CHECKPOINT).display()
+            );
+            Ok(())
+        }
+        Command::Evaluate {
+            policy,
+            task,
+            morphology,
+            shape,
+            episodes,
+            sigma,
+            seed,
+            fidelity,
+            json,
+        } => evaluate::run(
+            evaluate::EvaluateArgs {
+                policy,
+                task,
+                morphology,
+                shape,
+                episodes,
+                sigma,
+                seed,
+                arm: fidelity == "arm",
+                json,
+            },
+            &mut out,
+        )
+        .map(|_| ())
+        .map_err(CliError::Message),
     }
 }

@@ -29,8 +29,10 @@ pub struct TaskEnvConfig {
     pub mee_weight: f64,
     /// Episode horizon, policy actions.
     pub horizon: u32,
-    /// Pin every episode to this design and shape (evaluation); random otherwise (training).
-    pub fixed: Option<(Morphology, ShapeId)>,
+    /// Pin every episode to this design (evaluation, optimisation); drawn uniformly otherwise.
+    pub morphology: Option<Morphology>,
+    /// Pin every episode to this shape; drawn from the task's set otherwise.
+    pub shape: Option<ShapeId>,
     /// World fidelity (training: kinematic).
     pub fidelity: Fidelity,
 }
@@ -44,7 +46,8 @@ impl TaskEnvConfig {
             sigma: spec.disturbance.train_sigma,
             mee_weight: spec.mee_reward_weight,
             horizon: spec.timing.horizon_actions,
-            fixed: None,
+            morphology: None,
+            shape: None,
             fidelity: Fidelity::Kinematic,
         }
     }
@@ -271,25 +274,21 @@ impl Env for TaskEnv {
         let mut rng = SceneRng::new(seed);
         let task = self.config.task;
         let spec = task.spec();
-        let (morphology, shape) = match &self.config.fixed {
-            Some((m, s)) => (m.clone(), *s),
-            None => {
-                let m = loop {
-                    let v: Vec<f64> = spec
-                        .morphology
-                        .iter()
-                        .map(|p| rng.uniform(p.lower, p.upper))
-                        .collect();
-                    if let Ok(m) = Morphology::new(task, &v) {
-                        break m;
-                    }
-                };
-                (
-                    m,
-                    ShapeId((rng.next_u64() % spec.shapes.len() as u64) as u8),
-                )
+        // Both draws happen whether or not they are pinned, so pinning one does not change the
+        // other's sequence.
+        let drawn = loop {
+            let v: Vec<f64> = spec
+                .morphology
+                .iter()
+                .map(|p| rng.uniform(p.lower, p.upper))
+                .collect();
+            if let Ok(m) = Morphology::new(task, &v) {
+                break m;
             }
         };
+        let drawn_shape = ShapeId((rng.next_u64() % spec.shapes.len() as u64) as u8);
+        let morphology = self.config.morphology.clone().unwrap_or(drawn);
+        let shape = self.config.shape.unwrap_or(drawn_shape);
         let mut sc =
             SceneConfig::new(morphology.clone(), shape, rng.next_u64()).sigma(self.config.sigma);
         sc.fidelity = self.config.fidelity;

@@ -9,6 +9,7 @@
 
 pub mod adam;
 pub mod agent;
+pub mod checkpoint;
 pub mod mlp;
 pub mod normalize;
 pub mod train;

@@ -180,6 +180,14 @@ impl TaskSpec {
         self.shapes.get(id.0 as usize)
     }
 
+    /// The shape named by `s`: a shape name, or an index into the set.
+    pub fn parse_shape(&self, s: &str) -> Option<ShapeId> {
+        match s.parse::<u8>() {
+            Ok(i) if (i as usize) < self.shapes.len() => Some(ShapeId(i)),
+            _ => self.shape_by_name(s),
+        }
+    }
+
     /// The shape called `name`, if the task has it.
     pub fn shape_by_name(&self, name: &str) -> Option<ShapeId> {
         self.shapes

@@ -1,0 +1,33 @@
+//! Arguments several subcommands share, and their validation.
+
+use shared::task::{Morphology, ShapeId, TaskId};
+
+/// `--morphology v1,v2,...` checked against the task's schema.
+pub fn morphology(task: TaskId, values: Option<&[f64]>) -> Result<Option<Morphology>, String> {
+    values
+        .map(|v| Morphology::new(task, v).map_err(|e| format!("--morphology: {e}")))
+        .transpose()
+}
+
+/// `--shape NAME|INDEX` checked against the task's shape set.
+pub fn shape(task: TaskId, s: Option<&str>) -> Result<Option<ShapeId>, String> {
+    let Some(s) = s else { return Ok(None) };
+    let spec = task.spec();
+    spec.parse_shape(s).map(Some).ok_or_else(|| {
+        let names: Vec<&str> = spec.shapes.iter().map(|s| s.name).collect();
+        format!(
+            "--shape '{s}' is not a shape of {task} (names: {}; or an index below {})",
+            names.join(", "),
+            names.len()
+        )
+    })
+}
+
+/// A disturbance sigma: finite and not negative.
+pub fn sigma(s: f64) -> Result<f64, String> {
+    if s.is_finite() && s >= 0.0 {
+        Ok(s)
+    } else {
+        Err(format!("--sigma {s} must be a finite number >= 0"))
+    }
+}

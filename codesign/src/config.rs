@@ -1,0 +1,194 @@
+//! Training defaults per task, and the `--config FILE` overrides on top of them.
+//!
+//! A config file is JSON with any subset of the fields of [`TrainConfig`] (nested as in the
+//! struct); what it leaves out keeps the task's default. Unknown fields are errors, so a typo
+//! never silently trains with a default.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use shared::task::TaskId;
+
+use crate::ppo::agent::LossConfig;
+use crate::ppo::train::PpoConfig;
+
+/// Everything `codesign train` uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// PPO's hyperparameters.
+    pub ppo: PpoConfig,
+    /// Disturbance sigma.
+    pub sigma: f64,
+    /// `w_E`.
+    pub mee_weight: f64,
+    /// Episode horizon, actions.
+    pub horizon: u32,
+}
+
+impl TrainConfig {
+    /// The task's defaults. Chosen for 2 cores: 8 environments, rollouts of 256 steps (2,048 per
+    /// update), 32 minibatches of 64, 10 epochs (CleanRL's batch shape), a 2 x 64 tanh network,
+    /// and a step budget that trains Catch and VPush in minutes.
+    pub fn defaults(task: TaskId) -> TrainConfig {
+        let spec = task.spec();
+        let steps = match task {
+            TaskId::Catch => 600_000,
+            TaskId::VPush => 1_000_000,
+            TaskId::PandaUPush => 2_000_000,
+            TaskId::Scoop => 1_000_000,
+        };
+        TrainConfig {
+            ppo: PpoConfig {
+                num_envs: 8,
+                rollout_len: 256,
+                total_steps: steps,
+                minibatches: 32,
+                epochs: 10,
+                learning_rate: 3e-4,
+                anneal_lr: true,
+                gamma: 0.99,
+                gae_lambda: 0.95,
+                norm_adv: true,
+                loss: LossConfig {
+                    clip: 0.2,
+                    clip_value: true,
+                    entropy_coef: 0.0,
+                    value_coef: 0.5,
+                },
+                max_grad_norm: 0.5,
+                hidden: vec![64, 64],
+                segment_updates: 10,
+            },
+            sigma: spec.disturbance.train_sigma,
+            mee_weight: spec.mee_reward_weight,
+            horizon: spec.timing.horizon_actions,
+        }
+    }
+
+    /// The defaults of `task` with the JSON object in `text` laid over them.
+    pub fn with_overrides(task: TaskId, text: &str) -> Result<TrainConfig, String> {
+        let mut base =
+            serde_json::to_value(TrainConfig::defaults(task)).map_err(|e| e.to_string())?;
+        let over: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if !over.is_object() {
+            return Err("the config must be a JSON object".into());
+        }
+        merge(&mut base, over);
+        let c: TrainConfig = serde_json::from_value(base).map_err(|e| e.to_string())?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Reads a config file over the task's defaults; errors name the file.
+    pub fn from_file(task: TaskId, path: &Path) -> Result<TrainConfig, String> {
+        let bytes =
+            crate::io::read_bounded(path, 1 << 20, "config file").map_err(|e| e.to_string())?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))?;
+        TrainConfig::with_overrides(task, &text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Checks the ranges that would make training meaningless or crash.
+    pub fn check(&self) -> Result<(), String> {
+        let p = &self.ppo;
+        let positive = [
+            ("ppo.num_envs", p.num_envs as f64),
+            ("ppo.rollout_len", p.rollout_len as f64),
+            ("ppo.minibatches", p.minibatches as f64),
+            ("ppo.epochs", p.epochs as f64),
+            ("ppo.learning_rate", p.learning_rate),
+            ("ppo.max_grad_norm", p.max_grad_norm),
+            ("ppo.segment_updates", p.segment_updates as f64),
+            ("horizon", self.horizon as f64),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be positive, got {v}"));
+            }
+        }
+        if p.minibatches > p.batch_size() {
+            return Err(format!(
+                "ppo.minibatches {} exceeds the batch of {} steps",
+                p.minibatches,
+                p.batch_size()
+            ));
+        }
+        for (name, v) in [("ppo.gamma", p.gamma), ("ppo.gae_lambda", p.gae_lambda)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("{name} must be in [0, 1], got {v}"));
+            }
+        }
+        if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 256) {
+            return Err(format!(
+                "ppo.hidden {:?}: 1 to 4 layers of 1 to 256 units",
+                p.hidden
+            ));
+        }
+        if p.hidden.len() > 3 {
+            return Err(format!(
+                "ppo.hidden {:?}: at most 3 hidden layers (the blob holds 4 layers)",
+                p.hidden
+            ));
+        }
+        if !(self.sigma.is_finite() && self.sigma >= 0.0) {
+            return Err(format!(
+                "sigma must be a finite number >= 0, got {}",
+                self.sigma
+            ));
+        }
+        if !(self.mee_weight.is_finite() && self.mee_weight >= 0.0) {
+            return Err(format!(
+                "mee_weight must be a finite number >= 0, got {}",
+                self.mee_weight
+            ));
+        }
+        if p.total_steps < p.batch_size() as u64 {
+            return Err(format!(
+                "ppo.total_steps {} is less than one update of {} steps",
+                p.total_steps,
+                p.batch_size()
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => merge(slot, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_keep_the_rest_and_typos_are_errors() {
+        let c =
+            TrainConfig::with_overrides(TaskId::Catch, r#"{"ppo": {"epochs": 4}, "sigma": 0.1}"#)
+                .unwrap();
+        assert_eq!(c.ppo.epochs, 4);
+        assert_eq!(c.ppo.num_envs, 8);
+        assert_eq!(c.sigma, 0.1);
+        let e = TrainConfig::with_overrides(TaskId::Catch, r#"{"ppo": {"epoch": 4}}"#).unwrap_err();
+        assert!(e.contains("epoch"), "{e}");
+        let e = TrainConfig::with_overrides(TaskId::Catch, r#"{"ppo": {"gamma": 2}}"#).unwrap_err();
+        assert!(e.contains("ppo.gamma"), "{e}");
+        assert!(TrainConfig::with_overrides(TaskId::Catch, "[1]").is_err());
+        for t in TaskId::ALL {
+            TrainConfig::defaults(t).check().unwrap();
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! Evaluation of a policy: episodes in parallel, each from its own seed, the deterministic
+//! (mean) action, success rate with its Wilson 95 % interval, mean MEE and return.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::env::Env;
+use crate::env::task::{TaskEnv, TaskEnvConfig};
+use crate::ppo::agent::Agent;
+use crate::ppo::normalize::RunningStats;
+use crate::ppo::train::derive_seed;
+
+/// A policy as evaluation needs it: the actor and its frozen observation normalisation.
+pub struct FloatPolicy<'a> {
+    /// The trained agent.
+    pub agent: &'a Agent,
+    /// Its observation normalisation.
+    pub obs_stats: &'a RunningStats,
+}
+
+/// What an evaluation measured.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EvalResult {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes that ended in success.
+    pub successes: usize,
+    /// `successes / episodes`.
+    pub success_rate: f64,
+    /// Wilson score interval at 95 %, lower end.
+    pub ci_low: f64,
+    /// Wilson score interval at 95 %, upper end.
+    pub ci_high: f64,
+    /// Mean per-step MEE along the episodes, J.
+    pub mean_mee: f64,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+}
+
+/// The Wilson score interval of `k` successes in `n` trials at 95 %.
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (z, n, p) = (1.959963984540054, n as f64, k as f64 / n as f64);
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// One episode from `seed` with the deterministic policy: (success, mean MEE, return).
+pub fn episode(policy: &FloatPolicy<'_>, config: &TaskEnvConfig, seed: u64) -> (bool, f64, f64) {
+    let mut env = TaskEnv::new(config.clone());
+    let mut obs = vec![0.0; env.obs_dim()];
+    let mut norm = vec![0.0; env.obs_dim()];
+    let mut action = Vec::new();
+    env.reset(seed, &mut obs);
+    let (mut mee, mut ret, mut steps) = (0.0, 0.0, 0u32);
+    loop {
+        policy.obs_stats.normalise(&obs, &mut norm);
+        policy.agent.mean_action(&norm, &mut action);
+        let s = env.step(&action, &mut obs);
+        mee += s.mee;
+        ret += s.reward;
+        steps += 1;
+        if s.terminated || s.truncated {
+            return (s.success, mee / steps as f64, ret);
+        }
+    }
+}
+
+/// `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`; the result does not depend on
+/// the number of threads.
+pub fn evaluate(
+    policy: &FloatPolicy<'_>,
+    config: &TaskEnvConfig,
+    episodes: usize,
+    seed: u64,
+) -> EvalResult {
+    let runs: Vec<(bool, f64, f64)> = (0..episodes)
+        .into_par_iter()
+        .map(|i| episode(policy, config, derive_seed(seed, 0, i as u64)))
+        .collect();
+    let successes = runs.iter().filter(|r| r.0).count();
+    let n = episodes.max(1) as f64;
+    let (ci_low, ci_high) = wilson(successes, episodes);
+    EvalResult {
+        episodes,
+        successes,
+        success_rate: successes as f64 / n,
+        ci_low,
+        ci_high,
+        mean_mee: runs.iter().map(|r| r.1).sum::<f64>() / n,
+        mean_return: runs.iter().map(|r| r.2).sum::<f64>() / n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_known_values() {
+        let (lo, hi) = wilson(8, 10);
+        assert!(
+            (lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson(0, 0), (0.0, 1.0));
+        let (lo, _) = wilson(0, 50);
+        assert_eq!(lo, 0.0);
+    }
+}
