@@ -108,7 +108,7 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(wilson(0, 0), (0.0, 1.0));
-        let (lo, _) = wilson(0, 50);
-        assert_eq!(lo, 0.0);
+        let (lo, hi) = wilson(0, 50);
+        assert!(lo.abs() < 1e-15 && (hi - 0.0713).abs() < 1e-3, "{lo} {hi}");
     }
 }

@@ -23,6 +23,7 @@ pub struct Agent {
 
 /// Hyperparameters of the loss.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LossConfig {
     /// Surrogate clipping epsilon.
     pub clip: f64,

@@ -23,6 +23,7 @@ use crate::env::{EpisodeRecord, VecEnv};
 
 /// PPO's hyperparameters; the defaults are CleanRL's for continuous control.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PpoConfig {
     /// Environments stepped together.
     pub num_envs: usize,
