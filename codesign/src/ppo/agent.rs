@@ -139,6 +139,9 @@ impl Agent {
 
     /// The PPO loss of a minibatch and its gradient with respect to every parameter, laid out as
     /// [`Self::params`] (overwritten).
+    ///
+    /// The minibatch is split into two fixed halves computed side by side (rayon::join) and added
+    /// in a fixed order, so the result is the same whether one thread or two do the work.
     pub fn loss_and_grad(
         &self,
         batch: &Batch<'_>,
@@ -146,22 +149,63 @@ impl Agent {
         grad: &mut [f64],
     ) -> LossStats {
         let n = batch.obs.nrows();
-        let act = self.log_std.len();
         let inv_n = 1.0 / n as f64;
-        grad.iter_mut().for_each(|g| *g = 0.0);
+        let half = n / 2;
+        let mut other = vec![0.0; grad.len()];
+        let (a, b) = rayon::join(
+            || self.partial(batch, 0..half, inv_n, cfg, grad),
+            || self.partial(batch, half..n, inv_n, cfg, &mut other),
+        );
+        for (g, o) in grad.iter_mut().zip(&other) {
+            *g += o;
+        }
+        // The entropy bonus does not depend on the state: its gradient is added once.
         let (na, nl) = (self.actor.len(), self.log_std.len());
+        for g in &mut grad[na..na + nl] {
+            *g -= cfg.entropy_coef;
+        }
+        let mut stats = LossStats {
+            policy: a.policy + b.policy,
+            value: a.value + b.value,
+            approx_kl: a.approx_kl + b.approx_kl,
+            clip_fraction: a.clip_fraction + b.clip_fraction,
+            entropy: self.entropy(),
+            loss: 0.0,
+        };
+        stats.loss = stats.policy - cfg.entropy_coef * stats.entropy + cfg.value_coef * stats.value;
+        stats
+    }
+
+    /// The contribution of rows `rows` (each weighted `inv_n`) to the loss terms and their
+    /// gradient (written into `grad`), without the entropy term.
+    fn partial(
+        &self,
+        batch: &Batch<'_>,
+        rows: std::ops::Range<usize>,
+        inv_n: f64,
+        cfg: &LossConfig,
+        grad: &mut [f64],
+    ) -> LossStats {
+        let act = self.log_std.len();
+        let (na, nl) = (self.actor.len(), self.log_std.len());
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let mut stats = LossStats::default();
+        let m = rows.len();
+        if m == 0 {
+            return stats;
+        }
+        let obs = batch.obs.rows(rows.start, m).into_owned();
 
         // Policy: clipped surrogate.
-        let actor_cache = self.actor.forward(batch.obs.clone());
+        let actor_cache = self.actor.forward(obs.clone());
         let mean = Mlp::output(&actor_cache);
         let std: Vec<f64> = self.log_std.iter().map(|l| l.exp()).collect();
-        let mut d_mean = DMatrix::zeros(n, act);
+        let mut d_mean = DMatrix::zeros(m, act);
         let mut d_log_std = vec![0.0; act];
-        let mut stats = LossStats::default();
-        for i in 0..n {
+        for (r, i) in rows.clone().enumerate() {
             let mut logp = 0.0;
             for k in 0..act {
-                let z = (batch.actions[(i, k)] - mean[(i, k)]) / std[k];
+                let z = (batch.actions[(i, k)] - mean[(r, k)]) / std[k];
                 logp += -0.5 * z * z - self.log_std[k] - 0.5 * LOG_2PI;
             }
             let log_ratio = logp - batch.old_logp[i];
@@ -179,46 +223,41 @@ impl Agent {
             if unclipped >= clipped {
                 let d_logp = -adv * ratio * inv_n;
                 for k in 0..act {
-                    let z = (batch.actions[(i, k)] - mean[(i, k)]) / std[k];
-                    d_mean[(i, k)] += d_logp * z / std[k];
+                    let z = (batch.actions[(i, k)] - mean[(r, k)]) / std[k];
+                    d_mean[(r, k)] += d_logp * z / std[k];
                     d_log_std[k] += d_logp * (z * z - 1.0);
                 }
             }
-        }
-        stats.entropy = self.entropy();
-        for g in &mut d_log_std {
-            *g -= cfg.entropy_coef;
         }
         self.actor.backward(&actor_cache, d_mean, &mut grad[..na]);
         grad[na..na + nl].copy_from_slice(&d_log_std);
 
         // Value.
-        let critic_cache = self.critic.forward(batch.obs.clone());
+        let critic_cache = self.critic.forward(obs);
         let v = Mlp::output(&critic_cache);
-        let mut d_v = DMatrix::zeros(n, 1);
-        for i in 0..n {
-            let (vi, r, v_old) = (v[(i, 0)], batch.returns[i], batch.old_values[i]);
-            let unclipped = (vi - r).powi(2);
+        let mut d_v = DMatrix::zeros(m, 1);
+        for (r, i) in rows.enumerate() {
+            let (vi, ret, v_old) = (v[(r, 0)], batch.returns[i], batch.old_values[i]);
+            let unclipped = (vi - ret).powi(2);
             if cfg.clip_value {
                 let v_clipped = v_old + (vi - v_old).clamp(-cfg.clip, cfg.clip);
-                let clipped = (v_clipped - r).powi(2);
+                let clipped = (v_clipped - ret).powi(2);
                 stats.value += 0.5 * unclipped.max(clipped) * inv_n;
                 let inside = (vi - v_old).abs() < cfg.clip;
-                d_v[(i, 0)] = if unclipped >= clipped {
-                    cfg.value_coef * (vi - r) * inv_n
+                d_v[(r, 0)] = if unclipped >= clipped {
+                    cfg.value_coef * (vi - ret) * inv_n
                 } else if inside {
-                    cfg.value_coef * (v_clipped - r) * inv_n
+                    cfg.value_coef * (v_clipped - ret) * inv_n
                 } else {
                     0.0
                 };
             } else {
                 stats.value += 0.5 * unclipped * inv_n;
-                d_v[(i, 0)] = cfg.value_coef * (vi - r) * inv_n;
+                d_v[(r, 0)] = cfg.value_coef * (vi - ret) * inv_n;
             }
         }
         self.critic
             .backward(&critic_cache, d_v, &mut grad[na + nl..]);
-        stats.loss = stats.policy - cfg.entropy_coef * stats.entropy + cfg.value_coef * stats.value;
         stats
     }
 
