@@ -10,12 +10,26 @@ use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
 use crate::ppo::train::derive_seed;
 
-/// A policy as evaluation needs it: the actor and its frozen observation normalisation.
+/// A deterministic policy: raw observation in, action out.
+pub trait Policy: Sync {
+    /// The action for observation `obs` (as the environment gives it).
+    fn act(&self, obs: &[f64], action: &mut Vec<f64>);
+}
+
+/// The trained float policy: the actor's mean behind its frozen observation normalisation.
 pub struct FloatPolicy<'a> {
     /// The trained agent.
     pub agent: &'a Agent,
     /// Its observation normalisation.
     pub obs_stats: &'a RunningStats,
+}
+
+impl Policy for FloatPolicy<'_> {
+    fn act(&self, obs: &[f64], action: &mut Vec<f64>) {
+        let mut norm = vec![0.0; obs.len()];
+        self.obs_stats.normalise(obs, &mut norm);
+        self.agent.mean_action(&norm, action);
+    }
 }
 
 /// What an evaluation measured.
@@ -50,16 +64,14 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
 }
 
 /// One episode from `seed` with the deterministic policy: (success, mean MEE, return).
-pub fn episode(policy: &FloatPolicy<'_>, config: &TaskEnvConfig, seed: u64) -> (bool, f64, f64) {
+pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> (bool, f64, f64) {
     let mut env = TaskEnv::new(config.clone());
     let mut obs = vec![0.0; env.obs_dim()];
-    let mut norm = vec![0.0; env.obs_dim()];
     let mut action = Vec::new();
     env.reset(seed, &mut obs);
     let (mut mee, mut ret, mut steps) = (0.0, 0.0, 0u32);
     loop {
-        policy.obs_stats.normalise(&obs, &mut norm);
-        policy.agent.mean_action(&norm, &mut action);
+        policy.act(&obs, &mut action);
         let s = env.step(&action, &mut obs);
         mee += s.mee;
         ret += s.reward;
@@ -73,7 +85,7 @@ pub fn episode(policy: &FloatPolicy<'_>, config: &TaskEnvConfig, seed: u64) -> (
 /// `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`; the result does not depend on
 /// the number of threads.
 pub fn evaluate(
-    policy: &FloatPolicy<'_>,
+    policy: &dyn Policy,
     config: &TaskEnvConfig,
     episodes: usize,
     seed: u64,
@@ -94,6 +106,45 @@ pub fn evaluate(
         mean_mee: runs.iter().map(|r| r.1).sum::<f64>() / n,
         mean_return: runs.iter().map(|r| r.2).sum::<f64>() / n,
     }
+}
+
+/// Observations visited by `policy` in episodes from seeds `derive_seed(seed, 1, i)`, until `n`
+/// are collected (in episode order, so the set does not depend on the thread count).
+pub fn rollout_states(
+    policy: &dyn Policy,
+    config: &TaskEnvConfig,
+    n: usize,
+    seed: u64,
+) -> Vec<Vec<f64>> {
+    let mut states = Vec::with_capacity(n);
+    let mut i = 0u64;
+    while states.len() < n {
+        // Episodes in parallel batches of 16, appended in order.
+        let batch: Vec<Vec<Vec<f64>>> = (i..i + 16)
+            .into_par_iter()
+            .map(|k| {
+                let mut env = TaskEnv::new(config.clone());
+                let mut obs = vec![0.0; env.obs_dim()];
+                let mut action = Vec::new();
+                env.reset(derive_seed(seed, 1, k), &mut obs);
+                let mut seen = vec![obs.clone()];
+                loop {
+                    policy.act(&obs, &mut action);
+                    let s = env.step(&action, &mut obs);
+                    if s.terminated || s.truncated {
+                        return seen;
+                    }
+                    seen.push(obs.clone());
+                }
+            })
+            .collect();
+        i += 16;
+        for ep in batch {
+            states.extend(ep);
+        }
+    }
+    states.truncate(n);
+    states
 }
 
 #[cfg(test)]

@@ -7,5 +7,6 @@ pub mod cli;
 pub mod config;
 pub mod env;
 pub mod eval;
+pub mod export;
 pub mod io;
 pub mod ppo;

@@ -2,6 +2,7 @@
 
 mod args;
 pub mod evaluate;
+pub mod export;
 mod inspect;
 mod tasks;
 pub mod train;
@@ -99,6 +100,30 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Quantise a trained policy to int8, verify it against the float policy, write the blob.
+    Export {
+        /// Checkpoint of a `train` run.
+        #[arg(long)]
+        policy: PathBuf,
+        /// The design the blob runs with (values in schema order, comma-separated).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        morphology: Option<Vec<f64>>,
+        /// Take the design from a `codesign optimize` folder (not available yet).
+        #[arg(long)]
+        from_optimize: Option<PathBuf>,
+        /// The blob file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Rollout states for calibration, and as many again for verification.
+        #[arg(long, default_value_t = 10_000)]
+        states: usize,
+        /// Episodes of the float-vs-int8 success comparison.
+        #[arg(long, default_value_t = 200)]
+        episodes: usize,
+        /// Seed of the rollouts.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+    },
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -139,6 +164,27 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Tasks { task, json } => tasks::run(task, json, &mut out),
         Command::Inspect { blob, json } => inspect::run(&blob, json, &mut out),
+        Command::Export {
+            policy,
+            morphology,
+            from_optimize,
+            out: file,
+            states,
+            episodes,
+            seed,
+        } => export::run(
+            export::ExportArgs {
+                policy,
+                morphology,
+                from_optimize,
+                out: file,
+                states,
+                episodes,
+                seed,
+            },
+            &mut out,
+        )
+        .map_err(CliError::Message),
         Command::Train {
             task,
             steps,
