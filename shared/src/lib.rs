@@ -22,6 +22,7 @@
 extern crate std;
 
 pub mod blob;
+pub mod control;
 pub mod mee;
 pub mod policy;
 pub mod task;

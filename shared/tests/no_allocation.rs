@@ -3,7 +3,6 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use shared::blob::{self, MAX_BLOB_LEN, PolicyBlob, Provenance};
 use shared::mee::min_escape_energy;
@@ -14,19 +13,23 @@ use shared::wire::RobotState;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-static BYTES: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
-    // Const-initialised and without a destructor: reading it never allocates.
+    // Const-initialised and without destructors: touching them never allocates. Per thread, so
+    // tests running in parallel do not count each other's allocations.
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static BYTES: Cell<usize> = const { Cell::new(0) };
+}
+
+fn add(n: usize) {
+    ALLOCATIONS.with(|a| a.set(a.get() + 1));
+    BYTES.with(|b| b.set(b.get() + n));
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(layout.size(), Ordering::Relaxed);
+            add(layout.size());
         }
         unsafe { System.alloc(layout) }
     }
@@ -35,8 +38,7 @@ unsafe impl GlobalAlloc for Counting {
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(new_size, Ordering::Relaxed);
+            add(new_size);
         }
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -46,17 +48,14 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn counted<R>(f: impl FnOnce() -> R) -> (R, usize, usize) {
-    let (a0, b0) = (
-        ALLOCATIONS.load(Ordering::Relaxed),
-        BYTES.load(Ordering::Relaxed),
-    );
+    let (a0, b0) = (ALLOCATIONS.with(Cell::get), BYTES.with(Cell::get));
     COUNTING.with(|c| c.set(true));
     let r = f();
     COUNTING.with(|c| c.set(false));
     (
         r,
-        ALLOCATIONS.load(Ordering::Relaxed) - a0,
-        BYTES.load(Ordering::Relaxed) - b0,
+        ALLOCATIONS.with(Cell::get) - a0,
+        BYTES.with(Cell::get) - b0,
     )
 }
 
@@ -146,6 +145,36 @@ fn decoding_inference_observation_and_mee_allocate_nothing() {
             (0, 0),
             "{task}: the kernel allocated"
         );
+    }
+}
+
+#[test]
+fn a_hundred_thousand_controller_steps_allocate_nothing() {
+    use shared::control::{Controller, ControllerConfig};
+    for task in TaskId::ALL {
+        let bytes = encoded_blob(task);
+        let blob = blob::decode(&bytes).expect("valid blob");
+        let mut cfg = ControllerConfig::new(ShapeId(0));
+        cfg.resume = true;
+        let mut controller = Controller::new(&blob, cfg).unwrap();
+        let mut state = RobotState::ZERO;
+        state.task = task as u16;
+        if task == TaskId::PandaUPush {
+            state.joints = shared::task::franka::READY_POSE;
+        }
+        let ((), allocations, _) = counted(|| {
+            for seq in 1..=100_000u64 {
+                state.seq = seq;
+                state.stamp_ns = (seq - 1) * 1_000_000;
+                state.object_pose[0] = 0.4 + 1e-6 * seq as f64;
+                // Every 1000th cycle a gap of 30 missing states: safe stop and resume paths too.
+                let fresh = seq % 1000 >= 30;
+                let cmd = controller.step(fresh.then_some(&state));
+                assert!(cmd.velocity.iter().all(|v| v.is_finite()));
+            }
+        });
+        assert_eq!(allocations, 0, "{task}: Controller::step allocated");
+        assert!(controller.counters().safe_stops > 0);
     }
 }
 

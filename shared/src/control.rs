@@ -1,0 +1,522 @@
+//! The 1 ms control step as pure computation: what the runtime does every cycle between taking
+//! the newest robot state and publishing a command (REALTIME.md), with no I/O, no clock and no
+//! allocation, so that `runtime` drives it over iceoryx2 and `codesign` runs the very same code
+//! in-process.
+//!
+//! Each [`Controller::step`]:
+//! 1. checks the newest state: finite, sequence advancing, not older than
+//!    [`ControllerConfig::max_age_ns`] on the robot's clock (estimated as the last fresh stamp
+//!    plus 1 ms per cycle since, so no clock is shared between the processes), the blob's task,
+//!    a known shape, joints inside their limits. Anything else is a stale cycle;
+//! 2. builds the observation and computes the MEE (every cycle);
+//! 3. runs the int8 policy every `period_cycles` cycles and holds its action in between;
+//! 4. scales the action and limits each axis's velocity, acceleration and jerk (libfranka's
+//!    `limitRate`), so the 1 kHz command stream is smooth;
+//! 5. raises the cage-break event when the MEE falls from above 0 to 0 while the tool moves.
+//!
+//! Safe stop: after [`ControllerConfig::stale_limit`] stale cycles in a row, at once on a
+//! non-finite value, or on request, the commanded velocities ramp to zero under the same limits
+//! and stay there, flagged in every command. With [`ControllerConfig::resume`] the controller
+//! runs again after [`ControllerConfig::resume_after`] fresh, sane cycles in a row; without, it
+//! stays stopped.
+
+use crate::blob::PolicyBlob;
+use crate::mee::min_escape_energy;
+use crate::task::joints::inside_limits;
+use crate::task::observation::observe;
+use crate::task::{CONTROL_PERIOD_NS, MAX_ACTION, MAX_OBSERVATION, ShapeId};
+use crate::wire::{Command, RobotState, command_flags, telemetry_events};
+
+/// Controller states (the `state` code of telemetry).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Mode {
+    /// No fresh state seen yet: zero commands.
+    Waiting = 0,
+    /// Running the policy.
+    Running = 1,
+    /// Ramping to zero or holding zero after a safe stop.
+    SafeStop = 2,
+}
+
+/// Why the controller went to safe stop (the last reason).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// Too many stale cycles in a row.
+    Stale,
+    /// A non-finite number in the state.
+    NonFinite,
+    /// Asked to.
+    Requested,
+}
+
+/// Controller settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// The object's shape (part of the observation).
+    pub shape: ShapeId,
+    /// Stale cycles in a row that trigger a safe stop; 20 is Franka's reflex count.
+    pub stale_limit: u32,
+    /// Oldest acceptable state, ns of robot time (2 cycles).
+    pub max_age_ns: u64,
+    /// Resume after a safe stop when fresh, sane states return.
+    pub resume: bool,
+    /// Fresh, sane cycles in a row before resuming.
+    pub resume_after: u32,
+    /// Commanded speed (in units of the action scale) above which the tool counts as pushing for
+    /// the cage-break event.
+    pub pushing_threshold: f64,
+}
+
+impl ControllerConfig {
+    /// The REALTIME.md defaults for a shape.
+    pub fn new(shape: ShapeId) -> Self {
+        ControllerConfig {
+            shape,
+            stale_limit: 20,
+            max_age_ns: 2 * CONTROL_PERIOD_NS,
+            resume: false,
+            resume_after: 100,
+            pushing_threshold: 0.05,
+        }
+    }
+}
+
+/// Why a controller could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerError {
+    /// The shape is not one of the blob's task's.
+    UnknownShape {
+        /// The index given.
+        shape: u8,
+    },
+}
+
+impl core::fmt::Display for ControllerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ControllerError::UnknownShape { shape } => {
+                write!(f, "shape {shape} is not a shape of the blob's task")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ControllerError {}
+
+/// Counters since start.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Cycles stepped.
+    pub cycles: u64,
+    /// Stale cycles.
+    pub stale: u64,
+    /// Safe stops entered.
+    pub safe_stops: u32,
+    /// Policy evaluations.
+    pub inferences: u64,
+    /// Cage breaks seen.
+    pub cage_breaks: u32,
+}
+
+/// The control step. Borrows the blob (weights stay in the loaded bytes).
+pub struct Controller<'b> {
+    blob: &'b PolicyBlob<'b>,
+    config: ControllerConfig,
+    mode: Mode,
+    last_seq: u64,
+    robot_now_ns: Option<u64>,
+    stale_in_a_row: u32,
+    fresh_in_a_row: u32,
+    obs: [f32; MAX_OBSERVATION],
+    action: [f32; MAX_ACTION],
+    target: [f64; MAX_ACTION],
+    v: [f64; MAX_ACTION],
+    a: [f64; MAX_ACTION],
+    mee: f64,
+    events: u32,
+    stop_reason: Option<StopReason>,
+    counters: Counters,
+}
+
+impl<'b> Controller<'b> {
+    /// A controller for `blob`, waiting for its first state.
+    pub fn new(
+        blob: &'b PolicyBlob<'b>,
+        config: ControllerConfig,
+    ) -> Result<Self, ControllerError> {
+        if blob.task().spec().shape(config.shape).is_none() {
+            return Err(ControllerError::UnknownShape {
+                shape: config.shape.0,
+            });
+        }
+        Ok(Controller {
+            blob,
+            config,
+            mode: Mode::Waiting,
+            last_seq: 0,
+            robot_now_ns: None,
+            stale_in_a_row: 0,
+            fresh_in_a_row: 0,
+            obs: [0.0; MAX_OBSERVATION],
+            action: [0.0; MAX_ACTION],
+            target: [0.0; MAX_ACTION],
+            v: [0.0; MAX_ACTION],
+            a: [0.0; MAX_ACTION],
+            mee: 0.0,
+            events: 0,
+            stop_reason: None,
+            counters: Counters::default(),
+        })
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The reason of the last safe stop.
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        self.stop_reason
+    }
+
+    /// Counters since start.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// MEE of the last fresh state, J.
+    pub fn min_escape_energy(&self) -> f64 {
+        self.mee
+    }
+
+    /// The velocities of the last command, SI.
+    pub fn velocity(&self) -> [f64; MAX_ACTION] {
+        self.v
+    }
+
+    /// Takes the [`telemetry_events`] raised since the last call.
+    pub fn take_events(&mut self) -> u32 {
+        core::mem::take(&mut self.events)
+    }
+
+    /// Asks for a safe stop (an operator's stop button).
+    pub fn request_stop(&mut self) {
+        self.enter_safe_stop(StopReason::Requested);
+    }
+
+    fn enter_safe_stop(&mut self, reason: StopReason) {
+        if self.mode != Mode::SafeStop {
+            self.counters.safe_stops += 1;
+        }
+        self.mode = Mode::SafeStop;
+        self.stop_reason = Some(reason);
+        self.target = [0.0; MAX_ACTION];
+        self.fresh_in_a_row = 0;
+    }
+
+    /// Whether `state` may be used: fresh and sane (non-finite values are handled before).
+    fn sane(&self, s: &RobotState) -> bool {
+        let spec = self.blob.task().spec();
+        let age_ok = match self.robot_now_ns {
+            None => true,
+            Some(now) => now.saturating_sub(s.stamp_ns) <= self.config.max_age_ns,
+        };
+        s.seq > self.last_seq
+            && age_ok
+            && s.task == self.blob.task() as u16
+            && s.shape == self.config.shape.0 as u16
+            && inside_limits(spec.joints, &s.joints)
+    }
+
+    /// One 1 ms cycle. `state` is the newest state received since the last cycle, if any.
+    pub fn step(&mut self, state: Option<&RobotState>) -> Command {
+        self.counters.cycles += 1;
+        if let Some(now) = self.robot_now_ns.as_mut() {
+            *now += CONTROL_PERIOD_NS;
+        }
+        let task = self.blob.task();
+        let fresh = match state {
+            Some(s) if !s.is_finite() => {
+                self.events |= telemetry_events::NON_FINITE_STATE;
+                self.enter_safe_stop(StopReason::NonFinite);
+                None
+            }
+            Some(s) if self.sane(s) => Some(s),
+            _ => None,
+        };
+        match fresh {
+            None => {
+                self.counters.stale += 1;
+                self.stale_in_a_row += 1;
+                self.fresh_in_a_row = 0;
+                self.events |= telemetry_events::STALE_STATE;
+                if self.mode == Mode::Running && self.stale_in_a_row >= self.config.stale_limit {
+                    self.enter_safe_stop(StopReason::Stale);
+                }
+            }
+            Some(s) => {
+                self.last_seq = s.seq;
+                self.robot_now_ns =
+                    Some(self.robot_now_ns.map_or(s.stamp_ns, |n| n.max(s.stamp_ns)));
+                self.stale_in_a_row = 0;
+                self.fresh_in_a_row += 1;
+                match self.mode {
+                    Mode::Waiting => self.mode = Mode::Running,
+                    Mode::SafeStop
+                        if self.config.resume
+                            && self.fresh_in_a_row >= self.config.resume_after =>
+                    {
+                        self.mode = Mode::Running;
+                    }
+                    _ => {}
+                }
+                let shape = self.config.shape;
+                let mee = min_escape_energy(&self.blob.morphology, shape, s);
+                let pushing = self
+                    .v
+                    .iter()
+                    .zip(task.spec().actions)
+                    .any(|(v, a)| libm::fabs(*v) > self.config.pushing_threshold * a.scale);
+                if self.mee > 0.0 && mee == 0.0 && pushing {
+                    self.events |= telemetry_events::CAGE_BREAK;
+                    self.counters.cage_breaks += 1;
+                }
+                self.mee = mee;
+                if self.mode == Mode::Running {
+                    let period = self.blob.period_cycles as u64;
+                    // The first running cycle infers at once; then every `period` cycles.
+                    if self.counters.inferences == 0 || self.counters.cycles % period == 0 {
+                        self.infer(s);
+                    }
+                }
+            }
+        }
+        self.limit();
+        let mut flags = 0;
+        if self.mode == Mode::SafeStop {
+            flags |= command_flags::SAFE_STOP;
+        }
+        let mut velocity = [0.0; MAX_ACTION];
+        velocity.copy_from_slice(&self.v);
+        Command {
+            seq: self.last_seq,
+            stamp_ns: self.robot_now_ns.unwrap_or(0),
+            flags,
+            task: task as u16,
+            reserved: 0,
+            velocity,
+        }
+    }
+
+    fn infer(&mut self, s: &RobotState) {
+        let spec = self.blob.task().spec();
+        let Ok(n) = observe(&self.blob.morphology, self.config.shape, s, &mut self.obs) else {
+            return;
+        };
+        if self
+            .blob
+            .network
+            .infer(&self.obs[..n], &mut self.action)
+            .is_err()
+        {
+            return;
+        }
+        self.counters.inferences += 1;
+        let acts = spec.actions.len();
+        for k in 0..acts {
+            let a = self.action[k];
+            let a = if a.is_nan() {
+                0.0
+            } else {
+                a.clamp(-1.0, 1.0) as f64
+            };
+            self.target[k] = a * self.blob.action_scale[k] as f64;
+        }
+    }
+
+    fn limit(&mut self) {
+        let dt = CONTROL_PERIOD_NS as f64 * 1e-9;
+        let spec = self.blob.task().spec();
+        for (k, a) in spec.actions.iter().enumerate() {
+            let target = if self.mode == Mode::Running {
+                self.target[k]
+            } else {
+                0.0
+            };
+            let (v, acc) = a.limits.limit(dt, target, self.v[k], self.a[k]);
+            self.v[k] = v;
+            self.a[k] = acc;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::TaskId;
+    use crate::testkit::{RawPolicy, Rng};
+
+    fn state(task: TaskId, seq: u64) -> RobotState {
+        let mut s = RobotState::ZERO;
+        s.seq = seq;
+        s.stamp_ns = (seq - 1) * CONTROL_PERIOD_NS;
+        s.task = task as u16;
+        match task {
+            TaskId::PandaUPush => s.joints = crate::task::franka::READY_POSE,
+            TaskId::VPush => {
+                s.tool_pose[0] = 1.0;
+                s.tool_pose[1] = 2.5;
+                s.joints[..2].copy_from_slice(&[1.0, 2.5]);
+            }
+            TaskId::Scoop => s.joints[..4].copy_from_slice(&[0.05, 0.0, 0.05, 0.0]),
+            TaskId::Catch => {}
+        }
+        s
+    }
+
+    fn policy(task: TaskId) -> RawPolicy {
+        RawPolicy::random(task, &[16, 16], &mut Rng(3))
+    }
+
+    #[test]
+    fn runs_the_policy_every_period_and_echoes_the_sequence() {
+        for task in TaskId::ALL {
+            let p = policy(task);
+            let blob = p.blob();
+            let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+            for seq in 1..=1000 {
+                let cmd = c.step(Some(&state(task, seq)));
+                assert_eq!(cmd.seq, seq);
+                assert!(cmd.velocity.iter().all(|v| v.is_finite()));
+                assert_eq!(cmd.flags & command_flags::SAFE_STOP, 0);
+            }
+            assert_eq!(c.mode(), Mode::Running);
+            let period = blob.period_cycles as u64;
+            assert_eq!(c.counters().inferences, 1 + 1000 / period, "{task}");
+        }
+    }
+
+    #[test]
+    fn twenty_stale_cycles_stop_safely_and_resume_only_when_allowed() {
+        for resume in [false, true] {
+            let task = TaskId::PandaUPush;
+            let p = policy(task);
+            let blob = p.blob();
+            let mut cfg = ControllerConfig::new(ShapeId(0));
+            cfg.resume = resume;
+            cfg.resume_after = 10;
+            let mut c = Controller::new(&blob, cfg).unwrap();
+            let mut seq = 1;
+            for _ in 0..200 {
+                c.step(Some(&state(task, seq)));
+                seq += 1;
+            }
+            // The robot stops publishing: the same (old) state, then nothing.
+            let old = state(task, seq - 1);
+            let mut stopped_at = None;
+            let mut prev = c.velocity();
+            for k in 1..=400 {
+                let cmd = if k % 2 == 0 {
+                    c.step(Some(&old))
+                } else {
+                    c.step(None)
+                };
+                assert!(cmd.velocity.iter().all(|v| v.is_finite()), "NaN command");
+                if cmd.flags & command_flags::SAFE_STOP != 0 && stopped_at.is_none() {
+                    stopped_at = Some(k);
+                }
+                // Deceleration within the acceleration limits.
+                for (j, a) in task.spec().actions.iter().enumerate() {
+                    assert!(
+                        (cmd.velocity[j] - prev[j]).abs() <= a.limits.acceleration * 1e-3 + 1e-12
+                    );
+                }
+                prev = cmd.velocity;
+            }
+            assert_eq!(stopped_at, Some(20));
+            assert_eq!(c.stop_reason(), Some(StopReason::Stale));
+            assert!(
+                c.velocity().iter().all(|v| *v == 0.0),
+                "did not ramp to zero"
+            );
+            // Fresh states return (stamps continue from the robot's clock).
+            for _ in 0..50 {
+                let mut s = state(task, seq);
+                s.stamp_ns = c.robot_now_ns.unwrap();
+                c.step(Some(&s));
+                seq += 1;
+            }
+            assert_eq!(c.mode() == Mode::Running, resume, "resume {resume}");
+            assert_eq!(c.counters().safe_stops, 1);
+        }
+    }
+
+    #[test]
+    fn a_nan_in_the_state_stops_at_once() {
+        let task = TaskId::VPush;
+        let p = policy(task);
+        let blob = p.blob();
+        let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+        c.step(Some(&state(task, 1)));
+        let mut s = state(task, 2);
+        s.object_twist[3] = f64::NAN;
+        let cmd = c.step(Some(&s));
+        assert_ne!(cmd.flags & command_flags::SAFE_STOP, 0);
+        assert_eq!(c.stop_reason(), Some(StopReason::NonFinite));
+        assert_ne!(c.take_events() & telemetry_events::NON_FINITE_STATE, 0);
+        assert!(cmd.velocity.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn old_repeated_wrong_task_and_out_of_limit_states_are_stale() {
+        let task = TaskId::PandaUPush;
+        let p = policy(task);
+        let blob = p.blob();
+        let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+        for seq in 1..=10 {
+            c.step(Some(&state(task, seq)));
+        }
+        let stale_before = c.counters().stale;
+        // Out of order (older sequence).
+        c.step(Some(&state(task, 5)));
+        // Repeated.
+        c.step(Some(&state(task, 10)));
+        // Too old on the robot's clock: sequence 11 but stamped as cycle 5.
+        let mut s = state(task, 11);
+        s.stamp_ns = 5 * CONTROL_PERIOD_NS;
+        c.step(Some(&s));
+        // Another task.
+        let mut s = state(task, 12);
+        s.task = TaskId::Scoop as u16;
+        c.step(Some(&s));
+        // A joint outside its limits.
+        let mut s = state(task, 13);
+        s.joints[3] = 0.5;
+        c.step(Some(&s));
+        assert_eq!(c.counters().stale - stale_before, 5);
+        assert_eq!(c.mode(), Mode::Running);
+        // And a good one is used again.
+        let mut s = state(task, 14);
+        s.stamp_ns = c.robot_now_ns.unwrap();
+        assert_eq!(c.step(Some(&s)).seq, 14);
+    }
+
+    #[test]
+    fn a_requested_stop_ramps_down_and_holds() {
+        let task = TaskId::Catch;
+        let p = policy(task);
+        let blob = p.blob();
+        let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+        for seq in 1..=100 {
+            c.step(Some(&state(task, seq)));
+        }
+        c.request_stop();
+        for seq in 101..=400 {
+            let cmd = c.step(Some(&state(task, seq)));
+            assert_ne!(cmd.flags & command_flags::SAFE_STOP, 0);
+        }
+        assert_eq!(c.velocity()[0], 0.0);
+        assert!(Controller::new(&blob, ControllerConfig::new(ShapeId(7))).is_err());
+    }
+}
