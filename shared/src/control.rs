@@ -286,7 +286,8 @@ impl<'b> Controller<'b> {
                 if self.mode == Mode::Running {
                     let period = self.blob.period_cycles as u64;
                     // The first running cycle infers at once; then every `period` cycles.
-                    if self.counters.inferences == 0 || self.counters.cycles % period == 0 {
+                    if self.counters.inferences == 0 || self.counters.cycles.is_multiple_of(period)
+                    {
                         self.infer(s);
                     }
                 }
