@@ -1,1 +1,271 @@
-//! The 1 kHz runtime over iceoryx2 (issue: export and runtime). Not built yet.
+//! The 1 kHz CageCoOpt runtime: loads a policy blob and drives `shared::control::Controller`
+//! over iceoryx2 against a robot (or `firmware-sim serve`), recording timing into fixed
+//! histograms and publishing telemetry. It never links the simulator.
+//!
+//! The loop allocates nothing after setup: the blob's bytes, the controller and the histograms
+//! are created before the first cycle, and iceoryx2 0.9.3's `send_copy`/`receive` were measured
+//! allocation-free (REALTIME.md); the binary counts allocations during the loop and reports them.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+
+pub mod histogram;
+pub mod os;
+pub mod ports;
+
+use std::time::{Duration, Instant};
+
+use shared::blob::PolicyBlob;
+use shared::control::{Controller, ControllerConfig, Mode};
+use shared::task::CONTROL_PERIOD_NS;
+use shared::wire::{RobotState, Telemetry, command_flags};
+
+use histogram::Histogram;
+use ports::{IpcError, RuntimePorts};
+
+/// How cycles are paced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pacing {
+    /// A cycle per new robot state (the robot paces; deterministic with a lock-step robot).
+    LockStep {
+        /// Wall-clock wait for a new state before the cycle counts as stale.
+        state_timeout: Duration,
+    },
+    /// A cycle every 1 ms of wall-clock time.
+    FreeRun,
+}
+
+/// What `run` is asked.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// Service prefix.
+    pub service: String,
+    /// Pacing.
+    pub pacing: Pacing,
+    /// Controller settings.
+    pub controller: ControllerConfig,
+    /// Stop after this many cycles (None: until interrupted or the robot goes away for good).
+    pub cycles: Option<u64>,
+    /// Publish telemetry every this many cycles.
+    pub telemetry_every: u64,
+    /// Lock-step: give up after this many stale cycles in a row (the robot is gone).
+    pub give_up_after: u64,
+}
+
+/// What a run measured.
+#[derive(Default)]
+pub struct RunSummary {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Compute time per cycle, ns.
+    pub compute: Histogram,
+    /// |actual - nominal| period, ns (free-run only).
+    pub period_error: Histogram,
+    /// Commands sent in time among the last 100 (libfranka's `control_command_success_rate`).
+    pub command_success_rate: f64,
+    /// Safe stops.
+    pub safe_stops: u32,
+    /// Stale cycles.
+    pub stale: u64,
+    /// Cage breaks.
+    pub cage_breaks: u32,
+    /// The last state used.
+    pub last_state: Option<RobotState>,
+    /// Whether the run ended because the robot stopped answering.
+    pub robot_lost: bool,
+}
+
+/// Why `run` stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// iceoryx2 failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The robot serves another task than the blob's.
+    #[error(
+        "the robot on '{service}' serves task code {robot} but the blob is for {blob}: refusing to run"
+    )]
+    WrongTask {
+        /// Service prefix.
+        service: String,
+        /// The robot's task code.
+        robot: u16,
+        /// The blob's task.
+        blob: shared::task::TaskId,
+    },
+    /// The controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] shared::control::ControllerError),
+}
+
+/// The last 100 commands: in time or not.
+struct SuccessWindow {
+    bits: [bool; 100],
+    next: usize,
+    filled: usize,
+}
+
+impl SuccessWindow {
+    fn push(&mut self, ok: bool) {
+        self.bits[self.next] = ok;
+        self.next = (self.next + 1) % 100;
+        self.filled = (self.filled + 1).min(100);
+    }
+    fn rate(&self) -> f64 {
+        if self.filled == 0 {
+            return 1.0;
+        }
+        self.bits[..self.filled].iter().filter(|b| **b).count() as f64 / self.filled as f64
+    }
+}
+
+/// Runs `blob` until the cycle count, an interrupt, or (lock-step) a lost robot. `in_loop` is
+/// called with `true` once everything is built, just before the first cycle, and with `false`
+/// after the last, before anything is torn down (the binary counts allocations in between).
+pub fn run(
+    blob: &PolicyBlob<'_>,
+    config: &RunConfig,
+    summary: &mut RunSummary,
+    in_loop: &dyn Fn(bool),
+) -> Result<(), RunError> {
+    let ports = RuntimePorts::open(&config.service)?;
+    let mut controller = Controller::new(blob, config.controller)?;
+    // iceoryx2 sets up signal handling state on the node's first wait: do it before the loop.
+    let _ = ports.node.wait(Duration::ZERO);
+    in_loop(true);
+    let result = cycles(blob, config, summary, &ports, &mut controller);
+    in_loop(false);
+    result
+}
+
+/// The loop itself.
+fn cycles(
+    blob: &PolicyBlob<'_>,
+    config: &RunConfig,
+    summary: &mut RunSummary,
+    ports: &RuntimePorts,
+    controller: &mut Controller<'_>,
+) -> Result<(), RunError> {
+    let mut window = SuccessWindow {
+        bits: [true; 100],
+        next: 0,
+        filled: 0,
+    };
+    let period = Duration::from_nanos(CONTROL_PERIOD_NS);
+    let mut telemetry_seq = 0u64;
+    let mut checked_task = false;
+    let mut last_seq = 0u64;
+    let mut stale_in_a_row = 0u64;
+    let start = Instant::now();
+    let mut next_deadline = start + period;
+    let mut last_cycle_start = start;
+    loop {
+        if config.cycles.is_some_and(|n| summary.cycles >= n) {
+            break;
+        }
+        if ports.node.wait(Duration::ZERO).is_err() {
+            break;
+        }
+        // Wait for the cycle's input.
+        let state = match config.pacing {
+            Pacing::LockStep { state_timeout } => {
+                let waited = Instant::now();
+                loop {
+                    if let Some(s) = ports.newest_state()?
+                        && s.seq > last_seq
+                    {
+                        break Some(s);
+                    }
+                    if waited.elapsed() >= state_timeout {
+                        break None;
+                    }
+                    std::thread::sleep(Duration::from_micros(10));
+                }
+            }
+            Pacing::FreeRun => {
+                let now = Instant::now();
+                if now < next_deadline {
+                    sleep_until(next_deadline);
+                }
+                next_deadline += period;
+                ports.newest_state()?
+            }
+        };
+        let cycle_start = Instant::now();
+        if matches!(config.pacing, Pacing::FreeRun) && summary.cycles > 0 {
+            let actual = cycle_start.duration_since(last_cycle_start).as_nanos() as i64;
+            summary
+                .period_error
+                .record((actual - CONTROL_PERIOD_NS as i64).unsigned_abs());
+        }
+        last_cycle_start = cycle_start;
+        if let Some(s) = &state {
+            if !checked_task {
+                if s.task != blob.task() as u16 {
+                    return Err(RunError::WrongTask {
+                        service: config.service.clone(),
+                        robot: s.task,
+                        blob: blob.task(),
+                    });
+                }
+                checked_task = true;
+            }
+            last_seq = last_seq.max(s.seq);
+            stale_in_a_row = 0;
+            summary.last_state = Some(*s);
+        } else {
+            stale_in_a_row += 1;
+        }
+        let cmd = controller.step(state.as_ref());
+        ports.publish(&cmd)?;
+        let compute = cycle_start.elapsed();
+        summary.compute.record(compute.as_nanos() as u64);
+        window.push(compute < period && state.is_some());
+        summary.cycles += 1;
+        if summary.cycles.is_multiple_of(config.telemetry_every) {
+            telemetry_seq += 1;
+            let c = controller.counters();
+            let t = Telemetry {
+                seq: telemetry_seq,
+                stamp_ns: start.elapsed().as_nanos() as u64,
+                cycles: c.cycles,
+                state: controller.mode() as u32,
+                events: controller.take_events(),
+                min_escape_energy: controller.min_escape_energy(),
+                action: cmd.velocity,
+                stale_cycles: c.stale,
+                safe_stops: c.safe_stops,
+                command_success_rate: window.rate() as f32,
+                compute_p50_ns: summary.compute.quantile(0.5) as u32,
+                compute_p99_ns: summary.compute.quantile(0.99) as u32,
+                compute_max_ns: summary.compute.max() as u32,
+                reserved: 0,
+            };
+            ports.publish_telemetry(&t)?;
+        }
+        if matches!(config.pacing, Pacing::LockStep { .. })
+            && stale_in_a_row >= config.give_up_after
+            && controller.mode() == Mode::SafeStop
+            && cmd.flags & command_flags::SAFE_STOP != 0
+        {
+            summary.robot_lost = true;
+            break;
+        }
+    }
+    let c = controller.counters();
+    summary.safe_stops = c.safe_stops;
+    summary.stale = c.stale;
+    summary.cage_breaks = c.cage_breaks;
+    summary.command_success_rate = window.rate();
+    Ok(())
+}
+
+/// Sleeps most of the way, then spins.
+fn sleep_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline > now + Duration::from_micros(200) {
+        std::thread::sleep(deadline - now - Duration::from_micros(200));
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
+    }
+}

@@ -1,0 +1,247 @@
+//! `runtime`: runs a policy blob at 1 kHz against a robot over iceoryx2.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Duration;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use runtime::{Pacing, RunConfig, RunSummary};
+use shared::blob::{MAX_BLOB_LEN, decode};
+use shared::control::ControllerConfig;
+
+/// Counts heap allocations while `COUNTING` is set: the loop's, after setup.
+struct Counting;
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: defers to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: the caller's contract is System's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The 1 kHz CageCoOpt runtime.
+#[derive(Debug, Parser)]
+#[command(name = "runtime", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModeArg {
+    /// One cycle per new robot state (with `firmware-sim serve --mode lockstep`).
+    Lockstep,
+    /// One cycle per 1 ms of wall-clock time.
+    Free,
+}
+
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// The policy blob (`codesign export`).
+    #[arg(long)]
+    blob: PathBuf,
+    /// Pacing.
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    mode: ModeArg,
+    /// iceoryx2 service prefix of the robot.
+    #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
+    service: String,
+    /// The object's shape: name or index in the blob task's set.
+    #[arg(long, default_value = "0")]
+    shape: String,
+    /// Stop after this many cycles (default: until interrupted).
+    #[arg(long)]
+    cycles: Option<u64>,
+    /// Resume after a safe stop when fresh, sane states return.
+    #[arg(long)]
+    resume_after_stop: bool,
+    /// Lock-step: ms to wait for a new state before the cycle counts as stale.
+    #[arg(long, default_value_t = 100)]
+    state_timeout_ms: u64,
+    /// Lock-step: end the run after this many stale cycles in a row (the robot is gone).
+    #[arg(long, default_value_t = 200)]
+    give_up_after: u64,
+    /// Pin the loop to this CPU.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Run the loop under SCHED_FIFO at this priority (1-99).
+    #[arg(long)]
+    fifo: Option<i32>,
+    /// Lock all memory (mlockall).
+    #[arg(long)]
+    mlock: bool,
+    /// Write the summary as JSON to this file (atomically).
+    #[arg(long)]
+    summary_json: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a blob against a robot and print a summary at exit.
+    Run(RunArgs),
+    /// Free-run HIL benchmark: `run --mode free` for `--seconds`, then the same summary.
+    Bench {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Wall-clock seconds.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+    },
+}
+
+fn summary_text(s: &RunSummary, allocations: u64) -> String {
+    let us = |ns: u64| ns as f64 / 1000.0;
+    format!(
+        "runtime: {} cycles; compute p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us; period error p50 {:.1} us, p99 {:.1} us, max {:.1} us; command success rate {:.3}; {} safe stops, {} stale cycles, {} cage breaks; {} allocations in the loop{}",
+        s.cycles,
+        us(s.compute.quantile(0.5)),
+        us(s.compute.quantile(0.99)),
+        us(s.compute.quantile(0.999)),
+        us(s.compute.max()),
+        us(s.period_error.quantile(0.5)),
+        us(s.period_error.quantile(0.99)),
+        us(s.period_error.max()),
+        s.command_success_rate,
+        s.safe_stops,
+        s.stale,
+        s.cage_breaks,
+        allocations,
+        if s.robot_lost {
+            "; ended: the robot stopped answering"
+        } else {
+            ""
+        }
+    )
+}
+
+fn summary_json(s: &RunSummary, allocations: u64) -> String {
+    let last = s.last_state.unwrap_or(shared::wire::RobotState::ZERO);
+    serde_json::json!({
+        "cycles": s.cycles,
+        "compute_ns": {"p50": s.compute.quantile(0.5), "p99": s.compute.quantile(0.99),
+                       "p999": s.compute.quantile(0.999), "max": s.compute.max()},
+        "period_error_ns": {"p50": s.period_error.quantile(0.5), "p99": s.period_error.quantile(0.99),
+                            "max": s.period_error.max()},
+        "command_success_rate": s.command_success_rate,
+        "safe_stops": s.safe_stops,
+        "stale_cycles": s.stale,
+        "cage_breaks": s.cage_breaks,
+        "allocations_in_loop": allocations,
+        "robot_lost": s.robot_lost,
+        "last_state": {"seq": last.seq, "flags": last.flags, "tool_pose": last.tool_pose,
+                       "object_pose": last.object_pose, "joints": last.joints},
+    })
+    .to_string()
+}
+
+fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
+    let bytes = std::fs::read(&args.blob).map_err(|e| format!("{}: {e}", args.blob.display()))?;
+    if bytes.len() > MAX_BLOB_LEN {
+        return Err(format!(
+            "{}: {} bytes is larger than any policy blob",
+            args.blob.display(),
+            bytes.len()
+        ));
+    }
+    let blob = decode(&bytes).map_err(|e| format!("{}: {e}", args.blob.display()))?;
+    let spec = blob.task().spec();
+    let shape = spec.parse_shape(&args.shape).ok_or_else(|| {
+        format!(
+            "--shape '{}' is not a shape of {} (the blob's task)",
+            args.shape,
+            blob.task()
+        )
+    })?;
+    let mut controller = ControllerConfig::new(shape);
+    controller.resume = args.resume_after_stop;
+    let (pacing, cycles) = match (args.mode, free_seconds) {
+        (_, Some(s)) => {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(format!("--seconds {s} must be positive"));
+            }
+            (Pacing::FreeRun, Some((s * 1000.0) as u64))
+        }
+        (ModeArg::Lockstep, None) => (
+            Pacing::LockStep {
+                state_timeout: Duration::from_millis(args.state_timeout_ms),
+            },
+            args.cycles,
+        ),
+        (ModeArg::Free, None) => (Pacing::FreeRun, args.cycles),
+    };
+    if let Some(cpu) = args.cpu {
+        runtime::os::pin_to_cpu(cpu)?;
+    }
+    if let Some(p) = args.fifo {
+        runtime::os::set_fifo(p)?;
+    }
+    if args.mlock {
+        runtime::os::lock_memory()?;
+    }
+    let config = RunConfig {
+        service: args.service,
+        pacing,
+        controller,
+        cycles,
+        telemetry_every: 100,
+        give_up_after: args.give_up_after.max(1),
+    };
+    let mut summary = RunSummary::default();
+    let started = AtomicU64::new(u64::MAX);
+    let result = runtime::run(&blob, &config, &mut summary, &|start| {
+        if start {
+            started.store(ALLOCATIONS.load(Ordering::SeqCst), Ordering::SeqCst);
+        }
+        COUNTING.store(start, Ordering::SeqCst);
+    });
+    COUNTING.store(false, Ordering::SeqCst);
+    let allocations = ALLOCATIONS
+        .load(Ordering::SeqCst)
+        .saturating_sub(started.load(Ordering::SeqCst));
+    result.map_err(|e| e.to_string())?;
+    eprintln!("{}", summary_text(&summary, allocations));
+    if let Some(path) = args.summary_json {
+        let tmp = path.with_extension("tmp");
+        std::fs::write(&tmp, summary_json(&summary, allocations))
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => run(a, None),
+        Command::Bench { run: a, seconds } => run(a, Some(seconds)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
