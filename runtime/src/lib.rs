@@ -15,9 +15,9 @@ pub mod ports;
 use std::time::{Duration, Instant};
 
 use shared::blob::PolicyBlob;
-use shared::control::{Controller, ControllerConfig, Mode};
+use shared::control::{Controller, ControllerConfig};
 use shared::task::CONTROL_PERIOD_NS;
-use shared::wire::{RobotState, Telemetry, command_flags};
+use shared::wire::{RobotState, Telemetry};
 
 use histogram::Histogram;
 use ports::{IpcError, RuntimePorts};
@@ -49,6 +49,8 @@ pub struct RunConfig {
     pub telemetry_every: u64,
     /// Lock-step: give up after this many stale cycles in a row (the robot is gone).
     pub give_up_after: u64,
+    /// How long to wait for the robot's first state.
+    pub connect_timeout: Duration,
 }
 
 /// What a run measured.
@@ -92,6 +94,16 @@ pub enum RunError {
         /// The blob's task.
         blob: shared::task::TaskId,
     },
+    /// No state arrived from the robot.
+    #[error(
+        "no robot state on '{service}' within {waited:?}: is `firmware-sim serve` (or the robot bridge) running on that service?"
+    )]
+    NoRobot {
+        /// Service prefix.
+        service: String,
+        /// How long it waited.
+        waited: Duration,
+    },
     /// The controller could not be built.
     #[error(transparent)]
     Controller(#[from] shared::control::ControllerError),
@@ -129,22 +141,42 @@ pub fn run(
 ) -> Result<(), RunError> {
     let ports = RuntimePorts::open(&config.service)?;
     let mut controller = Controller::new(blob, config.controller)?;
-    // iceoryx2 sets up signal handling state on the node's first wait: do it before the loop.
+    // iceoryx2 sets up signal handling state on the node's first wait, and a connection the
+    // first time a sample crosses it: both belong to setup, so the loop starts once the robot's
+    // first state is here (its ports exist by then).
     let _ = ports.node.wait(Duration::ZERO);
+    let waiting = Instant::now();
+    let first = loop {
+        if let Some(s) = ports.newest_state()? {
+            break s;
+        }
+        if ports.node.wait(Duration::from_millis(1)).is_err() {
+            return Ok(());
+        }
+        if waiting.elapsed() >= config.connect_timeout {
+            return Err(RunError::NoRobot {
+                service: config.service.clone(),
+                waited: config.connect_timeout,
+            });
+        }
+    };
+    ports.update_connections()?;
     in_loop(true);
-    let result = cycles(blob, config, summary, &ports, &mut controller);
+    let result = cycles(blob, config, summary, &ports, &mut controller, first);
     in_loop(false);
     result
 }
 
-/// The loop itself.
+/// The loop itself; `first` is the robot's first state (the first cycle's input).
 fn cycles(
     blob: &PolicyBlob<'_>,
     config: &RunConfig,
     summary: &mut RunSummary,
     ports: &RuntimePorts,
     controller: &mut Controller<'_>,
+    first: RobotState,
 ) -> Result<(), RunError> {
+    let mut pending = Some(first);
     let mut window = SuccessWindow {
         bits: [true; 100],
         next: 0,
@@ -155,6 +187,8 @@ fn cycles(
     let mut checked_task = false;
     let mut last_seq = 0u64;
     let mut stale_in_a_row = 0u64;
+    let mut first_stamp: Option<(u64, Instant)> = None;
+    let mut robot_now = 0u64;
     let start = Instant::now();
     let mut next_deadline = start + period;
     let mut last_cycle_start = start;
@@ -166,28 +200,32 @@ fn cycles(
             break;
         }
         // Wait for the cycle's input.
-        let state = match config.pacing {
-            Pacing::LockStep { state_timeout } => {
-                let waited = Instant::now();
-                loop {
-                    if let Some(s) = ports.newest_state()?
-                        && s.seq > last_seq
-                    {
-                        break Some(s);
+        let state = if let Some(s) = pending.take() {
+            Some(s)
+        } else {
+            match config.pacing {
+                Pacing::LockStep { state_timeout } => {
+                    let waited = Instant::now();
+                    loop {
+                        if let Some(s) = ports.newest_state()?
+                            && s.seq > last_seq
+                        {
+                            break Some(s);
+                        }
+                        if waited.elapsed() >= state_timeout {
+                            break None;
+                        }
+                        std::thread::sleep(Duration::from_micros(10));
                     }
-                    if waited.elapsed() >= state_timeout {
-                        break None;
+                }
+                Pacing::FreeRun => {
+                    let now = Instant::now();
+                    if now < next_deadline {
+                        sleep_until(next_deadline);
                     }
-                    std::thread::sleep(Duration::from_micros(10));
+                    next_deadline += period;
+                    ports.newest_state()?
                 }
-            }
-            Pacing::FreeRun => {
-                let now = Instant::now();
-                if now < next_deadline {
-                    sleep_until(next_deadline);
-                }
-                next_deadline += period;
-                ports.newest_state()?
             }
         };
         let cycle_start = Instant::now();
@@ -215,7 +253,21 @@ fn cycles(
         } else {
             stale_in_a_row += 1;
         }
-        let cmd = controller.step(state.as_ref());
+        // The robot's clock now: in lock-step the robot's time is whatever its newest state says;
+        // in free-run it runs with the wall clock from the first state on.
+        if let Some(s) = &state
+            && first_stamp.is_none()
+        {
+            first_stamp = Some((s.stamp_ns, cycle_start));
+        }
+        robot_now = match (config.pacing, first_stamp) {
+            (Pacing::LockStep { .. }, _) => state.map_or(robot_now, |s| robot_now.max(s.stamp_ns)),
+            (Pacing::FreeRun, Some((stamp, at))) => {
+                stamp + cycle_start.duration_since(at).as_nanos() as u64
+            }
+            (Pacing::FreeRun, None) => 0,
+        };
+        let cmd = controller.step(state.as_ref(), robot_now);
         ports.publish(&cmd)?;
         let compute = cycle_start.elapsed();
         summary.compute.record(compute.as_nanos() as u64);
@@ -244,8 +296,6 @@ fn cycles(
         }
         if matches!(config.pacing, Pacing::LockStep { .. })
             && stale_in_a_row >= config.give_up_after
-            && controller.mode() == Mode::SafeStop
-            && cmd.flags & command_flags::SAFE_STOP != 0
         {
             summary.robot_lost = true;
             break;

@@ -83,6 +83,9 @@ struct RunArgs {
     /// Lock-step: end the run after this many stale cycles in a row (the robot is gone).
     #[arg(long, default_value_t = 200)]
     give_up_after: u64,
+    /// Seconds to wait for the robot's first state.
+    #[arg(long, default_value_t = 30.0)]
+    connect_timeout: f64,
     /// Pin the loop to this CPU.
     #[arg(long)]
     cpu: Option<usize>,
@@ -207,6 +210,7 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
         cycles,
         telemetry_every: 100,
         give_up_after: args.give_up_after.max(1),
+        connect_timeout: Duration::from_secs_f64(args.connect_timeout.clamp(0.0, 1e6)),
     };
     let mut summary = RunSummary::default();
     let started = AtomicU64::new(u64::MAX);

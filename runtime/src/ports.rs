@@ -86,6 +86,21 @@ impl RuntimePorts {
         })
     }
 
+    /// Connects every port to the peers that exist now (iceoryx2 otherwise does it lazily, and
+    /// allocates, on the first send or receive after a peer appears). Part of setup.
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.states
+            .update_connections()
+            .map_err(err("connect state subscriber"))?;
+        self.commands
+            .update_connections()
+            .map_err(err("connect command publisher"))?;
+        self.telemetry
+            .update_connections()
+            .map_err(err("connect telemetry publisher"))
+    }
+
     /// Drains the state buffer and returns the newest state (by sequence number) in it.
     pub fn newest_state(&self) -> Result<Option<RobotState>, IpcError> {
         let mut newest: Option<RobotState> = None;

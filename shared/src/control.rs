@@ -5,9 +5,10 @@
 //!
 //! Each [`Controller::step`]:
 //! 1. checks the newest state: finite, sequence advancing, not older than
-//!    [`ControllerConfig::max_age_ns`] on the robot's clock (estimated as the last fresh stamp
-//!    plus 1 ms per cycle since, so no clock is shared between the processes), the blob's task,
-//!    a known shape, joints inside their limits. Anything else is a stale cycle;
+//!    [`ControllerConfig::max_age_ns`] against the driver's estimate of the robot's clock now
+//!    (the runtime maps its wall clock onto the robot's stamps in free-run, and takes the newest
+//!    stamp in lock-step, where the robot's time is whatever the robot says), the blob's task, a
+//!    known shape, joints inside their limits. Anything else is a stale cycle;
 //! 2. builds the observation and computes the MEE (every cycle);
 //! 3. runs the int8 policy every `period_cycles` cycles and holds its action in between;
 //! 4. scales the action and limits each axis's velocity, acceleration and jerk (libfranka's
@@ -125,7 +126,6 @@ pub struct Controller<'b> {
     config: ControllerConfig,
     mode: Mode,
     last_seq: u64,
-    robot_now_ns: Option<u64>,
     stale_in_a_row: u32,
     fresh_in_a_row: u32,
     obs: [f32; MAX_OBSERVATION],
@@ -155,7 +155,6 @@ impl<'b> Controller<'b> {
             config,
             mode: Mode::Waiting,
             last_seq: 0,
-            robot_now_ns: None,
             stale_in_a_row: 0,
             fresh_in_a_row: 0,
             obs: [0.0; MAX_OBSERVATION],
@@ -215,26 +214,21 @@ impl<'b> Controller<'b> {
         self.fresh_in_a_row = 0;
     }
 
-    /// Whether `state` may be used: fresh and sane (non-finite values are handled before).
-    fn sane(&self, s: &RobotState) -> bool {
+    /// Whether `state` may be used at robot time `now_ns`: fresh and sane (non-finite values are
+    /// handled before).
+    fn sane(&self, s: &RobotState, now_ns: u64) -> bool {
         let spec = self.blob.task().spec();
-        let age_ok = match self.robot_now_ns {
-            None => true,
-            Some(now) => now.saturating_sub(s.stamp_ns) <= self.config.max_age_ns,
-        };
         s.seq > self.last_seq
-            && age_ok
+            && now_ns.saturating_sub(s.stamp_ns) <= self.config.max_age_ns
             && s.task == self.blob.task() as u16
             && s.shape == self.config.shape.0 as u16
             && inside_limits(spec.joints, &s.joints)
     }
 
-    /// One 1 ms cycle. `state` is the newest state received since the last cycle, if any.
-    pub fn step(&mut self, state: Option<&RobotState>) -> Command {
+    /// One 1 ms cycle. `state` is the newest state received since the last cycle, if any;
+    /// `now_ns` the driver's estimate of the robot's clock at this cycle.
+    pub fn step(&mut self, state: Option<&RobotState>, now_ns: u64) -> Command {
         self.counters.cycles += 1;
-        if let Some(now) = self.robot_now_ns.as_mut() {
-            *now += CONTROL_PERIOD_NS;
-        }
         let task = self.blob.task();
         let fresh = match state {
             Some(s) if !s.is_finite() => {
@@ -242,7 +236,7 @@ impl<'b> Controller<'b> {
                 self.enter_safe_stop(StopReason::NonFinite);
                 None
             }
-            Some(s) if self.sane(s) => Some(s),
+            Some(s) if self.sane(s, now_ns) => Some(s),
             _ => None,
         };
         match fresh {
@@ -257,8 +251,6 @@ impl<'b> Controller<'b> {
             }
             Some(s) => {
                 self.last_seq = s.seq;
-                self.robot_now_ns =
-                    Some(self.robot_now_ns.map_or(s.stamp_ns, |n| n.max(s.stamp_ns)));
                 self.stale_in_a_row = 0;
                 self.fresh_in_a_row += 1;
                 match self.mode {
@@ -302,7 +294,7 @@ impl<'b> Controller<'b> {
         velocity.copy_from_slice(&self.v);
         Command {
             seq: self.last_seq,
-            stamp_ns: self.robot_now_ns.unwrap_or(0),
+            stamp_ns: now_ns,
             flags,
             task: task as u16,
             reserved: 0,
@@ -376,6 +368,11 @@ mod tests {
         s
     }
 
+    /// The robot's clock when state `seq` is new.
+    fn now(seq: u64) -> u64 {
+        (seq - 1) * CONTROL_PERIOD_NS
+    }
+
     fn policy(task: TaskId) -> RawPolicy {
         RawPolicy::random(task, &[16, 16], &mut Rng(3))
     }
@@ -387,7 +384,7 @@ mod tests {
             let blob = p.blob();
             let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
             for seq in 1..=1000 {
-                let cmd = c.step(Some(&state(task, seq)));
+                let cmd = c.step(Some(&state(task, seq)), now(seq));
                 assert_eq!(cmd.seq, seq);
                 assert!(cmd.velocity.iter().all(|v| v.is_finite()));
                 assert_eq!(cmd.flags & command_flags::SAFE_STOP, 0);
@@ -410,18 +407,20 @@ mod tests {
             let mut c = Controller::new(&blob, cfg).unwrap();
             let mut seq = 1;
             for _ in 0..200 {
-                c.step(Some(&state(task, seq)));
+                c.step(Some(&state(task, seq)), now(seq));
                 seq += 1;
             }
             // The robot stops publishing: the same (old) state, then nothing.
             let old = state(task, seq - 1);
             let mut stopped_at = None;
             let mut prev = c.velocity();
+            let mut t = now(seq);
             for k in 1..=400 {
+                t += CONTROL_PERIOD_NS;
                 let cmd = if k % 2 == 0 {
-                    c.step(Some(&old))
+                    c.step(Some(&old), t)
                 } else {
-                    c.step(None)
+                    c.step(None, t)
                 };
                 assert!(cmd.velocity.iter().all(|v| v.is_finite()), "NaN command");
                 if cmd.flags & command_flags::SAFE_STOP != 0 && stopped_at.is_none() {
@@ -443,9 +442,10 @@ mod tests {
             );
             // Fresh states return (stamps continue from the robot's clock).
             for _ in 0..50 {
+                t += CONTROL_PERIOD_NS;
                 let mut s = state(task, seq);
-                s.stamp_ns = c.robot_now_ns.unwrap();
-                c.step(Some(&s));
+                s.stamp_ns = t;
+                c.step(Some(&s), t);
                 seq += 1;
             }
             assert_eq!(c.mode() == Mode::Running, resume, "resume {resume}");
@@ -459,10 +459,10 @@ mod tests {
         let p = policy(task);
         let blob = p.blob();
         let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
-        c.step(Some(&state(task, 1)));
+        c.step(Some(&state(task, 1)), now(1));
         let mut s = state(task, 2);
         s.object_twist[3] = f64::NAN;
-        let cmd = c.step(Some(&s));
+        let cmd = c.step(Some(&s), now(2));
         assert_ne!(cmd.flags & command_flags::SAFE_STOP, 0);
         assert_eq!(c.stop_reason(), Some(StopReason::NonFinite));
         assert_ne!(c.take_events() & telemetry_events::NON_FINITE_STATE, 0);
@@ -476,31 +476,29 @@ mod tests {
         let blob = p.blob();
         let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
         for seq in 1..=10 {
-            c.step(Some(&state(task, seq)));
+            c.step(Some(&state(task, seq)), now(seq));
         }
         let stale_before = c.counters().stale;
         // Out of order (older sequence).
-        c.step(Some(&state(task, 5)));
+        c.step(Some(&state(task, 5)), now(11));
         // Repeated.
-        c.step(Some(&state(task, 10)));
+        c.step(Some(&state(task, 10)), now(11));
         // Too old on the robot's clock: sequence 11 but stamped as cycle 5.
         let mut s = state(task, 11);
         s.stamp_ns = 5 * CONTROL_PERIOD_NS;
-        c.step(Some(&s));
+        c.step(Some(&s), now(11));
         // Another task.
         let mut s = state(task, 12);
         s.task = TaskId::Scoop as u16;
-        c.step(Some(&s));
+        c.step(Some(&s), now(12));
         // A joint outside its limits.
         let mut s = state(task, 13);
         s.joints[3] = 0.5;
-        c.step(Some(&s));
+        c.step(Some(&s), now(13));
         assert_eq!(c.counters().stale - stale_before, 5);
         assert_eq!(c.mode(), Mode::Running);
         // And a good one is used again.
-        let mut s = state(task, 14);
-        s.stamp_ns = c.robot_now_ns.unwrap();
-        assert_eq!(c.step(Some(&s)).seq, 14);
+        assert_eq!(c.step(Some(&state(task, 14)), now(14)).seq, 14);
     }
 
     #[test]
@@ -510,11 +508,11 @@ mod tests {
         let blob = p.blob();
         let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
         for seq in 1..=100 {
-            c.step(Some(&state(task, seq)));
+            c.step(Some(&state(task, seq)), now(seq));
         }
         c.request_stop();
         for seq in 101..=400 {
-            let cmd = c.step(Some(&state(task, seq)));
+            let cmd = c.step(Some(&state(task, seq)), now(seq));
             assert_ne!(cmd.flags & command_flags::SAFE_STOP, 0);
         }
         assert_eq!(c.velocity()[0], 0.0);

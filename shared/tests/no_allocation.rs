@@ -169,7 +169,7 @@ fn a_hundred_thousand_controller_steps_allocate_nothing() {
                 state.object_pose[0] = 0.4 + 1e-6 * seq as f64;
                 // Every 1000th cycle a gap of 30 missing states: safe stop and resume paths too.
                 let fresh = seq % 1000 >= 30;
-                let cmd = controller.step(fresh.then_some(&state));
+                let cmd = controller.step(fresh.then_some(&state), (seq - 1) * 1_000_000);
                 assert!(cmd.velocity.iter().all(|v| v.is_finite()));
             }
         });

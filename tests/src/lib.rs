@@ -1,1 +1,162 @@
-//! Hardware-in-the-loop tests: runtime against firmware-sim (issue: export and runtime). Not built yet.
+//! Hardware-in-the-loop tests: `runtime run` against `firmware-sim serve` as separate processes
+//! over iceoryx2, in lock-step, with unique service names. This library holds what the tests
+//! share: finding the two binaries, making blobs, running the same control path in-process.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use codesign::export::quantise;
+use codesign::ppo::agent::Agent;
+use codesign::ppo::normalize::RunningStats;
+use firmware_sim::serve::Robot;
+use firmware_sim::{Fidelity, SceneConfig, SceneRng};
+use shared::blob::{Provenance, decode};
+use shared::control::{Controller, ControllerConfig};
+use shared::task::{Morphology, ShapeId, TaskId};
+use shared::wire::RobotState;
+
+/// The workspace's binary `name`, built by `cargo build` if it is not there yet.
+pub fn binary(name: &str) -> PathBuf {
+    // The test executable is target/<profile>/deps/<test>: the binaries are in target/<profile>.
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>");
+    let path = dir.join(name);
+    if !path.exists() {
+        let release = dir.file_name().is_some_and(|d| d == "release");
+        let mut cmd = Command::new(env!("CARGO"));
+        cmd.args(["build", "-p", name, "--bin", name]);
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("run cargo build");
+        assert!(status.success(), "cargo build -p {name} failed");
+    }
+    path
+}
+
+static NEXT: AtomicU32 = AtomicU32::new(0);
+
+/// A service prefix no other test uses.
+pub fn unique_service(tag: &str) -> String {
+    format!(
+        "cagecoopt-hil/{tag}-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// A temporary folder for one test.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "cagecoopt-hil-{tag}-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// A blob of an untrained (random, trained-size) policy for `task` at its midpoint design: the
+/// control path is the same whatever the weights.
+pub fn blob_bytes(task: TaskId, seed: u64) -> Vec<u8> {
+    let spec = task.spec();
+    let (obs, act) = (spec.observation.len(), spec.actions.len());
+    let mut rng = SceneRng::new(seed);
+    let mut agent = Agent::new(obs, act, &[64, 64], &mut rng);
+    // Output weights of a trained size (the 0.01 initial gain barely moves the tool).
+    for w in &mut agent.actor.layers[2].w {
+        *w *= 60.0;
+    }
+    let stats = RunningStats::new(obs);
+    let states: Vec<Vec<f64>> = (0..2000)
+        .map(|_| (0..obs).map(|_| rng.normal(0.0, 1.0)).collect())
+        .collect();
+    let q = quantise(&agent, &stats, &states).expect("quantise");
+    q.encode(
+        &Morphology::midpoint(task),
+        Provenance {
+            seed,
+            training_steps: 0,
+            success_rate: 0.0,
+        },
+    )
+    .expect("encode")
+}
+
+/// `firmware-sim serve` for `task` at the arm fidelity, lock-step, with extra arguments.
+pub fn spawn_sim(task: TaskId, service: &str, extra: &[&str]) -> Child {
+    Command::new(binary("firmware-sim"))
+        .args([
+            "serve",
+            "--task",
+            task.name(),
+            "--service",
+            service,
+            "--seed",
+            "5",
+            "--fidelity",
+            "arm",
+        ])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn firmware-sim")
+}
+
+/// `runtime run` of `blob` on `service`, with extra arguments.
+pub fn spawn_runtime(blob: &Path, service: &str, extra: &[&str]) -> Child {
+    Command::new(binary("runtime"))
+        .args([
+            "run",
+            "--blob",
+            blob.to_str().expect("utf-8 path"),
+            "--service",
+            service,
+        ])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn runtime")
+}
+
+/// Waits for a child and returns (success, stderr).
+pub fn finish(mut child: Child) -> (bool, String) {
+    use std::io::Read;
+    let status = child.wait().expect("wait");
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    (status.success(), err)
+}
+
+/// The HIL control path in one process: the robot of `firmware-sim serve` and the runtime's
+/// controller, cycle by cycle, exactly as lock-step serves them. Returns the last state.
+pub fn in_process(task: TaskId, blob: &[u8], seed: u64, cycles: u64) -> RobotState {
+    let blob = decode(blob).expect("blob");
+    let mut config = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), seed);
+    config.fidelity = Fidelity::Arm;
+    let mut robot = Robot::new(config).expect("scene");
+    let mut controller =
+        Controller::new(&blob, ControllerConfig::new(ShapeId(0))).expect("controller");
+    let mut last = RobotState::ZERO;
+    for _ in 0..cycles {
+        let s = robot.state();
+        let cmd = controller.step(Some(&s), s.stamp_ns);
+        robot.finish_cycle(Some(&cmd));
+        last = s;
+    }
+    last
+}
+
+/// Reads a JSON file written by `--final-state` or `--summary-json`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("json")
+}

@@ -1,0 +1,207 @@
+//! runtime <-> firmware-sim over iceoryx2, in lock-step: Panda-UPush (arm) and Scoop, the two
+//! tasks the paper ran on hardware.
+
+use hil_tests::*;
+use shared::task::TaskId;
+
+/// One lock-step HIL run: (sim final-state JSON, runtime summary JSON).
+fn hil_run(
+    task: TaskId,
+    blob: &std::path::Path,
+    cycles: u64,
+    dir: &std::path::Path,
+    tag: &str,
+) -> (serde_json::Value, serde_json::Value) {
+    let service = unique_service(tag);
+    let (fs, rs) = (
+        dir.join(format!("{tag}-sim.json")),
+        dir.join(format!("{tag}-rt.json")),
+    );
+    let n = cycles.to_string();
+    let sim = spawn_sim(
+        task,
+        &service,
+        &["--cycles", &n, "--final-state", fs.to_str().unwrap()],
+    );
+    let rt = spawn_runtime(
+        blob,
+        &service,
+        &["--cycles", &n, "--summary-json", rs.to_str().unwrap()],
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "runtime failed: {err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "firmware-sim failed: {err}");
+    (read_json(&fs), read_json(&rs))
+}
+
+#[test]
+fn lockstep_hil_is_allocation_free_deterministic_and_equal_to_the_in_process_path() {
+    for task in [TaskId::PandaUPush, TaskId::Scoop] {
+        let dir = temp_dir(task.name());
+        let bytes = blob_bytes(task, 1);
+        let blob = dir.join("policy.blob");
+        std::fs::write(&blob, &bytes).unwrap();
+        let cycles = 1500;
+        let (sim_a, rt_a) = hil_run(task, &blob, cycles, &dir, "a");
+        let (sim_b, _) = hil_run(task, &blob, cycles, &dir, "b");
+        assert_eq!(rt_a["allocations_in_loop"], 0, "{task}: {rt_a}");
+        assert_eq!(rt_a["safe_stops"], 0, "{task}: {rt_a}");
+        assert_eq!(rt_a["stale_cycles"], 0, "{task}: {rt_a}");
+        assert_eq!(sim_a["commands"], cycles, "{task}: {sim_a}");
+        assert_eq!(sim_a["missed"], 0, "{task}: {sim_a}");
+        // Two HIL runs end in the same state, bit for bit (serde_json prints shortest round-trip
+        // decimals and, with `float_roundtrip`, parses them back exactly).
+        assert_eq!(
+            sim_a["last_state"], sim_b["last_state"],
+            "{task}: HIL runs differ"
+        );
+        // ... and so does the same control path run in one process.
+        let local = in_process(task, &bytes, 5, cycles);
+        let s = &sim_a["last_state"];
+        let same = |key: &str, v: &[f64]| {
+            let w: Vec<f64> = s[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            w.iter().zip(v).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        assert_eq!(s["seq"], local.seq);
+        assert!(
+            same("object_pose", &local.object_pose),
+            "{task}: object differs from in-process"
+        );
+        assert!(
+            same("tool_pose", &local.tool_pose),
+            "{task}: tool differs from in-process"
+        );
+        assert!(
+            same("joints", &local.joints),
+            "{task}: joints differ from in-process"
+        );
+        // The tool moved: the test exercised the path, not a robot at rest.
+        let start = in_process(task, &bytes, 5, 1);
+        assert_ne!(start.joints, local.joints, "{task}: nothing moved");
+    }
+}
+
+#[test]
+fn a_frozen_robot_brings_a_safe_stop_and_resumes_when_allowed() {
+    let task = TaskId::PandaUPush;
+    let dir = temp_dir("freeze");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 2)).unwrap();
+    let service = unique_service("freeze");
+    let rs = dir.join("rt.json");
+    // The robot freezes for 1.5 s at cycle 300; the runtime times out every 20 ms.
+    let sim = spawn_sim(
+        task,
+        &service,
+        &[
+            "--cycles",
+            "800",
+            "--freeze-at",
+            "300",
+            "--freeze-ms",
+            "1500",
+        ],
+    );
+    let rt = spawn_runtime(
+        &blob,
+        &service,
+        &[
+            "--cycles",
+            "900",
+            "--state-timeout-ms",
+            "20",
+            "--resume-after-stop",
+            "--give-up-after",
+            "1000",
+            "--summary-json",
+            rs.to_str().unwrap(),
+        ],
+    );
+    let (ok, err) = finish(sim);
+    assert!(ok, "{err}");
+    let (ok, err) = finish(rt);
+    assert!(ok, "{err}");
+    let r = read_json(&rs);
+    assert!(r["safe_stops"].as_u64().unwrap() >= 1, "{r}");
+    assert!(r["stale_cycles"].as_u64().unwrap() >= 20, "{r}");
+    // Resumed: the last state used is the robot's last.
+    assert_eq!(r["last_state"]["seq"], 800, "{r}");
+}
+
+#[test]
+fn a_killed_runtime_leaves_the_robot_stopped_by_its_reflex_and_a_new_one_can_take_over() {
+    let task = TaskId::Scoop;
+    let dir = temp_dir("kill");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 3)).unwrap();
+    let service = unique_service("kill");
+    let fs = dir.join("sim.json");
+    // 2,000 cycles; a cycle without a command waits 5 ms, so the reflex comes 100 ms after the
+    // runtime dies.
+    let sim = spawn_sim(
+        task,
+        &service,
+        &[
+            "--cycles",
+            "2000",
+            "--cycle-timeout-ms",
+            "5",
+            "--final-state",
+            fs.to_str().unwrap(),
+        ],
+    );
+    let mut rt = spawn_runtime(&blob, &service, &[]);
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    rt.kill().unwrap(); // SIGKILL: no cleanup of its iceoryx2 resources.
+    let _ = rt.wait();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // A new runtime on the same service starts without manual cleanup and drives the rest.
+    let rt2 = spawn_runtime(
+        &blob,
+        &service,
+        &["--give-up-after", "50", "--state-timeout-ms", "50"],
+    );
+    let (ok, err) = finish(sim);
+    assert!(ok, "{err}");
+    let (ok, err) = finish(rt2);
+    assert!(ok, "second runtime: {err}");
+    let s = read_json(&fs);
+    assert!(s["reflex_stops"].as_u64().unwrap() >= 1, "{s}");
+    assert!(s["commands"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn corrupted_and_wrong_task_blobs_are_refused() {
+    let dir = temp_dir("refuse");
+    let mut bytes = blob_bytes(TaskId::Scoop, 4);
+    let good = dir.join("scoop.blob");
+    std::fs::write(&good, &bytes).unwrap();
+    bytes[100] ^= 1;
+    let bad = dir.join("bad.blob");
+    std::fs::write(&bad, &bytes).unwrap();
+    let (ok, err) = finish(spawn_runtime(
+        &bad,
+        &unique_service("bad"),
+        &["--cycles", "1"],
+    ));
+    assert!(!ok);
+    assert!(
+        err.contains("bad.blob") && err.contains("checksum"),
+        "{err}"
+    );
+    // A Scoop blob against a Panda-UPush robot.
+    let service = unique_service("wrong");
+    let mut sim = spawn_sim(TaskId::PandaUPush, &service, &["--cycles", "5"]);
+    let (ok, err) = finish(spawn_runtime(&good, &service, &["--cycles", "10"]));
+    assert!(!ok);
+    assert!(err.contains("refusing") && err.contains("scoop"), "{err}");
+    // The robot still waits for its first command: stop it.
+    sim.kill().unwrap();
+    let _ = sim.wait();
+}
