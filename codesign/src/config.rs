@@ -9,7 +9,6 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use shared::task::TaskId;
 
-use crate::ppo::agent::LossConfig;
 use crate::ppo::train::PpoConfig;
 
 /// Everything `codesign train` uses.
@@ -40,25 +39,8 @@ impl TrainConfig {
         };
         TrainConfig {
             ppo: PpoConfig {
-                num_envs: 8,
-                rollout_len: 256,
                 total_steps: steps,
-                minibatches: 32,
-                epochs: 10,
-                learning_rate: 3e-4,
-                anneal_lr: true,
-                gamma: 0.99,
-                gae_lambda: 0.95,
-                norm_adv: true,
-                loss: LossConfig {
-                    clip: 0.2,
-                    clip_value: true,
-                    entropy_coef: 0.0,
-                    value_coef: 0.5,
-                },
-                max_grad_norm: 0.5,
-                hidden: vec![64, 64],
-                segment_updates: 10,
+                ..PpoConfig::default()
             },
             sigma: spec.disturbance.train_sigma,
             mee_weight: spec.mee_reward_weight,

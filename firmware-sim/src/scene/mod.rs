@@ -18,6 +18,26 @@ use shared::wire::RobotState;
 
 use crate::rng::SceneRng;
 
+/// The collider of an object shape standing on the table (vertical prism of half-height `h`)
+/// or lying in the plane (planar tasks pass their half-depth), with its mass and friction.
+fn object_collider(shape: &shared::task::ShapeSpec, h: f32) -> ColliderBuilder {
+    use shared::task::ShapeKind;
+    let c = match shape.kind {
+        // rapier's cylinder stands along y: turn it upright (along z).
+        ShapeKind::Disk { radius } => ColliderBuilder::cylinder(h, radius as f32)
+            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+        ShapeKind::Polygon { vertices } => {
+            let pts: Vec<Vector> = vertices
+                .iter()
+                .flat_map(|p| [-h, h].map(|z| Vector::new(p[0] as f32, p[1] as f32, z)))
+                .collect();
+            ColliderBuilder::convex_hull(&pts).expect("task polygons are convex and non-degenerate")
+        }
+        ShapeKind::Cube { half } => ColliderBuilder::cuboid(half as f32, half as f32, half as f32),
+    };
+    c.mass(shape.mass as f32).friction(shape.friction as f32)
+}
+
 /// The physics step of a scene, s.
 fn physics_dt(config: &SceneConfig) -> f64 {
     match config.fidelity {

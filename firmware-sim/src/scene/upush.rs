@@ -5,7 +5,6 @@
 use std::f64::consts::FRAC_PI_2;
 
 use rapier3d::prelude::*;
-use shared::task::ShapeKind;
 use shared::task::geometry::{U_HEIGHT, U_THICKNESS, U_TIP_HEIGHT, UTool};
 use shared::wire::RobotState;
 
@@ -128,30 +127,14 @@ impl UPush {
         let spec = config.task().spec();
         let shape = spec.shapes[config.shape.0 as usize];
         let h = (shape.height / 2.0) as f32;
-        let collider = match shape.kind {
-            ShapeKind::Disk { radius } => ColliderBuilder::cylinder(h, radius as f32)
-                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
-            ShapeKind::Polygon { vertices } => {
-                let pts: Vec<Vector> = vertices
-                    .iter()
-                    .flat_map(|p| [-h, h].map(|z| Vector::new(p[0] as f32, p[1] as f32, z)))
-                    .collect();
-                ColliderBuilder::convex_hull(&pts)
-                    .expect("task polygons are convex and non-degenerate")
-            }
-            ShapeKind::Cube { half } => {
-                ColliderBuilder::cuboid(half as f32, half as f32, half as f32)
-            }
-        };
+        let collider = super::object_collider(&shape, h);
         let yaw = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
         let (object, object_collider) = world.insert(
             RigidBodyBuilder::dynamic()
                 .translation(Vector::new(obj[0] as f32, obj[1] as f32, h))
                 .rotation(Vector::new(0.0, 0.0, yaw as f32))
                 .locked_axes(LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Y),
-            collider
-                .mass(shape.mass as f32)
-                .friction(shape.friction as f32),
+            collider,
         );
         Ok(UPush {
             tool,
