@@ -104,6 +104,16 @@ struct RunArgs {
 enum Command {
     /// Run a blob against a robot and print a summary at exit.
     Run(RunArgs),
+    /// Time the kernel of one cycle in a tight loop, without I/O: int8 inference, the fast MEE
+    /// and a whole `Controller::step` (percentiles over `--iterations` calls each).
+    KernelBench {
+        /// The policy blob.
+        #[arg(long)]
+        blob: PathBuf,
+        /// Calls per measured function.
+        #[arg(long, default_value_t = 100_000)]
+        iterations: u64,
+    },
     /// Free-run HIL benchmark: `run --mode free` for `--seconds`, then the same summary.
     Bench {
         #[command(flatten)]
@@ -235,11 +245,105 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
     Ok(())
 }
 
+/// A state of the blob's task whose object drifts each call, so nothing is constant-folded.
+fn bench_state(task: shared::task::TaskId, k: u64) -> shared::wire::RobotState {
+    let mut s = shared::wire::RobotState::ZERO;
+    s.seq = k + 1;
+    s.stamp_ns = k * 1_000_000;
+    s.task = task as u16;
+    let d = (k % 1000) as f64 * 1e-4;
+    match task {
+        shared::task::TaskId::PandaUPush => {
+            s.joints = shared::task::franka::READY_POSE;
+            s.tool_pose = [0.45, 0.25, 0.12, 0.0, 0.0, -1.5708];
+            s.object_pose = [0.45, 0.18 + d, 0.032, 0.0, 0.0, 0.3];
+        }
+        shared::task::TaskId::VPush => {
+            s.tool_pose = [1.0, 2.5, 0.05, 0.0, 0.0, 0.0];
+            s.joints[..3].copy_from_slice(&[1.0, 2.5, 0.0]);
+            s.object_pose = [1.3 + d, 2.5, 0.05, 0.0, 0.0, 0.2];
+        }
+        shared::task::TaskId::Scoop => {
+            s.joints[..4].copy_from_slice(&[0.03, 0.0, 0.06, 0.0]);
+            s.tool_pose = [0.0, 0.0, 0.03, 0.0, 0.0, 0.0];
+            s.object_pose = [d, 0.0, 0.015, 0.0, 0.0, 0.0];
+        }
+        shared::task::TaskId::Catch => {
+            s.tool_pose = [25.0, 5.0, 0.0, 0.0, 0.0, 0.0];
+            s.joints[0] = 25.0;
+            s.object_pose = [28.0 + d, 8.0, 0.0, 0.0, 0.0, 0.0];
+        }
+    }
+    s
+}
+
+fn kernel_bench(path: &std::path::Path, iterations: u64) -> Result<(), String> {
+    use std::time::Instant;
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let blob = decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    if iterations == 0 {
+        return Err("--iterations must be at least 1".into());
+    }
+    let task = blob.task();
+    let shape = shared::task::ShapeId(0);
+    let mut obs = [0.0f32; shared::task::MAX_OBSERVATION];
+    let mut out = [0.0f32; shared::task::MAX_ACTION];
+    let mut infer = runtime::histogram::Histogram::default();
+    let mut mee = runtime::histogram::Histogram::default();
+    let mut step = runtime::histogram::Histogram::default();
+    let mut sink = 0.0f64;
+    for k in 0..iterations {
+        let s = bench_state(task, k);
+        let n = shared::task::observation::observe(&blob.morphology, shape, &s, &mut obs)
+            .map_err(|e| e.to_string())?;
+        let t = Instant::now();
+        let r = blob.network.infer(&obs[..n], &mut out);
+        infer.record(t.elapsed().as_nanos() as u64);
+        if r.is_err() {
+            return Err("inference refused the observation".into());
+        }
+        let t = Instant::now();
+        sink += shared::mee::min_escape_energy(&blob.morphology, shape, &s);
+        mee.record(t.elapsed().as_nanos() as u64);
+        sink += out[0] as f64;
+    }
+    let mut controller = shared::control::Controller::new(&blob, ControllerConfig::new(shape))
+        .map_err(|e| e.to_string())?;
+    for k in 0..iterations {
+        let s = bench_state(task, k);
+        let t = Instant::now();
+        let cmd = controller.step(Some(&s), s.stamp_ns);
+        step.record(t.elapsed().as_nanos() as u64);
+        sink += cmd.velocity[0];
+    }
+    let row = |name: &str, h: &runtime::histogram::Histogram| {
+        println!(
+            "{name:<22} p50 {:>7.2} us  p99 {:>7.2} us  p99.9 {:>7.2} us  max {:>8.2} us",
+            h.quantile(0.5) as f64 / 1e3,
+            h.quantile(0.99) as f64 / 1e3,
+            h.quantile(0.999) as f64 / 1e3,
+            h.max() as f64 / 1e3
+        )
+    };
+    println!(
+        "{task}: {iterations} calls each ({} observations, {} layers; 100 ns histogram buckets)",
+        blob.network.input_width(),
+        blob.network.layers().len()
+    );
+    row("int8 inference", &infer);
+    row("fast MEE", &mee);
+    row("Controller::step", &step);
+    // Keeps the results alive so the optimiser cannot drop the work.
+    std::hint::black_box(sink);
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => run(a, None),
         Command::Bench { run: a, seconds } => run(a, Some(seconds)),
+        Command::KernelBench { blob, iterations } => kernel_bench(&blob, iterations),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
