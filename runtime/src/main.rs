@@ -255,7 +255,7 @@ fn bench_state(task: shared::task::TaskId, k: u64) -> shared::wire::RobotState {
     match task {
         shared::task::TaskId::PandaUPush => {
             s.joints = shared::task::franka::READY_POSE;
-            s.tool_pose = [0.45, 0.25, 0.12, 0.0, 0.0, -1.5708];
+            s.tool_pose = [0.45, 0.25, 0.12, 0.0, 0.0, -std::f64::consts::FRAC_PI_2];
             s.object_pose = [0.45, 0.18 + d, 0.032, 0.0, 0.0, 0.3];
         }
         shared::task::TaskId::VPush => {
