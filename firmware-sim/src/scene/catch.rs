@@ -7,7 +7,7 @@ use shared::task::ShapeKind;
 use shared::task::geometry::{BASKET_PLATE_THICKNESS, BASKET_START, Basket};
 use shared::wire::{RobotState, state_flags};
 
-use super::SceneConfig;
+use super::{Bodies, SceneConfig};
 use crate::rng::SceneRng;
 
 /// Depth of every body across the plane (z), world units: only contacts in the plane matter.
@@ -23,10 +23,8 @@ const PLATE_FRICTION: f32 = 0.6;
 
 #[derive(Debug)]
 pub struct Catch {
-    basket: RigidBodyHandle,
-    basket_collider: ColliderHandle,
-    object: RigidBodyHandle,
-    object_collider: ColliderHandle,
+    /// The basket is the tool.
+    pub bodies: Bodies,
     x_limits: (f64, f64),
 }
 
@@ -109,28 +107,14 @@ impl Catch {
         );
         let j = &spec.joints[0];
         Catch {
-            basket,
-            basket_collider,
-            object,
-            object_collider,
+            bodies: Bodies {
+                tool: basket,
+                tool_collider: basket_collider,
+                object,
+                object_collider,
+            },
             x_limits: (j.lower, j.upper),
         }
-    }
-
-    pub fn bodies(
-        &self,
-    ) -> (
-        RigidBodyHandle,
-        ColliderHandle,
-        RigidBodyHandle,
-        ColliderHandle,
-    ) {
-        (
-            self.basket,
-            self.basket_collider,
-            self.object,
-            self.object_collider,
-        )
     }
 
     /// Basket velocity from `command[0]`, stopped at the world's bounds; the object's x velocity
@@ -144,7 +128,7 @@ impl Catch {
     ) -> u32 {
         let mut flags = 0;
         let dt = world.integration_parameters.dt as f64;
-        let basket = &mut world.bodies[self.basket];
+        let basket = &mut world.bodies[self.bodies.tool];
         let x = basket.translation().x as f64;
         let mut vx = command[0];
         let next = x + vx * dt;
@@ -154,7 +138,7 @@ impl Catch {
         }
         basket.set_linvel(Vector::new(vx as f32, 0.0, 0.0), true);
         let kick = rng.normal(0.0, sigma);
-        let object = &mut world.bodies[self.object];
+        let object = &mut world.bodies[self.bodies.object];
         let v = object.linvel();
         object.set_linvel(Vector::new(v.x + kick as f32, v.y, 0.0), true);
         let p = object.translation();

@@ -126,6 +126,20 @@ pub enum SceneError {
     },
 }
 
+/// The handles every world has: the tool (its collider stands for the tool in contact checks)
+/// and the object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bodies {
+    /// The tool's body.
+    pub tool: RigidBodyHandle,
+    /// The tool's collider.
+    pub tool_collider: ColliderHandle,
+    /// The object's body.
+    pub object: RigidBodyHandle,
+    /// The object's collider.
+    pub object_collider: ColliderHandle,
+}
+
 /// The bodies of one task's world.
 #[derive(Debug)]
 enum Task {
@@ -293,8 +307,12 @@ impl Scene {
         s.stamp_ns = (self.time() * 1e9).round() as u64;
         s.task = self.config.task() as u16;
         s.shape = self.config.shape.0 as u16;
-        let (tool, tool_collider, object, object_collider) =
-            each_task!(&self.task, t => t.bodies());
+        let Bodies {
+            tool,
+            tool_collider,
+            object,
+            object_collider,
+        } = each_task!(&self.task, t => t.bodies);
         let (tb, ob) = (&self.world.bodies[tool], &self.world.bodies[object]);
         s.tool_pose = convert::pose(tb.position());
         s.tool_twist = convert::twist(tb);

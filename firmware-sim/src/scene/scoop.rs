@@ -9,7 +9,7 @@ use shared::task::geometry::{
 };
 use shared::wire::RobotState;
 
-use super::{Fidelity, SceneConfig};
+use super::{Bodies, Fidelity, SceneConfig};
 use crate::arm::gripper::Gripper;
 use crate::rng::SceneRng;
 
@@ -30,10 +30,8 @@ const START_OFFSET_SIGMA: f64 = 0.003;
 pub struct Scoop {
     /// Right finger, left finger, right tip, left tip.
     parts: [RigidBodyHandle; 4],
-    /// The compound of the right tip stands for the tool in contact checks.
-    tool_collider: ColliderHandle,
-    object: RigidBodyHandle,
-    object_collider: ColliderHandle,
+    /// The right finger and the right tip's compound stand for the tool.
+    pub bodies: Bodies,
     tip: ScoopTip,
     pub gripper: Gripper,
     rate_limited: bool,
@@ -142,9 +140,12 @@ impl Scoop {
         );
         let scoop = Scoop {
             parts: [rf, lf, rt, lt],
-            tool_collider,
-            object,
-            object_collider,
+            bodies: Bodies {
+                tool: rf,
+                tool_collider,
+                object,
+                object_collider,
+            },
             tip,
             gripper,
             rate_limited: config.fidelity == Fidelity::Arm,
@@ -178,22 +179,6 @@ impl Scoop {
         }
     }
 
-    pub fn bodies(
-        &self,
-    ) -> (
-        RigidBodyHandle,
-        ColliderHandle,
-        RigidBodyHandle,
-        ColliderHandle,
-    ) {
-        (
-            self.parts[0],
-            self.tool_collider,
-            self.object,
-            self.object_collider,
-        )
-    }
-
     /// The gripper follows `(v_lift, omega_pitch, v_close, omega_flex)`; closing is positive
     /// `v_close` (the opening shrinks); the cube gets a force `N(0, sigma)` per axis *(ref)*.
     pub fn before_step(
@@ -213,7 +198,7 @@ impl Scoop {
             rng.normal(0.0, sigma),
             rng.normal(0.0, sigma),
         ];
-        let object = &mut world.bodies[self.object];
+        let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
         object.add_force(Vector::new(f[0] as f32, f[1] as f32, f[2] as f32), true);
         flags

@@ -83,7 +83,7 @@ fn same_config_and_commands_give_bit_identical_states() {
 
 /// The segment a centred cuboid of the compound covers along its local x, in the tool frame.
 fn segments(scene: &Scene) -> Vec<[[f64; 2]; 2]> {
-    let (_, tool_collider, _, _) = each_task!(&scene.task, t => t.bodies());
+    let tool_collider = each_task!(&scene.task, t => t.bodies).tool_collider;
     let compound = scene.world.colliders[tool_collider]
         .shape()
         .as_compound()
@@ -295,7 +295,7 @@ fn scoop_tip_segments_follow_the_arc() {
         let m = random_morphology(TaskId::Scoop, &mut rng);
         let tip = ScoopTip::from_values(m.values());
         let scene = Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap();
-        let (_, tip_collider, _, _) = each_task!(&scene.task, t => t.bodies());
+        let tip_collider = each_task!(&scene.task, t => t.bodies).tool_collider;
         let compound = scene.world.colliders[tip_collider]
             .shape()
             .as_compound()

@@ -8,7 +8,7 @@ use rapier3d::prelude::*;
 use shared::task::geometry::{U_HEIGHT, U_THICKNESS, U_TIP_HEIGHT, UTool};
 use shared::wire::RobotState;
 
-use super::{Fidelity, SceneConfig, SceneError};
+use super::{Bodies, Fidelity, SceneConfig, SceneError};
 use crate::arm::panda::{self, Panda};
 use crate::rng::SceneRng;
 
@@ -26,10 +26,7 @@ const MIN_GOAL_DISTANCE: f64 = 0.1;
 
 #[derive(Debug)]
 pub struct UPush {
-    tool: RigidBodyHandle,
-    tool_collider: ColliderHandle,
-    object: RigidBodyHandle,
-    object_collider: ColliderHandle,
+    pub bodies: Bodies,
     goal: [f64; 2],
     /// The arm (arm fidelity only).
     pub arm: Option<Panda>,
@@ -137,29 +134,15 @@ impl UPush {
             collider,
         );
         Ok(UPush {
-            tool,
-            tool_collider,
-            object,
-            object_collider,
+            bodies: Bodies {
+                tool,
+                tool_collider,
+                object,
+                object_collider,
+            },
             goal,
             arm,
         })
-    }
-
-    pub fn bodies(
-        &self,
-    ) -> (
-        RigidBodyHandle,
-        ColliderHandle,
-        RigidBodyHandle,
-        ColliderHandle,
-    ) {
-        (
-            self.tool,
-            self.tool_collider,
-            self.object,
-            self.object_collider,
-        )
     }
 
     /// The tool follows the planar twist `(vx, vy, wz)`: directly (kinematic) or through the arm;
@@ -173,7 +156,7 @@ impl UPush {
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
         let mut flags = 0;
-        let tool = &mut world.bodies[self.tool];
+        let tool = &mut world.bodies[self.bodies.tool];
         match &mut self.arm {
             None => {
                 tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);
@@ -185,7 +168,7 @@ impl UPush {
             }
         }
         let (fx, fy) = (rng.normal(0.0, sigma), rng.normal(0.0, sigma));
-        let object = &mut world.bodies[self.object];
+        let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
         object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
         flags
@@ -196,7 +179,7 @@ impl UPush {
         if let Some(arm) = &mut self.arm {
             arm.halt();
         }
-        let tool = &mut world.bodies[self.tool];
+        let tool = &mut world.bodies[self.bodies.tool];
         if tool.is_kinematic() && self.arm.is_none() {
             tool.set_linvel(Vector::ZERO, true);
             tool.set_angvel(Vector::ZERO, true);

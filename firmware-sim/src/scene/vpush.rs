@@ -7,7 +7,7 @@ use rapier3d::prelude::*;
 use shared::task::geometry::{V_FINGER_LENGTH, V_FINGER_THICKNESS, V_HEIGHT, VTool};
 use shared::wire::RobotState;
 
-use super::SceneConfig;
+use super::{Bodies, SceneConfig};
 use crate::rng::SceneRng;
 
 /// Friction of the plane *(ref)*.
@@ -25,10 +25,7 @@ const TOOL_CLEARANCE: f64 = 0.002;
 
 #[derive(Debug)]
 pub struct VPush {
-    tool: RigidBodyHandle,
-    tool_collider: ColliderHandle,
-    object: RigidBodyHandle,
-    object_collider: ColliderHandle,
+    pub bodies: Bodies,
     goal: [f64; 2],
 }
 
@@ -97,28 +94,14 @@ impl VPush {
             collider,
         );
         VPush {
-            tool: tool_body,
-            tool_collider,
-            object,
-            object_collider,
+            bodies: Bodies {
+                tool: tool_body,
+                tool_collider,
+                object,
+                object_collider,
+            },
             goal,
         }
-    }
-
-    pub fn bodies(
-        &self,
-    ) -> (
-        RigidBodyHandle,
-        ColliderHandle,
-        RigidBodyHandle,
-        ColliderHandle,
-    ) {
-        (
-            self.tool,
-            self.tool_collider,
-            self.object,
-            self.object_collider,
-        )
     }
 
     /// Tool velocity `(vx, vy, omega)` in the world frame from the command; the object gets a
@@ -130,11 +113,11 @@ impl VPush {
         sigma: f64,
         rng: &mut SceneRng,
     ) -> u32 {
-        let tool = &mut world.bodies[self.tool];
+        let tool = &mut world.bodies[self.bodies.tool];
         tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);
         tool.set_angvel(Vector::new(0.0, 0.0, command[2] as f32), true);
         let (fx, fy) = (rng.normal(0.0, sigma), rng.normal(0.0, sigma));
-        let object = &mut world.bodies[self.object];
+        let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
         object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
         0
