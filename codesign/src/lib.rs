@@ -8,5 +8,6 @@ pub mod config;
 pub mod env;
 pub mod eval;
 pub mod export;
+pub mod gp;
 pub mod io;
 pub mod ppo;
