@@ -1,8 +1,12 @@
 //! The offline co-designer of CageCoOpt.
 //!
-//! - [`ppo`]: PPO with hand-written backward passes;
+//! - [`env`]: the RL environments over firmware-sim's worlds;
+//! - [`ppo`]: PPO with hand-written backward passes, the lower level;
+//! - [`gp`]: the GP with the ICM kernel; [`bo`]: MTBO, BO, GA and random search, the upper level;
+//! - [`eval`] and [`export`]: evaluation, and the int8 blob;
 //! - [`cli`]: the `codesign` command line.
 
+pub mod bo;
 pub mod cli;
 pub mod config;
 pub mod env;

@@ -1,0 +1,539 @@
+//! The upper level: searching the tool morphology `d` for the trained universal policy.
+//!
+//! The objective of a design `d` on object shape `h` is `f(d, h)`, measured by rollouts (see
+//! [`Objective`]); a design's worth is `mean_h f(d, h)`. Four methods, all in the unit cube of the
+//! morphology bounds:
+//!
+//! - **MTBO**: one GP over pairs `(d, h)` with the ICM kernel ([`crate::gp`]); each iteration
+//!   evaluates the one pair of largest UCB `mu + lambda sigma`; the recommended design is
+//!   `argmax_d mean_h mu(d, h)`.
+//! - **BO**: one GP over `d` of `mean_h f(d, h)`; each query evaluates every shape. The paper
+//!   minimises `-f` with LCB `mu_{-f} - lambda sigma`, which is UCB on `f`: the same rule here.
+//!   The recommendation is `argmax_d mu(d)`.
+//! - **GA**: a population of [`OptConfig::population`] designs, each evaluated on every shape;
+//!   the next generation keeps the best individual and fills up with children of two
+//!   roulette-selected (fitness-proportional) parents by single-point crossover, each gene then
+//!   redrawn uniformly with probability [`OptConfig::mutation_rate`]. One iteration is one
+//!   generation. The recommendation is the best design evaluated so far.
+//! - **Random** search: one uniform design per iteration, every shape; recommendation as GA.
+//!
+//! Designs outside a task's validity rule are recorded with score 0 and no rollouts; they are
+//! never recommended.
+//!
+//! **Convergence** (the paper's `N_roll`): a run has converged at the first iteration `k` from
+//! which every later recommendation lies within [`CONVERGED_DISTANCE`] of the final one (RMS
+//! distance per coordinate of the unit cube); `N_roll` is the rollouts used through iteration
+//! `k`. See [`OptState::rollouts_to_convergence`].
+//!
+//! Every iteration depends only on the saved state and the seed, so a run saved after any
+//! iteration and resumed is bit-identical to one that never stopped.
+
+pub mod search;
+pub mod synthetic;
+#[cfg(test)]
+mod tests;
+
+use std::fmt;
+use std::str::FromStr;
+
+use firmware_sim::rng::SceneRng;
+use serde::{Deserialize, Serialize};
+
+use crate::gp::{Gp, GpConfig, Hyper};
+use crate::ppo::train::derive_seed;
+pub use search::SearchConfig;
+use search::{maximise, random_point};
+
+/// RMS distance per unit-cube coordinate within which recommendations count as converged.
+pub const CONVERGED_DISTANCE: f64 = 0.05;
+
+/// What one evaluation of a design on a shape measured.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// The objective `f(d, h)`.
+    pub score: f64,
+    /// Success rate of the episodes.
+    pub success: f64,
+    /// Mean MEE along the episodes, J.
+    pub mean_mee: f64,
+    /// Episodes (rollouts) used.
+    pub rollouts: u64,
+}
+
+/// What the optimisers search.
+pub trait Objective: Sync {
+    /// Design dimensions.
+    fn dims(&self) -> usize;
+    /// Object shapes (the tasks of MTBO).
+    fn shapes(&self) -> usize;
+    /// Whether the design (unit cube) satisfies the task's validity rule.
+    fn valid(&self, design: &[f64]) -> bool;
+    /// A valid design (unit cube), recommended while no valid design has been observed.
+    fn fallback_design(&self) -> Vec<f64>;
+    /// Evaluates a valid design (unit cube) on a shape; `seed` fixes every random draw.
+    fn evaluate(&self, design: &[f64], shape: usize, seed: u64) -> Outcome;
+}
+
+/// The search methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Multi-task BO over (design, shape).
+    Mtbo,
+    /// BO over the design, every shape per query.
+    Bo,
+    /// The genetic algorithm.
+    Ga,
+    /// Uniform random search.
+    Random,
+}
+
+impl Method {
+    /// Every method, in the order of the paper's table (random last).
+    pub const ALL: [Method; 4] = [Method::Mtbo, Method::Bo, Method::Ga, Method::Random];
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Mtbo => "mtbo",
+            Method::Bo => "bo",
+            Method::Ga => "ga",
+            Method::Random => "random",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Method, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s.to_ascii_lowercase())
+            .ok_or_else(|| format!("unknown method '{s}' (mtbo, bo, ga, random)"))
+    }
+}
+
+/// How a search runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptConfig {
+    /// The method.
+    pub method: Method,
+    /// Iterations (GA: generations).
+    pub iterations: usize,
+    /// Seed of everything random in the search and its rollouts.
+    pub seed: u64,
+    /// Random queries before the first GP fit (MTBO, BO).
+    pub initial: usize,
+    /// UCB's `lambda`.
+    pub ucb_lambda: f64,
+    /// GP fitting.
+    pub gp: GpConfig,
+    /// Acquisition and recommendation search.
+    pub search: SearchConfig,
+    /// GA population.
+    pub population: usize,
+    /// GA per-gene mutation probability.
+    pub mutation_rate: f64,
+}
+
+impl OptConfig {
+    /// The paper's settings for `method` (TASKS.md): one initial random point, UCB lambda 1,
+    /// ICM rank 1; GA population 4, mutation rate 0.1.
+    pub fn new(method: Method, iterations: usize, seed: u64) -> OptConfig {
+        OptConfig {
+            method,
+            iterations,
+            seed,
+            initial: 1,
+            ucb_lambda: 1.0,
+            gp: GpConfig::default(),
+            search: SearchConfig::default(),
+            population: 4,
+            mutation_rate: 0.1,
+        }
+    }
+
+    /// Checks the values that would make a search meaningless.
+    pub fn check(&self) -> Result<(), String> {
+        if self.iterations == 0 {
+            return Err("iterations must be at least 1".into());
+        }
+        if self.initial == 0 {
+            return Err("initial must be at least 1".into());
+        }
+        if !(self.ucb_lambda.is_finite() && self.ucb_lambda >= 0.0) {
+            return Err(format!(
+                "ucb_lambda {} must be finite and >= 0",
+                self.ucb_lambda
+            ));
+        }
+        if self.population < 2 {
+            return Err(format!("population {} must be at least 2", self.population));
+        }
+        if !(0.0..=1.0).contains(&self.mutation_rate) {
+            return Err(format!(
+                "mutation_rate {} must be in [0, 1]",
+                self.mutation_rate
+            ));
+        }
+        if self.gp.rank == 0 || self.gp.max_iterations == 0 {
+            return Err("gp.rank and gp.max_iterations must be at least 1".into());
+        }
+        if self.search.candidates == 0 {
+            return Err("search.candidates must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// A query to run: a design (unit cube) and a shape, or `None` for every shape.
+pub type Pending = (Vec<f64>, Option<usize>);
+
+/// A recommendation: the design (unit cube) and its value.
+type Recommendation = (Vec<f64>, f64);
+
+/// One evaluated query.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Query {
+    /// The design, unit cube.
+    pub design: Vec<f64>,
+    /// The shape, or `None` for every shape (the outcome is then the mean over shapes).
+    pub shape: Option<usize>,
+    /// Whether the design is valid (an invalid one scores 0 without rollouts).
+    pub valid: bool,
+    /// What it measured.
+    pub outcome: Outcome,
+}
+
+/// One iteration: its queries and the recommendation after it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Iteration {
+    /// 0-based.
+    pub index: usize,
+    /// The queries of this iteration (one for MTBO, BO and random; the population for GA).
+    pub queries: Vec<Query>,
+    /// The recommended design after this iteration, unit cube.
+    pub best_design: Vec<f64>,
+    /// Its value: the surrogate's `mean_h mu` (MTBO, BO) or the observed mean score (GA, random).
+    pub best_value: f64,
+    /// Rollouts used so far, this iteration included.
+    pub rollouts_total: u64,
+}
+
+/// A search's whole state: what it was asked, what it did, and what comes next.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptState {
+    /// The configuration.
+    pub config: OptConfig,
+    /// Design dimensions and shapes of the objective it runs on.
+    pub dims: usize,
+    /// Shapes.
+    pub shapes: usize,
+    /// The iterations done.
+    pub iterations: Vec<Iteration>,
+    /// The queries of the next iteration (design, shape).
+    pub pending: Vec<Pending>,
+    /// The last GP hyperparameters (warm start of the next fit).
+    pub hyper: Option<Hyper>,
+}
+
+impl OptState {
+    /// A new search on an objective of `dims` dimensions and `shapes` shapes.
+    pub fn new(config: OptConfig, dims: usize, shapes: usize) -> Result<OptState, String> {
+        config.check()?;
+        if dims == 0 || shapes == 0 {
+            return Err(format!(
+                "an objective of {dims} dimensions and {shapes} shapes"
+            ));
+        }
+        let mut rng = SceneRng::new(derive_seed(config.seed, 0, 0));
+        let pending = initial_queries(&config, dims, shapes, &mut rng);
+        Ok(OptState {
+            config,
+            dims,
+            shapes,
+            iterations: Vec::new(),
+            pending,
+            hyper: None,
+        })
+    }
+
+    /// Whether every iteration is done.
+    pub fn finished(&self) -> bool {
+        self.iterations.len() >= self.config.iterations
+    }
+
+    /// Every query so far, in order.
+    pub fn queries(&self) -> impl Iterator<Item = &Query> {
+        self.iterations.iter().flat_map(|i| i.queries.iter())
+    }
+
+    /// Rollouts used so far.
+    pub fn rollouts(&self) -> u64 {
+        self.iterations.last().map_or(0, |i| i.rollouts_total)
+    }
+
+    /// The recommended design now.
+    pub fn best(&self) -> Option<&Iteration> {
+        self.iterations.last()
+    }
+
+    /// `N_roll` (see the module documentation): rollouts through the iteration from which the
+    /// recommendation stays within [`CONVERGED_DISTANCE`] of the final one.
+    pub fn rollouts_to_convergence(&self) -> Option<u64> {
+        let last = self.iterations.last()?;
+        let dims = self.dims as f64;
+        let close = |it: &Iteration| {
+            let d2: f64 = it
+                .best_design
+                .iter()
+                .zip(&last.best_design)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum();
+            (d2 / dims).sqrt() <= CONVERGED_DISTANCE
+        };
+        let k = self
+            .iterations
+            .iter()
+            .rposition(|it| !close(it))
+            .map_or(0, |i| i + 1);
+        Some(self.iterations[k].rollouts_total)
+    }
+
+    /// Runs the next iteration on `objective`.
+    pub fn step(&mut self, objective: &dyn Objective) -> Result<&Iteration, String> {
+        if objective.dims() != self.dims || objective.shapes() != self.shapes {
+            return Err(format!(
+                "the search is over {} dimensions and {} shapes, the objective has {} and {}",
+                self.dims,
+                self.shapes,
+                objective.dims(),
+                objective.shapes()
+            ));
+        }
+        let index = self.iterations.len();
+        let queries: Vec<Query> = self
+            .pending
+            .iter()
+            .enumerate()
+            .map(|(q, (design, shape))| {
+                let seed = derive_seed(self.config.seed, 1 + index as u64, q as u64);
+                run_query(objective, design, *shape, seed)
+            })
+            .collect();
+        let rollouts_total =
+            self.rollouts() + queries.iter().map(|q| q.outcome.rollouts).sum::<u64>();
+        let mut rng = SceneRng::new(derive_seed(self.config.seed, 1 + index as u64, u64::MAX));
+        let mut iteration = Iteration {
+            index,
+            queries,
+            best_design: Vec::new(),
+            best_value: f64::NEG_INFINITY,
+            rollouts_total,
+        };
+        let (best, next) = match self.config.method {
+            Method::Mtbo | Method::Bo => self.model_step(&iteration, objective, &mut rng)?,
+            Method::Ga => {
+                let best = self.best_observed(&iteration, objective);
+                (best, self.next_generation(&iteration, &mut rng))
+            }
+            Method::Random => (
+                self.best_observed(&iteration, objective),
+                vec![(random_point(self.dims, &mut rng), None)],
+            ),
+        };
+        (iteration.best_design, iteration.best_value) = best;
+        self.pending = next;
+        self.iterations.push(iteration);
+        Ok(self.iterations.last().expect("just pushed"))
+    }
+
+    /// The best valid design observed so far (including `current`), by mean score.
+    fn best_observed(&self, current: &Iteration, objective: &dyn Objective) -> Recommendation {
+        self.queries()
+            .chain(&current.queries)
+            .filter(|q| q.valid)
+            .fold(None::<Recommendation>, |best, q| match best {
+                Some((_, v)) if v >= q.outcome.score => best,
+                _ => Some((q.design.clone(), q.outcome.score)),
+            })
+            .unwrap_or_else(|| (objective.fallback_design(), 0.0))
+    }
+
+    /// MTBO and BO: fit the GP to everything observed, recommend, and choose the next query.
+    fn model_step(
+        &mut self,
+        current: &Iteration,
+        objective: &dyn Objective,
+        rng: &mut SceneRng,
+    ) -> Result<(Recommendation, Vec<Pending>), String> {
+        let all: Vec<&Query> = self.queries().chain(&current.queries).collect();
+        let observed = all.len();
+        if observed < self.config.initial {
+            let best = self.best_observed(current, objective);
+            let shapes = self.shapes;
+            let q = match self.config.method {
+                Method::Mtbo => (
+                    random_point(self.dims, rng),
+                    Some((rng.next_u64() % shapes as u64) as usize),
+                ),
+                _ => (random_point(self.dims, rng), None),
+            };
+            return Ok((best, vec![q]));
+        }
+        let multi = self.config.method == Method::Mtbo;
+        let tasks = if multi { self.shapes } else { 1 };
+        let x: Vec<Vec<f64>> = all.iter().map(|q| q.design.clone()).collect();
+        let task: Vec<usize> = all.iter().map(|q| q.shape.unwrap_or(0)).collect();
+        let y: Vec<f64> = all.iter().map(|q| q.outcome.score).collect();
+        let fit_seed = derive_seed(self.config.seed, 1 + current.index as u64, u64::MAX - 1);
+        let gp = Gp::fit(
+            &x,
+            &task,
+            &y,
+            tasks,
+            &self.config.gp,
+            self.hyper.as_ref(),
+            fit_seed,
+        )
+        .map_err(|e| format!("GP fit at iteration {}: {e}", current.index))?;
+        self.hyper = Some(gp.hyper().clone());
+        let search = &self.config.search;
+        // The recommendation: argmax over valid designs of the mean over shapes of mu.
+        let mean_mu = |d: &[f64]| {
+            if !objective.valid(d) {
+                return f64::NEG_INFINITY;
+            }
+            let mut scratch = Vec::new();
+            (0..tasks)
+                .map(|h| gp.predict_with(d, h, &mut scratch).0)
+                .sum::<f64>()
+                / tasks as f64
+        };
+        let best = maximise(mean_mu, self.dims, &x, search, rng);
+        // The next query: the pair of largest UCB.
+        let lambda = self.config.ucb_lambda;
+        let mut next: Option<(Vec<f64>, usize, f64)> = None;
+        for h in 0..tasks {
+            let ucb = |d: &[f64]| {
+                let (m, v) = gp.predict_with(d, h, &mut Vec::new());
+                m + lambda * v.sqrt()
+            };
+            let (d, v) = maximise(ucb, self.dims, &x, search, rng);
+            if next.as_ref().is_none_or(|(_, _, b)| v > *b) {
+                next = Some((d, h, v));
+            }
+        }
+        let (d, h, _) = next.expect("at least one task");
+        Ok((best, vec![(d, multi.then_some(h))]))
+    }
+
+    /// GA: the next generation from everything evaluated in the current one.
+    fn next_generation(&self, current: &Iteration, rng: &mut SceneRng) -> Vec<Pending> {
+        let pop = &current.queries;
+        let fitness: Vec<f64> = pop.iter().map(|q| q.outcome.score).collect();
+        let elite = (0..pop.len()).fold(0, |b, i| if fitness[i] > fitness[b] { i } else { b });
+        // Roulette wheel on fitness shifted to be positive (the worst keeps a small share).
+        let lo = fitness.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = fitness.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let floor = 1e-3 * (hi - lo).max(1e-9);
+        let weights: Vec<f64> = fitness.iter().map(|f| f - lo + floor).collect();
+        let total: f64 = weights.iter().sum();
+        let select = |rng: &mut SceneRng| {
+            let mut r = rng.unit() * total;
+            for (i, w) in weights.iter().enumerate() {
+                if r < *w {
+                    return i;
+                }
+                r -= w;
+            }
+            weights.len() - 1
+        };
+        let mut next = vec![(pop[elite].design.clone(), None)];
+        while next.len() < self.config.population {
+            let (a, b) = (select(rng), select(rng));
+            let cut = if self.dims > 1 {
+                1 + (rng.next_u64() % (self.dims as u64 - 1)) as usize
+            } else {
+                0
+            };
+            let mut child: Vec<f64> = pop[a].design[..cut]
+                .iter()
+                .chain(&pop[b].design[cut..])
+                .cloned()
+                .collect();
+            for g in child.iter_mut() {
+                if rng.unit() < self.config.mutation_rate {
+                    *g = rng.unit();
+                }
+            }
+            next.push((child, None));
+        }
+        next
+    }
+}
+
+/// The queries of the first iteration.
+fn initial_queries(
+    config: &OptConfig,
+    dims: usize,
+    shapes: usize,
+    rng: &mut SceneRng,
+) -> Vec<Pending> {
+    match config.method {
+        Method::Mtbo => vec![(
+            random_point(dims, rng),
+            Some((rng.next_u64() % shapes as u64) as usize),
+        )],
+        Method::Bo | Method::Random => vec![(random_point(dims, rng), None)],
+        Method::Ga => (0..config.population)
+            .map(|_| (random_point(dims, rng), None))
+            .collect(),
+    }
+}
+
+/// Evaluates one query: one shape, or every shape averaged (each from its own seed).
+fn run_query(objective: &dyn Objective, design: &[f64], shape: Option<usize>, seed: u64) -> Query {
+    if !objective.valid(design) {
+        return Query {
+            design: design.to_vec(),
+            shape,
+            valid: false,
+            outcome: Outcome {
+                score: 0.0,
+                success: 0.0,
+                mean_mee: 0.0,
+                rollouts: 0,
+            },
+        };
+    }
+    let outcome = match shape {
+        Some(h) => objective.evaluate(design, h, seed),
+        None => {
+            let n = objective.shapes();
+            let all: Vec<Outcome> = (0..n)
+                .map(|h| objective.evaluate(design, h, derive_seed(seed, 0, h as u64)))
+                .collect();
+            let mean = |f: fn(&Outcome) -> f64| all.iter().map(f).sum::<f64>() / n as f64;
+            Outcome {
+                score: mean(|o| o.score),
+                success: mean(|o| o.success),
+                mean_mee: mean(|o| o.mean_mee),
+                rollouts: all.iter().map(|o| o.rollouts).sum(),
+            }
+        }
+    };
+    Query {
+        design: design.to_vec(),
+        shape,
+        valid: true,
+        outcome,
+    }
+}
