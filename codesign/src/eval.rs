@@ -2,7 +2,7 @@
 //! (mean) action, success rate with its Wilson 95 % interval, mean MEE and return.
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::env::Env;
 use crate::env::task::{TaskEnv, TaskEnvConfig};
@@ -33,7 +33,7 @@ impl Policy for FloatPolicy<'_> {
 }
 
 /// What an evaluation measured.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {
     /// Episodes run.
     pub episodes: usize,

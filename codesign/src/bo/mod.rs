@@ -28,6 +28,7 @@
 //! Every iteration depends only on the saved state and the seed, so a run saved after any
 //! iteration and resumed is bit-identical to one that never stopped.
 
+pub mod rollouts;
 pub mod search;
 pub mod synthetic;
 #[cfg(test)]

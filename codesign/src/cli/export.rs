@@ -27,14 +27,29 @@ pub struct ExportArgs {
 pub fn run(a: ExportArgs, out: &mut impl Write) -> Result<(), String> {
     let c = load_checkpoint(&a.policy)?;
     let task = c.task().map_err(|e| e.to_string())?;
-    if a.from_optimize.is_some() {
-        return Err("--from-optimize needs the output of `codesign optimize`, which this build does not have yet; pass --morphology".into());
-    }
-    let values = a
-        .morphology
-        .as_deref()
-        .ok_or("--morphology v1,v2,... is required (the design the blob runs with)")?;
-    let morphology = super::args::morphology(task, Some(values))?.ok_or("--morphology is empty")?;
+    let values = match (&a.morphology, &a.from_optimize) {
+        (Some(_), Some(_)) => return Err("give --morphology or --from-optimize, not both".into()),
+        (Some(v), None) => v.clone(),
+        (None, Some(dir)) => {
+            let best = super::optimize::load_best(dir)?;
+            if best.task != task.name() {
+                return Err(format!(
+                    "{}: the search is for {}, the policy for {task}",
+                    dir.join(super::optimize::BEST).display(),
+                    best.task
+                ));
+            }
+            best.morphology
+        }
+        (None, None) => {
+            return Err(
+                "the design the blob runs with: --morphology v1,v2,... or --from-optimize DIR"
+                    .into(),
+            );
+        }
+    };
+    let morphology =
+        super::args::morphology(task, Some(&values))?.ok_or("--morphology is empty")?;
     if a.states < 100 || a.episodes == 0 {
         return Err("--states must be at least 100 and --episodes at least 1".into());
     }

@@ -4,6 +4,8 @@ mod args;
 pub mod evaluate;
 pub mod export;
 mod inspect;
+pub mod optimize;
+pub mod table;
 mod tasks;
 pub mod train;
 
@@ -13,6 +15,8 @@ use std::io::Write;
 
 use clap::{Parser, Subcommand};
 use shared::task::TaskId;
+
+use crate::bo::Method;
 
 /// Caging-guided co-design of a manipulator's tool shape and its control policy (CageCoOpt).
 #[derive(Debug, Parser)]
@@ -108,7 +112,7 @@ enum Command {
         /// The design the blob runs with (values in schema order, comma-separated).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         morphology: Option<Vec<f64>>,
-        /// Take the design from a `codesign optimize` folder (not available yet).
+        /// Take the design from a `codesign optimize` folder (its best.json).
         #[arg(long)]
         from_optimize: Option<PathBuf>,
         /// The blob file to write.
@@ -124,6 +128,87 @@ enum Command {
         #[arg(long, default_value_t = 7)]
         seed: u64,
     },
+    /// Search the tool morphology for a trained policy (MTBO, BO, GA or random search).
+    Optimize {
+        /// The task (catch, vpush, panda-upush, scoop).
+        #[arg(long, value_parser = parse_task)]
+        task: TaskId,
+        /// Checkpoint of a `train` run.
+        #[arg(long)]
+        policy: PathBuf,
+        /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),
+        /// ga (a population of 4 designs, every shape).
+        #[arg(long, default_value = "mtbo", value_parser = parse_method)]
+        method: Method,
+        /// Iterations (GA: generations); default the task's (50, Scoop 30).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Episodes per (design, shape) evaluation.
+        #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
+        episodes: usize,
+        /// Disturbance sigma of the rollouts (default: the one the policy trained with).
+        #[arg(long, allow_negative_numbers = true)]
+        sigma: Option<f64>,
+        /// Seed of the search and its rollouts.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Score designs by success alone (the w/o-MEE ablation; pair it with a policy trained
+        /// with --no-mee).
+        #[arg(long)]
+        no_mee: bool,
+        /// Output folder: state.json, history.csv, best.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue the search saved in `--out` (bit-identical to never stopping).
+        #[arg(long)]
+        resume: bool,
+        /// Episodes of the final re-evaluation of the best design (random shapes).
+        #[arg(long, default_value_t = crate::bo::rollouts::REEVALUATION_EPISODES)]
+        test_episodes: usize,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The paper's comparison: MTBO, BO and GA with policies trained with and without MEE, over
+    /// policy seeds; prints Q (mean +- std) and N_roll, and writes table.md and table.json.
+    Table {
+        /// The task.
+        #[arg(long, value_parser = parse_task)]
+        task: TaskId,
+        /// Checkpoints of policies trained with MEE, one per seed (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        mee_policies: Vec<PathBuf>,
+        /// Checkpoints of policies trained with --no-mee, one per seed (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        no_mee_policies: Vec<PathBuf>,
+        /// Methods to compare.
+        #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = parse_method)]
+        methods: Vec<Method>,
+        /// Iterations per search (default: the task's).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Episodes per (design, shape) evaluation.
+        #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
+        episodes: usize,
+        /// Test episodes per recommended design (random shapes).
+        #[arg(long, default_value_t = 100)]
+        test_episodes: usize,
+        /// Disturbance sigma (default: each policy's training sigma).
+        #[arg(long, allow_negative_numbers = true)]
+        sigma: Option<f64>,
+        /// Seed of the first policy's searches (the k-th policy's use seed + k).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Folder of the searches (one `optimize` folder each, resumed when present).
+        #[arg(long)]
+        out: PathBuf,
+        /// The paper's figures (paper_results.json), printed beside ours.
+        #[arg(long)]
+        paper: Option<PathBuf>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -137,6 +222,11 @@ enum Command {
 /// Parses a task name for clap.
 pub fn parse_task(s: &str) -> Result<TaskId, String> {
     s.parse::<TaskId>().map_err(|e| e.to_string())
+}
+
+/// Parses a search method for clap.
+pub fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse::<Method>()
 }
 
 /// What a subcommand can fail with.
@@ -184,6 +274,70 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             },
             &mut out,
         )
+        .map_err(CliError::Message),
+        Command::Optimize {
+            task,
+            policy,
+            method,
+            iterations,
+            episodes,
+            sigma,
+            seed,
+            no_mee,
+            out: dir,
+            resume,
+            test_episodes,
+            quiet,
+        } => optimize::run(
+            optimize::OptimizeArgs {
+                task,
+                policy,
+                method,
+                iterations,
+                episodes,
+                sigma,
+                seed,
+                no_mee,
+                out: dir,
+                resume,
+                test_episodes,
+                quiet,
+            },
+            &mut out,
+        )
+        .map(|_| ())
+        .map_err(CliError::Message),
+        Command::Table {
+            task,
+            mee_policies,
+            no_mee_policies,
+            methods,
+            iterations,
+            episodes,
+            test_episodes,
+            sigma,
+            seed,
+            out: dir,
+            paper,
+            quiet,
+        } => table::run(
+            table::TableArgs {
+                task,
+                mee_policies,
+                no_mee_policies,
+                methods,
+                iterations,
+                episodes,
+                test_episodes,
+                sigma,
+                seed,
+                out: dir,
+                paper,
+                quiet,
+            },
+            &mut out,
+        )
+        .map(|_| ())
         .map_err(CliError::Message),
         Command::Train {
             task,

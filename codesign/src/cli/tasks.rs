@@ -75,8 +75,8 @@ fn write_text(s: &TaskSpec, out: &mut impl Write) -> std::io::Result<()> {
     )?;
     writeln!(
         out,
-        "  reward: w_E {} (0 is the w/o-MEE ablation), r_suc {}; score weight on success {}",
-        s.mee_reward_weight, s.success_reward, s.score_success_weight
+        "  reward: w_E {} (0 is the w/o-MEE ablation), r_suc {}; design score weight on success {}, {} search iterations",
+        s.mee_reward_weight, s.success_reward, s.score_success_weight, s.design_iterations
     )?;
     writeln!(out)
 }
@@ -116,5 +116,6 @@ fn to_json(s: &TaskSpec) -> Value {
         "mee_reward_weight": s.mee_reward_weight,
         "success_reward": s.success_reward,
         "score_success_weight": s.score_success_weight,
+        "design_iterations": s.design_iterations,
     })
 }

@@ -172,6 +172,8 @@ pub struct TaskSpec {
     pub success_reward: f64,
     /// Weight of the success rate in the upper-level score `f = w success + (1 - w) MEE` *(ref)*.
     pub score_success_weight: f64,
+    /// Iterations of the upper-level search *(ref)*: about 50, 30 for Scoop.
+    pub design_iterations: u32,
 }
 
 impl TaskSpec {
@@ -220,6 +222,7 @@ static CATCH: TaskSpec = TaskSpec {
     mee_reward_weight: 0.25,
     success_reward: 100.0,
     score_success_weight: 0.9,
+    design_iterations: 50,
 };
 
 static VPUSH: TaskSpec = TaskSpec {
@@ -246,6 +249,7 @@ static VPUSH: TaskSpec = TaskSpec {
     mee_reward_weight: 1.0,
     success_reward: 100.0,
     score_success_weight: 0.0,
+    design_iterations: 50,
 };
 
 static PANDA_UPUSH: TaskSpec = TaskSpec {
@@ -273,6 +277,7 @@ static PANDA_UPUSH: TaskSpec = TaskSpec {
     mee_reward_weight: 100.0,
     success_reward: 100.0,
     score_success_weight: 0.85,
+    design_iterations: 50,
 };
 
 static SCOOP: TaskSpec = TaskSpec {
@@ -301,6 +306,7 @@ static SCOOP: TaskSpec = TaskSpec {
     mee_reward_weight: 100.0,
     success_reward: 100.0,
     score_success_weight: 1.0 - 1.0 / 2000.0,
+    design_iterations: 30,
 };
 
 #[cfg(test)]

@@ -1,0 +1,173 @@
+//! `codesign optimize` end to end on a tiny policy: the files it writes, resuming a finished
+//! search reproduces it exactly, mismatched resumes and existing folders are refused, and
+//! `export --from-optimize` takes the design it chose.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn codesign(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_codesign"))
+        .args(args)
+        .output()
+        .expect("codesign runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = codesign(args);
+    assert!(
+        o.status.success(),
+        "codesign {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn fails(args: &[&str]) -> String {
+    let o = codesign(args);
+    assert!(!o.status.success(), "codesign {args:?} should fail");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn optimize_writes_resumes_refuses_and_feeds_export() {
+    let dir = std::env::temp_dir().join(format!("codesign-optimize-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("policy");
+    ok(&[
+        "train",
+        "--task",
+        "vpush",
+        "--steps",
+        "2048",
+        "--seed",
+        "1",
+        "--out",
+        s(&run),
+        "--quiet",
+    ]);
+    let ckpt = run.join("checkpoint.bin");
+    let opt = dir.join("mtbo");
+    let args = |out: &Path, method: &str, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "optimize",
+            "--task",
+            "vpush",
+            "--policy",
+            s(&ckpt),
+            "--method",
+            method,
+            "--iterations",
+            "3",
+            "--episodes",
+            "2",
+            "--test-episodes",
+            "4",
+            "--seed",
+            "5",
+            "--out",
+            s(out),
+            "--quiet",
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+        v.extend(extra.iter().map(|a| a.to_string()));
+        v
+    };
+    let printed = ok(&refs(&args(&opt, "mtbo", &[])));
+    assert!(printed.contains("best design theta="), "{printed}");
+
+    // history.csv: a header and one row per query (MTBO: one per iteration).
+    let history = std::fs::read_to_string(opt.join("history.csv")).unwrap();
+    let lines: Vec<&str> = history.lines().collect();
+    assert!(
+        lines[0].starts_with("iteration,query,theta,shape,valid,score"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines.len(), 4, "{history}");
+    let best = std::fs::read(opt.join("best.json")).unwrap();
+
+    // Resuming the finished search redoes only the re-evaluation: the same best.json.
+    ok(&refs(&args(&opt, "mtbo", &["--resume"])));
+    assert_eq!(std::fs::read(opt.join("best.json")).unwrap(), best);
+    // A fresh search with the same seed into another folder is the same search.
+    let again = dir.join("mtbo-again");
+    ok(&refs(&args(&again, "mtbo", &[])));
+    assert_eq!(
+        std::fs::read(again.join("state.json")).unwrap(),
+        std::fs::read(opt.join("state.json")).unwrap()
+    );
+
+    // Refusals, each saying what is wrong.
+    let e = fails(&refs(&args(&opt, "mtbo", &[])));
+    assert!(e.contains("already holds a search"), "{e}");
+    let e = fails(&refs(&args(&opt, "ga", &["--resume"])));
+    assert!(e.contains("another method"), "{e}");
+    let e = fails(&refs(&args(&dir.join("x"), "annealing", &[])));
+    assert!(e.contains("unknown method"), "{e}");
+    let e = fails(&[
+        "optimize",
+        "--task",
+        "catch",
+        "--policy",
+        s(&ckpt),
+        "--out",
+        s(&dir.join("y")),
+    ]);
+    assert!(e.contains("the policy is for vpush"), "{e}");
+
+    // GA and BO evaluate every shape per design.
+    let ga = dir.join("ga");
+    ok(&refs(&args(&ga, "ga", &[])));
+    let history = std::fs::read_to_string(ga.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 1 + 3 * 4, "{history}");
+    assert!(
+        history.lines().skip(1).all(|l| l.contains(",all,")),
+        "{history}"
+    );
+
+    // export takes the chosen design.
+    let blob = dir.join("p.blob");
+    ok(&[
+        "export",
+        "--policy",
+        s(&ckpt),
+        "--from-optimize",
+        s(&opt),
+        "--out",
+        s(&blob),
+        "--states",
+        "200",
+        "--episodes",
+        "2",
+    ]);
+    let shown = ok(&["inspect", s(&blob), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&shown).unwrap();
+    let b: serde_json::Value = serde_json::from_slice(&best).unwrap();
+    let chosen = b["morphology"][0].as_f64().unwrap();
+    let in_blob = v["morphology"][0]["value"]
+        .as_f64()
+        .or_else(|| v["morphology"][0].as_f64())
+        .unwrap_or_else(|| panic!("no morphology in {shown}"));
+    assert!((chosen - in_blob).abs() < 1e-12, "{chosen} vs {in_blob}");
+    let e = fails(&[
+        "export",
+        "--policy",
+        s(&ckpt),
+        "--from-optimize",
+        s(&dir.join("none")),
+        "--out",
+        s(&dir.join("q.blob")),
+    ]);
+    assert!(e.contains("best.json"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
