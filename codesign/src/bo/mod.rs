@@ -184,8 +184,10 @@ impl OptConfig {
                 self.mutation_rate
             ));
         }
-        if self.gp.rank == 0 || self.gp.max_iterations == 0 {
-            return Err("gp.rank and gp.max_iterations must be at least 1".into());
+        if self.gp.rank == 0 || self.gp.max_iterations == 0 || self.gp.restart_every == 0 {
+            return Err(
+                "gp.rank, gp.max_iterations and gp.restart_every must be at least 1".into(),
+            );
         }
         if self.search.candidates == 0 {
             return Err("search.candidates must be at least 1".into());
@@ -395,12 +397,16 @@ impl OptState {
         let task: Vec<usize> = all.iter().map(|q| q.shape.unwrap_or(0)).collect();
         let y: Vec<f64> = all.iter().map(|q| q.outcome.score).collect();
         let fit_seed = derive_seed(self.config.seed, 1 + current.index as u64, u64::MAX - 1);
+        let mut gp_config = self.config.gp.clone();
+        if self.hyper.is_some() && !current.index.is_multiple_of(gp_config.restart_every.max(1)) {
+            gp_config.restarts = 0;
+        }
         let gp = Gp::fit(
             &x,
             &task,
             &y,
             tasks,
-            &self.config.gp,
+            &gp_config,
             self.hyper.as_ref(),
             fit_seed,
         )
@@ -412,11 +418,7 @@ impl OptState {
             if !objective.valid(d) {
                 return f64::NEG_INFINITY;
             }
-            let mut scratch = Vec::new();
-            (0..tasks)
-                .map(|h| gp.predict_with(d, h, &mut scratch).0)
-                .sum::<f64>()
-                / tasks as f64
+            gp.mean_over_tasks(d)
         };
         let best = maximise(mean_mu, self.dims, &x, search, rng);
         // The next query: the pair of largest UCB.

@@ -1,6 +1,7 @@
 //! The `codesign` command line: one file per subcommand.
 
 mod args;
+mod bench_gp;
 pub mod evaluate;
 pub mod export;
 mod inspect;
@@ -209,6 +210,22 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Time one MTBO iteration (GP fit, recommendation, acquisition) at given numbers of
+    /// observations, on a synthetic objective.
+    BenchGp {
+        /// Observations to time at (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "50,100,200")]
+        observations: Vec<usize>,
+        /// Design dimensions (Catch has 5).
+        #[arg(long, default_value_t = 5)]
+        dims: usize,
+        /// Shapes (GP tasks).
+        #[arg(long, default_value_t = 2)]
+        shapes: usize,
+        /// Timed repetitions per size.
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -253,6 +270,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();
     match cli.command {
         Command::Tasks { task, json } => tasks::run(task, json, &mut out),
+        Command::BenchGp {
+            observations,
+            dims,
+            shapes,
+            repeats,
+        } => {
+            bench_gp::run(&observations, dims, shapes, repeats, &mut out).map_err(CliError::Message)
+        }
         Command::Inspect { blob, json } => inspect::run(&blob, json, &mut out),
         Command::Export {
             policy,

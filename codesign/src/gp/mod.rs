@@ -29,6 +29,9 @@ pub struct GpConfig {
     pub rank: usize,
     /// Random restarts of the likelihood maximisation, besides the fixed (and warm) start.
     pub restarts: usize,
+    /// In a search, the fits between restarts start from the previous fit and the fixed start
+    /// only; every this many iterations (and at the first fit) the random restarts run too.
+    pub restart_every: usize,
     /// L-BFGS iterations per start.
     pub max_iterations: usize,
 }
@@ -38,6 +41,7 @@ impl Default for GpConfig {
         GpConfig {
             rank: 1,
             restarts: 4,
+            restart_every: 10,
             max_iterations: 60,
         }
     }
@@ -292,6 +296,9 @@ pub struct Gp {
     /// The Cholesky factor, lower, row-major.
     l: Vec<f64>,
     standardise: Standardise,
+    /// `(1/T) sum_h std_h B[h, t]` per task `t`: the weight of an observation of task `t` in
+    /// [`Gp::mean_over_tasks`].
+    task_mean_weight: Vec<f64>,
     lml: f64,
     jitter: f64,
 }
@@ -331,7 +338,7 @@ fn check(x: &[Vec<f64>], task: &[usize], y: &[f64], tasks: usize) -> Result<usiz
 
 impl Gp {
     /// Fits a GP with `tasks` tasks to `(x, task) -> y` (inputs in the unit cube): L-BFGS on the
-    /// log marginal likelihood from [`Hyper::initial`], from `warm` if given, and from
+    /// log marginal likelihood from `warm` if given, from [`Hyper::initial`], and from
     /// `config.restarts` random starts drawn from `seed`; the best wins.
     pub fn fit(
         x: &[Vec<f64>],
@@ -351,11 +358,9 @@ impl Gp {
             .map(|(t, v)| (v - standardise.mean[*t]) / standardise.std[*t])
             .collect();
         let (lo, hi) = bounds(dims, tasks, rank);
-        let mut starts = vec![Hyper::initial(dims, tasks, rank)];
-        if let Some(w) = warm.filter(|w| w.dims() == dims && w.tasks() == tasks && w.rank() == rank)
-        {
-            starts.push(w.clone());
-        }
+        let warm = warm.filter(|w| w.dims() == dims && w.tasks() == tasks && w.rank() == rank);
+        let mut starts: Vec<Hyper> = warm.into_iter().cloned().collect();
+        starts.push(Hyper::initial(dims, tasks, rank));
         let mut rng = SceneRng::new(seed);
         starts.extend((0..config.restarts).map(|_| random_start(dims, tasks, rank, &mut rng)));
         let mut best: Option<(f64, Hyper)> = None;
@@ -419,8 +424,19 @@ impl Gp {
                 l[i * n + j] = lf[(i, j)];
             }
         }
+        let b = hyper.coregionalisation();
+        let t = hyper.tasks();
+        let task_mean_weight = (0..t)
+            .map(|tj| {
+                (0..t)
+                    .map(|h| standardise.std[h] * b[h * t + tj])
+                    .sum::<f64>()
+                    / t as f64
+            })
+            .collect();
         Ok(Gp {
-            b: hyper.coregionalisation(),
+            b,
+            task_mean_weight,
             hyper,
             x: x.to_vec(),
             task: task.to_vec(),
@@ -481,6 +497,17 @@ impl Gp {
         let var = (self.b[task * t + task] - vv).max(0.0);
         let (m, s) = (self.standardise.mean[task], self.standardise.std[task]);
         (mean * s + m, var * s * s)
+    }
+
+    /// The posterior mean averaged over every task, `(1/T) sum_h mu(x, h)`, in output units: one
+    /// pass over the observations, no variance.
+    pub fn mean_over_tasks(&self, x: &[f64]) -> f64 {
+        let t = self.tasks();
+        let mut s = 0.0;
+        for ((xi, ti), a) in self.x.iter().zip(&self.task).zip(&self.alpha) {
+            s += self.task_mean_weight[*ti] * matern52(x, xi, &self.lengths) * a;
+        }
+        s + self.standardise.mean.iter().sum::<f64>() / t as f64
     }
 
     /// [`Gp::predict_with`] with its own scratch.

@@ -61,6 +61,9 @@ fn posterior_equals_the_closed_form_on_tiny_data() {
         assert!((pm - mean).abs() < 1e-10, "mean {pm} vs {mean}");
         assert!((pv - var).abs() < 1e-10, "variance {pv} vs {var}");
     }
+    let xs = [0.25, 0.6];
+    let mean = (gp.predict(&xs, 0).0 + gp.predict(&xs, 1).0) / 2.0;
+    assert!((gp.mean_over_tasks(&xs) - mean).abs() < 1e-12);
 }
 
 #[test]
