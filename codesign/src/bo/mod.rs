@@ -17,6 +17,9 @@
 //!   generation. The recommendation is the best design evaluated so far.
 //! - **Random** search: one uniform design per iteration, every shape; recommendation as GA.
 //!
+//! MTBO and BO never query a design within [`REPEAT_DISTANCE`] of one they observed (on the
+//! same shape).
+//!
 //! Designs outside a task's validity rule are recorded with score 0 and no rollouts; they are
 //! never recommended.
 //!
@@ -44,6 +47,10 @@ use crate::gp::{Gp, GpConfig, Hyper};
 use crate::ppo::train::derive_seed;
 pub use search::SearchConfig;
 use search::{maximise, random_point};
+
+/// RMS distance per unit-cube coordinate below which MTBO and BO do not query a design again
+/// (on the same shape, for MTBO).
+pub const REPEAT_DISTANCE: f64 = 0.01;
 
 /// RMS distance per unit-cube coordinate within which recommendations count as converged.
 pub const CONVERGED_DISTANCE: f64 = 0.05;
@@ -422,10 +429,26 @@ impl OptState {
         };
         let best = maximise(mean_mu, self.dims, &x, search, rng);
         // The next query: the pair of largest UCB.
+        // The next query: the pair of largest UCB, never (almost) a pair already observed: a
+        // repeat adds little, and a model that trusts itself would repeat it forever.
         let lambda = self.config.ucb_lambda;
         let mut next: Option<(Vec<f64>, usize, f64)> = None;
         for h in 0..tasks {
+            let seen: Vec<&[f64]> = x
+                .iter()
+                .zip(&task)
+                .filter(|(_, t)| **t == h)
+                .map(|(d, _)| d.as_slice())
+                .collect();
+            let dims = self.dims as f64;
             let ucb = |d: &[f64]| {
+                let repeat = seen.iter().any(|s| {
+                    let d2: f64 = s.iter().zip(d).map(|(a, b)| (a - b).powi(2)).sum();
+                    (d2 / dims).sqrt() < REPEAT_DISTANCE
+                });
+                if repeat {
+                    return f64::NEG_INFINITY;
+                }
                 let (m, v) = gp.predict_with(d, h, &mut Vec::new());
                 m + lambda * v.sqrt()
             };

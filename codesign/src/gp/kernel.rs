@@ -1,6 +1,6 @@
 //! The intrinsic coregionalisation model (ICM): `K((x, h), (x', h')) = B[h, h'] k(x, x')` with
 //! `B = W W^T + diag(kappa)` and `k` the Matern-5/2 kernel with one length scale per input
-//! dimension (ARD), and the derivatives of both with respect to their log-parameters.
+//! dimension (ARD). The likelihood's derivatives are in the parent module.
 
 use serde::{Deserialize, Serialize};
 
@@ -85,7 +85,7 @@ impl Hyper {
     }
 }
 
-const SQRT5: f64 = 2.236_067_977_499_79;
+pub(crate) const SQRT5: f64 = 2.236_067_977_499_79;
 
 /// Matern-5/2 with ARD length scales `lengths` at `x`, `y`: `(1 + sqrt5 r + 5 r^2 / 3) e^{-sqrt5 r}`
 /// with `r^2 = sum_d ((x_d - y_d) / l_d)^2`; unit variance (the scale lives in `B`).
@@ -98,22 +98,4 @@ pub fn matern52(x: &[f64], y: &[f64], lengths: &[f64]) -> f64 {
         .sum();
     let r = r2.sqrt();
     (1.0 + SQRT5 * r + 5.0 / 3.0 * r2) * (-SQRT5 * r).exp()
-}
-
-/// Matern-5/2 and its derivatives with respect to `ln l_d`, written into `d_log_lengths`:
-/// `dk/d ln l_d = (5/3) (1 + sqrt5 r) e^{-sqrt5 r} (x_d - y_d)^2 / l_d^2` (smooth at `r = 0`).
-pub fn matern52_with_grad(x: &[f64], y: &[f64], lengths: &[f64], d_log_lengths: &mut [f64]) -> f64 {
-    let mut r2 = 0.0;
-    for (((a, b), l), g) in x.iter().zip(y).zip(lengths).zip(d_log_lengths.iter_mut()) {
-        let s = ((a - b) / l).powi(2);
-        *g = s;
-        r2 += s;
-    }
-    let r = r2.sqrt();
-    let e = (-SQRT5 * r).exp();
-    let common = 5.0 / 3.0 * (1.0 + SQRT5 * r) * e;
-    for g in d_log_lengths.iter_mut() {
-        *g *= common;
-    }
-    (1.0 + SQRT5 * r + 5.0 / 3.0 * r2) * e
 }

@@ -19,7 +19,7 @@ use faer::linalg::solvers::{DenseSolveCore, Solve};
 use firmware_sim::rng::SceneRng;
 
 pub use kernel::Hyper;
-use kernel::{matern52, matern52_with_grad};
+use kernel::{SQRT5, matern52};
 
 /// How a GP is fitted.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -71,16 +71,18 @@ pub enum GpError {
 }
 
 /// Bounds of the packed hyperparameters (see [`Hyper::pack`]), for standardised outputs and
-/// inputs in the unit cube.
+/// inputs in the unit cube: length scales 0.01 to 2 (longer ones make a Matern kernel nearly
+/// linear across the cube, and a search that believes that keeps querying a corner), `W` within
+/// +-3, kappa 1e-6 to 4, noise variance 1e-4 to 2.
 fn bounds(dims: usize, tasks: usize, rank: usize) -> (Vec<f64>, Vec<f64>) {
     let lo = Hyper {
         log_lengths: vec![0.01f64.ln(); dims],
         w: vec![-3.0; tasks * rank],
         log_kappa: vec![1e-6f64.ln(); tasks],
-        log_noise: 1e-6f64.ln(),
+        log_noise: 1e-4f64.ln(),
     };
     let hi = Hyper {
-        log_lengths: vec![10f64.ln(); dims],
+        log_lengths: vec![2f64.ln(); dims],
         w: vec![3.0; tasks * rank],
         log_kappa: vec![4f64.ln(); tasks],
         log_noise: 2f64.ln(),
@@ -157,35 +159,65 @@ struct Factorised {
     jitter: f64,
 }
 
-/// The base kernel matrix `k(x_i, x_j)` and, when asked, its derivatives by `ln l_d`
-/// (`dims` matrices, each n x n row-major).
-fn base_kernel(x: &[Vec<f64>], lengths: &[f64], grads: bool) -> (Vec<f64>, Vec<Vec<f64>>) {
+/// The squared input differences of every pair, `(x_i,d - x_j,d)^2` at `[(i n + j) dims + d]`:
+/// what the likelihood needs of the inputs, computed once per fit.
+struct Pairs {
+    n: usize,
+    dims: usize,
+    sq: Vec<f64>,
+}
+
+impl Pairs {
+    fn new(x: &[Vec<f64>]) -> Pairs {
+        let n = x.len();
+        let dims = x.first().map_or(0, Vec::len);
+        let mut sq = vec![0.0; n * n * dims];
+        for i in 0..n {
+            for j in 0..n {
+                for d in 0..dims {
+                    sq[(i * n + j) * dims + d] = (x[i][d] - x[j][d]).powi(2);
+                }
+            }
+        }
+        Pairs { n, dims, sq }
+    }
+
+    /// The base kernel `k_ij` and `c_ij = (5/3)(1 + sqrt5 r) e^{-sqrt5 r}`, for which
+    /// `dk_ij / d ln l_d = c_ij (x_i,d - x_j,d)^2 / l_d^2`; both n x n row-major.
+    fn kernel(&self, inv_l2: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let mut k = vec![0.0; n * n];
+        let mut c = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let p = &self.sq[(i * n + j) * self.dims..(i * n + j + 1) * self.dims];
+                let r2: f64 = p.iter().zip(inv_l2).map(|(a, b)| a * b).sum();
+                let r = r2.sqrt();
+                let e = (-SQRT5 * r).exp();
+                let kv = (1.0 + SQRT5 * r + 5.0 / 3.0 * r2) * e;
+                let cv = 5.0 / 3.0 * (1.0 + SQRT5 * r) * e;
+                k[i * n + j] = kv;
+                k[j * n + i] = kv;
+                c[i * n + j] = cv;
+                c[j * n + i] = cv;
+            }
+        }
+        (k, c)
+    }
+}
+
+/// The base kernel matrix `k(x_i, x_j)`, n x n row-major.
+fn base_kernel(x: &[Vec<f64>], lengths: &[f64]) -> Vec<f64> {
     let n = x.len();
-    let dims = lengths.len();
     let mut k = vec![0.0; n * n];
-    let mut dk = if grads {
-        vec![vec![0.0; n * n]; dims]
-    } else {
-        Vec::new()
-    };
-    let mut g = vec![0.0; dims];
     for i in 0..n {
         for j in 0..=i {
-            let v = if grads {
-                let v = matern52_with_grad(&x[i], &x[j], lengths, &mut g);
-                for (d, gd) in g.iter().enumerate() {
-                    dk[d][i * n + j] = *gd;
-                    dk[d][j * n + i] = *gd;
-                }
-                v
-            } else {
-                matern52(&x[i], &x[j], lengths)
-            };
+            let v = matern52(&x[i], &x[j], lengths);
             k[i * n + j] = v;
             k[j * n + i] = v;
         }
     }
-    (k, dk)
+    k
 }
 
 fn factorise(kbase: &[f64], task: &[usize], y: &[f64], h: &Hyper) -> Result<Factorised, GpError> {
@@ -249,29 +281,48 @@ pub fn log_marginal_likelihood(
     y: &[f64],
     h: &Hyper,
 ) -> Result<(f64, Vec<f64>), GpError> {
+    lml_with_grad(&Pairs::new(x), task, y, h)
+}
+
+fn lml_with_grad(
+    pairs: &Pairs,
+    task: &[usize],
+    y: &[f64],
+    h: &Hyper,
+) -> Result<(f64, Vec<f64>), GpError> {
     let n = y.len();
     let (t, r, dims) = (h.tasks(), h.rank(), h.dims());
-    let lengths: Vec<f64> = h.log_lengths.iter().map(|v| v.exp()).collect();
-    let (kbase, dk) = base_kernel(x, &lengths, true);
+    let inv_l2: Vec<f64> = h.log_lengths.iter().map(|v| (-2.0 * v).exp()).collect();
+    let (kbase, c) = pairs.kernel(&inv_l2);
     let f = factorise(&kbase, task, y, h)?;
     let kinv = f.llt.inverse();
     let b = h.coregionalisation();
-    // A = alpha alpha^T - K^{-1}, symmetric.
-    let a = |i: usize, j: usize| f.alpha[i] * f.alpha[j] - kinv[(i, j)];
     let mut grad = vec![0.0; dims + t * r + t + 1];
-    // M[h, h'] = sum over i in h, j in h' of A_ij k_ij.
+    // A = alpha alpha^T - K^{-1} (symmetric); M[h, h'] = sum over i in h, j in h' of A_ij k_ij;
+    // the length-scale gradient is 0.5 sum_ij A_ij B_ij c_ij (x_i,d - x_j,d)^2 / l_d^2. Pairs
+    // below the diagonal count twice; the diagonal adds nothing to the length scales.
     let mut m = vec![0.0; t * t];
     let mut trace = 0.0;
+    let mut g_len = vec![0.0; dims];
     for i in 0..n {
-        trace += a(i, i);
-        for j in 0..n {
-            let aij = a(i, j);
-            let bij = b[task[i] * t + task[j]];
-            m[task[i] * t + task[j]] += aij * kbase[i * n + j];
-            for (d, dkd) in dk.iter().enumerate() {
-                grad[d] += 0.5 * aij * bij * dkd[i * n + j];
+        let aii = f.alpha[i] * f.alpha[i] - kinv[(i, i)];
+        trace += aii;
+        m[task[i] * t + task[i]] += aii * kbase[i * n + i];
+        for j in 0..i {
+            let aij = f.alpha[i] * f.alpha[j] - kinv[(i, j)];
+            let (ti, tj) = (task[i], task[j]);
+            let ak = aij * kbase[i * n + j];
+            m[ti * t + tj] += ak;
+            m[tj * t + ti] += ak;
+            let w = aij * b[ti * t + tj] * c[i * n + j];
+            let p = &pairs.sq[(i * n + j) * dims..(i * n + j + 1) * dims];
+            for (g, sq) in g_len.iter_mut().zip(p) {
+                *g += w * sq;
             }
         }
+    }
+    for d in 0..dims {
+        grad[d] = g_len[d] * inv_l2[d];
     }
     for a_task in 0..t {
         for k in 0..r {
@@ -363,11 +414,12 @@ impl Gp {
         starts.push(Hyper::initial(dims, tasks, rank));
         let mut rng = SceneRng::new(seed);
         starts.extend((0..config.restarts).map(|_| random_start(dims, tasks, rank, &mut rng)));
+        let pairs = Pairs::new(x);
         let mut best: Option<(f64, Hyper)> = None;
         for start in &starts {
             let objective = |v: &[f64]| {
                 let h = Hyper::unpack(v, dims, tasks, rank);
-                log_marginal_likelihood(x, task, &ys, &h)
+                lml_with_grad(&pairs, task, &ys, &h)
                     .ok()
                     .map(|(l, g)| (-l, g.iter().map(|v| -v).collect()))
             };
@@ -414,7 +466,7 @@ impl Gp {
         standardise: Standardise,
     ) -> Result<Gp, GpError> {
         let lengths: Vec<f64> = hyper.log_lengths.iter().map(|v| v.exp()).collect();
-        let (kbase, _) = base_kernel(x, &lengths, false);
+        let kbase = base_kernel(x, &lengths);
         let f = factorise(&kbase, task, ys, &hyper)?;
         let n = ys.len();
         let lf = f.llt.L();

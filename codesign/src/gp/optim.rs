@@ -150,7 +150,7 @@ pub fn minimise_in_box(
                 }
             })
             .fold(0.0f64, |m, v| m.max(v.abs()));
-        if converged || pg < 1e-7 {
+        if converged || pg < 1e-5 {
             break;
         }
     }
