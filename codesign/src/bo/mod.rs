@@ -41,6 +41,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use firmware_sim::rng::SceneRng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::gp::{Gp, GpConfig, Hyper};
@@ -427,32 +428,47 @@ impl OptState {
             }
             gp.mean_over_tasks(d)
         };
-        let best = maximise(mean_mu, self.dims, &x, search, rng);
+        let best = maximise(
+            mean_mu,
+            self.dims,
+            &x,
+            search,
+            &mut SceneRng::new(rng.next_u64()),
+        );
         // The next query: the pair of largest UCB.
         // The next query: the pair of largest UCB, never (almost) a pair already observed: a
         // repeat adds little, and a model that trusts itself would repeat it forever.
+        // One search per shape, in parallel, each from its own generator; the best is chosen in
+        // shape order, so the answer does not depend on the number of threads.
         let lambda = self.config.ucb_lambda;
+        let base = rng.next_u64();
+        let per_shape: Vec<(Vec<f64>, f64)> = (0..tasks)
+            .into_par_iter()
+            .map(|h| {
+                let seen: Vec<&[f64]> = x
+                    .iter()
+                    .zip(&task)
+                    .filter(|(_, t)| **t == h)
+                    .map(|(d, _)| d.as_slice())
+                    .collect();
+                let dims = self.dims as f64;
+                let ucb = |d: &[f64]| {
+                    let repeat = seen.iter().any(|s| {
+                        let d2: f64 = s.iter().zip(d).map(|(a, b)| (a - b).powi(2)).sum();
+                        (d2 / dims).sqrt() < REPEAT_DISTANCE
+                    });
+                    if repeat {
+                        return f64::NEG_INFINITY;
+                    }
+                    let (m, v) = gp.predict_with(d, h, &mut Vec::new());
+                    m + lambda * v.sqrt()
+                };
+                let mut shape_rng = SceneRng::new(derive_seed(base, 0, h as u64));
+                maximise(ucb, self.dims, &x, search, &mut shape_rng)
+            })
+            .collect();
         let mut next: Option<(Vec<f64>, usize, f64)> = None;
-        for h in 0..tasks {
-            let seen: Vec<&[f64]> = x
-                .iter()
-                .zip(&task)
-                .filter(|(_, t)| **t == h)
-                .map(|(d, _)| d.as_slice())
-                .collect();
-            let dims = self.dims as f64;
-            let ucb = |d: &[f64]| {
-                let repeat = seen.iter().any(|s| {
-                    let d2: f64 = s.iter().zip(d).map(|(a, b)| (a - b).powi(2)).sum();
-                    (d2 / dims).sqrt() < REPEAT_DISTANCE
-                });
-                if repeat {
-                    return f64::NEG_INFINITY;
-                }
-                let (m, v) = gp.predict_with(d, h, &mut Vec::new());
-                m + lambda * v.sqrt()
-            };
-            let (d, v) = maximise(ucb, self.dims, &x, search, rng);
+        for (h, (d, v)) in per_shape.into_iter().enumerate() {
             if next.as_ref().is_none_or(|(_, _, b)| v > *b) {
                 next = Some((d, h, v));
             }

@@ -17,6 +17,7 @@ mod tests;
 use faer::Mat;
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use firmware_sim::rng::SceneRng;
+use rayon::prelude::*;
 
 pub use kernel::Hyper;
 use kernel::{SQRT5, matern52};
@@ -305,11 +306,13 @@ fn lml_with_grad(
     let mut trace = 0.0;
     let mut g_len = vec![0.0; dims];
     for i in 0..n {
-        let aii = f.alpha[i] * f.alpha[i] - kinv[(i, i)];
+        // Column i of the symmetric K^{-1} is its row i, contiguous.
+        let kinv_i = kinv.col_as_slice(i);
+        let aii = f.alpha[i] * f.alpha[i] - kinv_i[i];
         trace += aii;
         m[task[i] * t + task[i]] += aii * kbase[i * n + i];
         for j in 0..i {
-            let aij = f.alpha[i] * f.alpha[j] - kinv[(i, j)];
+            let aij = f.alpha[i] * f.alpha[j] - kinv_i[j];
             let (ti, tj) = (task[i], task[j]);
             let ak = aij * kbase[i * n + j];
             m[ti * t + tj] += ak;
@@ -415,18 +418,23 @@ impl Gp {
         let mut rng = SceneRng::new(seed);
         starts.extend((0..config.restarts).map(|_| random_start(dims, tasks, rank, &mut rng)));
         let pairs = Pairs::new(x);
-        let mut best: Option<(f64, Hyper)> = None;
-        for start in &starts {
-            let objective = |v: &[f64]| {
-                let h = Hyper::unpack(v, dims, tasks, rank);
-                lml_with_grad(&pairs, task, &ys, &h)
-                    .ok()
-                    .map(|(l, g)| (-l, g.iter().map(|v| -v).collect()))
-            };
-            if let Some(m) =
+        // The starts run in parallel; the best is chosen in start order, so the answer does not
+        // depend on the number of threads.
+        let minima: Vec<Option<optim::Minimum>> = starts
+            .par_iter()
+            .map(|start| {
+                let objective = |v: &[f64]| {
+                    let h = Hyper::unpack(v, dims, tasks, rank);
+                    lml_with_grad(&pairs, task, &ys, &h)
+                        .ok()
+                        .map(|(l, g)| (-l, g.iter().map(|v| -v).collect()))
+                };
                 optim::minimise_in_box(objective, &start.pack(), &lo, &hi, config.max_iterations)
-                && best.as_ref().is_none_or(|(v, _)| m.value < *v)
-            {
+            })
+            .collect();
+        let mut best: Option<(f64, Hyper)> = None;
+        for m in minima.into_iter().flatten() {
+            if best.as_ref().is_none_or(|(v, _)| m.value < *v) {
                 best = Some((m.value, Hyper::unpack(&m.x, dims, tasks, rank)));
             }
         }
