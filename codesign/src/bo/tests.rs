@@ -177,3 +177,24 @@ fn malformed_configurations_are_refused() {
     assert_eq!("MTBO".parse::<Method>(), Ok(Method::Mtbo));
     assert!("bayes".parse::<Method>().is_err());
 }
+
+#[test]
+fn searches_do_not_depend_on_the_number_of_threads() {
+    let objective = ShiftedBranin { tasks: 3 };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut config = OptConfig::new(Method::Mtbo, 12, 2);
+            config.gp.restart_every = 4;
+            let mut state = OptState::new(config, 2, 3).unwrap();
+            while !state.finished() {
+                state.step(&objective).unwrap();
+            }
+            serde_json::to_string(&state).unwrap()
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
