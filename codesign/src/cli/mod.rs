@@ -130,86 +130,10 @@ enum Command {
         seed: u64,
     },
     /// Search the tool morphology for a trained policy (MTBO, BO, GA or random search).
-    Optimize {
-        /// The task (catch, vpush, panda-upush, scoop).
-        #[arg(long, value_parser = parse_task)]
-        task: TaskId,
-        /// Checkpoint of a `train` run.
-        #[arg(long)]
-        policy: PathBuf,
-        /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),
-        /// ga (a population of 4 designs, every shape).
-        #[arg(long, default_value = "mtbo", value_parser = parse_method)]
-        method: Method,
-        /// Iterations (GA: generations); default the task's (50, Scoop 30).
-        #[arg(long)]
-        iterations: Option<usize>,
-        /// Episodes per (design, shape) evaluation.
-        #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
-        episodes: usize,
-        /// Disturbance sigma of the rollouts (default: the one the policy trained with).
-        #[arg(long, allow_negative_numbers = true)]
-        sigma: Option<f64>,
-        /// Seed of the search and its rollouts.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Score designs by success alone (the w/o-MEE ablation; pair it with a policy trained
-        /// with --no-mee).
-        #[arg(long)]
-        no_mee: bool,
-        /// Output folder: state.json, history.csv, best.json.
-        #[arg(long)]
-        out: PathBuf,
-        /// Continue the search saved in `--out` (bit-identical to never stopping).
-        #[arg(long)]
-        resume: bool,
-        /// Episodes of the final re-evaluation of the best design (random shapes).
-        #[arg(long, default_value_t = crate::bo::rollouts::REEVALUATION_EPISODES)]
-        test_episodes: usize,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Optimize(optimize::OptimizeArgs),
     /// The paper's comparison: MTBO, BO and GA with policies trained with and without MEE, over
     /// policy seeds; prints Q (mean +- std) and N_roll, and writes table.md and table.json.
-    Table {
-        /// The task.
-        #[arg(long, value_parser = parse_task)]
-        task: TaskId,
-        /// Checkpoints of policies trained with MEE, one per seed (comma-separated).
-        #[arg(long, value_delimiter = ',')]
-        mee_policies: Vec<PathBuf>,
-        /// Checkpoints of policies trained with --no-mee, one per seed (comma-separated).
-        #[arg(long, value_delimiter = ',')]
-        no_mee_policies: Vec<PathBuf>,
-        /// Methods to compare.
-        #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = parse_method)]
-        methods: Vec<Method>,
-        /// Iterations per search (default: the task's).
-        #[arg(long)]
-        iterations: Option<usize>,
-        /// Episodes per (design, shape) evaluation.
-        #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
-        episodes: usize,
-        /// Test episodes per recommended design (random shapes).
-        #[arg(long, default_value_t = 100)]
-        test_episodes: usize,
-        /// Disturbance sigma (default: each policy's training sigma).
-        #[arg(long, allow_negative_numbers = true)]
-        sigma: Option<f64>,
-        /// Seed of the first policy's searches (the k-th policy's use seed + k).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Folder of the searches (one `optimize` folder each, resumed when present).
-        #[arg(long)]
-        out: PathBuf,
-        /// The paper's figures (paper_results.json), printed beside ours.
-        #[arg(long)]
-        paper: Option<PathBuf>,
-        /// No progress bars.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Table(table::TableArgs),
     /// Time one MTBO iteration (GP fit, recommendation, acquisition) at given numbers of
     /// observations, on a synthetic objective.
     BenchGp {
@@ -300,70 +224,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             &mut out,
         )
         .map_err(CliError::Message),
-        Command::Optimize {
-            task,
-            policy,
-            method,
-            iterations,
-            episodes,
-            sigma,
-            seed,
-            no_mee,
-            out: dir,
-            resume,
-            test_episodes,
-            quiet,
-        } => optimize::run(
-            optimize::OptimizeArgs {
-                task,
-                policy,
-                method,
-                iterations,
-                episodes,
-                sigma,
-                seed,
-                no_mee,
-                out: dir,
-                resume,
-                test_episodes,
-                quiet,
-            },
-            &mut out,
-        )
-        .map(|_| ())
-        .map_err(CliError::Message),
-        Command::Table {
-            task,
-            mee_policies,
-            no_mee_policies,
-            methods,
-            iterations,
-            episodes,
-            test_episodes,
-            sigma,
-            seed,
-            out: dir,
-            paper,
-            quiet,
-        } => table::run(
-            table::TableArgs {
-                task,
-                mee_policies,
-                no_mee_policies,
-                methods,
-                iterations,
-                episodes,
-                test_episodes,
-                sigma,
-                seed,
-                out: dir,
-                paper,
-                quiet,
-            },
-            &mut out,
-        )
-        .map(|_| ())
-        .map_err(CliError::Message),
+        Command::Optimize(a) => optimize::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
+        Command::Table(a) => table::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
         Command::Train {
             task,
             steps,

@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use shared::task::{Morphology, TaskId};
 
+use super::{parse_method, parse_task};
 use crate::bo::rollouts::{RolloutObjective, design_values};
 use crate::bo::{Method, OptConfig, OptState};
 use crate::env::task::TaskEnvConfig;
@@ -25,19 +26,45 @@ pub const HISTORY: &str = "history.csv";
 pub const BEST: &str = "best.json";
 
 /// What `optimize` was asked.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, clap::Args)]
 pub struct OptimizeArgs {
+    /// The task (catch, vpush, panda-upush, scoop).
+    #[arg(long, value_parser = parse_task)]
     pub task: TaskId,
+    /// Checkpoint of a `train` run.
+    #[arg(long)]
     pub policy: PathBuf,
+    /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),
+    /// ga (a population of 4 designs, every shape).
+    #[arg(long, default_value = "mtbo", value_parser = parse_method)]
     pub method: Method,
+    /// Iterations (GA: generations); default the task's (50, Scoop 30).
+    #[arg(long)]
     pub iterations: Option<usize>,
+    /// Episodes per (design, shape) evaluation.
+    #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
     pub episodes: usize,
+    /// Disturbance sigma of the rollouts (default: the one the policy trained with).
+    #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
+    /// Seed of the search and its rollouts.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Score designs by success alone (the w/o-MEE ablation; pair it with a policy trained
+    /// with --no-mee).
+    #[arg(long)]
     pub no_mee: bool,
+    /// Output folder: state.json, history.csv, best.json.
+    #[arg(long)]
     pub out: PathBuf,
+    /// Continue the search saved in `--out` (bit-identical to never stopping).
+    #[arg(long)]
     pub resume: bool,
+    /// Episodes of the final re-evaluation of the best design (random shapes).
+    #[arg(long, default_value_t = crate::bo::rollouts::REEVALUATION_EPISODES)]
     pub test_episodes: usize,
+    /// No progress bar.
+    #[arg(long)]
     pub quiet: bool,
 }
 

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use shared::task::{Morphology, TaskId};
 
 use super::optimize::{self, OptimizeArgs};
+use super::{parse_method, parse_task};
 use crate::bo::Method;
 use crate::bo::rollouts::design_values;
 use crate::env::task::TaskEnvConfig;
@@ -26,18 +27,43 @@ use crate::ppo::train::derive_seed;
 pub const LAST_ITERATIONS: usize = 5;
 
 /// What `table` was asked.
+#[derive(Clone, Debug, clap::Args)]
 pub struct TableArgs {
+    /// The task.
+    #[arg(long, value_parser = parse_task)]
     pub task: TaskId,
+    /// Checkpoints of policies trained with MEE, one per seed (comma-separated).
+    #[arg(long, value_delimiter = ',')]
     pub mee_policies: Vec<PathBuf>,
+    /// Checkpoints of policies trained with --no-mee, one per seed (comma-separated).
+    #[arg(long, value_delimiter = ',')]
     pub no_mee_policies: Vec<PathBuf>,
+    /// Methods to compare.
+    #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = parse_method)]
     pub methods: Vec<Method>,
+    /// Iterations per search (default: the task's).
+    #[arg(long)]
     pub iterations: Option<usize>,
+    /// Episodes per (design, shape) evaluation.
+    #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
     pub episodes: usize,
+    /// Test episodes per recommended design (random shapes).
+    #[arg(long, default_value_t = 100)]
     pub test_episodes: usize,
+    /// Disturbance sigma (default: each policy's training sigma).
+    #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
+    /// Seed of the first policy's searches (the k-th policy's use seed + k).
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Folder of the searches (one `optimize` folder each, resumed when present).
+    #[arg(long)]
     pub out: PathBuf,
+    /// The paper's figures (paper_results.json), printed beside ours.
+    #[arg(long)]
     pub paper: Option<PathBuf>,
+    /// No progress bars.
+    #[arg(long)]
     pub quiet: bool,
 }
 
