@@ -4,8 +4,14 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use firmware_sim::serve::Robot;
+use shared::blob::PolicyBlob;
+use shared::control::{Controller, ControllerConfig};
+use shared::mee::min_escape_energy;
+use shared::wire::RobotState;
+
 use crate::env::Env;
-use crate::env::task::{TaskEnv, TaskEnvConfig};
+use crate::env::task::{Judge, TaskEnv, TaskEnvConfig, episode_scene};
 use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
 use crate::ppo::train::derive_seed;
@@ -47,7 +53,7 @@ pub struct EvalResult {
     pub ci_high: f64,
     /// Mean per-step MEE along the episodes, J.
     pub mean_mee: f64,
-    /// Mean undiscounted return.
+    /// Mean undiscounted return (NaN where no reward is computed: the HIL control path).
     pub mean_return: f64,
 }
 
@@ -106,6 +112,98 @@ pub fn evaluate(
         mean_mee: runs.iter().map(|r| r.1).sum::<f64>() / n,
         mean_return: runs.iter().map(|r| r.2).sum::<f64>() / n,
     }
+}
+
+/// How one episode of the HIL control path ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerEpisode {
+    /// Success by the task's rule.
+    pub success: bool,
+    /// Mean MEE over the policy periods, J.
+    pub mean_mee: f64,
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Safe stops the controller entered.
+    pub safe_stops: u32,
+    /// The state that opened the last cycle (what `firmware-sim serve --final-state` reports
+    /// after as many cycles).
+    pub last_state: RobotState,
+}
+
+/// One episode of exactly the hardware-in-the-loop control path, in process: the robot of
+/// `firmware-sim serve` (arm fidelity when `config.fidelity` says so) and
+/// `shared::control::Controller` running the blob, cycle by cycle as lock-step serves them. The
+/// design is the blob's; the shape, the scene and its disturbance come from `seed` as in
+/// [`TaskEnv`]. The task's success rule is applied after every policy period.
+pub fn controller_episode(
+    blob: &PolicyBlob<'_>,
+    config: &TaskEnvConfig,
+    seed: u64,
+) -> Result<ControllerEpisode, String> {
+    let mut config = config.clone();
+    config.morphology = Some(blob.morphology.clone());
+    let (morphology, shape, scene) = episode_scene(&config, seed);
+    let mut robot = Robot::new(scene).map_err(|e| e.to_string())?;
+    let mut controller =
+        Controller::new(blob, ControllerConfig::new(shape)).map_err(|e| e.to_string())?;
+    let period = u64::from(blob.period_cycles.max(1));
+    let mut state = robot.state();
+    let mut judge = Judge::new(
+        config.task,
+        morphology.clone(),
+        shape,
+        config.horizon,
+        &state,
+    );
+    let (mut mee, mut periods, mut cycles) = (0.0, 0u32, 0u64);
+    let mut opened = state;
+    loop {
+        for _ in 0..period {
+            opened = state;
+            let cmd = controller.step(Some(&opened), opened.stamp_ns);
+            robot.finish_cycle(Some(&cmd));
+            cycles += 1;
+            state = robot.state();
+        }
+        mee += min_escape_energy(&morphology, shape, &state);
+        periods += 1;
+        let (success, terminated, truncated) = judge.judge(&state);
+        if terminated || truncated {
+            return Ok(ControllerEpisode {
+                success,
+                mean_mee: mee / f64::from(periods),
+                cycles,
+                safe_stops: controller.counters().safe_stops,
+                last_state: opened,
+            });
+        }
+    }
+}
+
+/// [`controller_episode`] over `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`
+/// (the seeds of [`evaluate`]); the result does not depend on the number of threads.
+pub fn evaluate_controller(
+    blob: &PolicyBlob<'_>,
+    config: &TaskEnvConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalResult, String> {
+    let runs: Vec<ControllerEpisode> = (0..episodes)
+        .into_par_iter()
+        .map(|i| controller_episode(blob, config, derive_seed(seed, 0, i as u64)))
+        .collect::<Result<_, _>>()?;
+    let successes = runs.iter().filter(|r| r.success).count();
+    let n = episodes.max(1) as f64;
+    let (ci_low, ci_high) = wilson(successes, episodes);
+    Ok(EvalResult {
+        episodes,
+        successes,
+        success_rate: successes as f64 / n,
+        ci_low,
+        ci_high,
+        mean_mee: runs.iter().map(|r| r.mean_mee).sum::<f64>() / n,
+        mean_return: f64::NAN,
+    })
 }
 
 /// Observations visited by `policy` in episodes from seeds `derive_seed(seed, 1, i)`, until `n`

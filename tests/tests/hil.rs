@@ -205,3 +205,84 @@ fn corrupted_and_wrong_task_blobs_are_refused() {
     sim.kill().unwrap();
     let _ = sim.wait();
 }
+
+#[test]
+fn evaluate_blob_at_arm_fidelity_is_the_lockstep_hil_path() {
+    use codesign::env::task::{TaskEnvConfig, episode_scene};
+    use codesign::eval::controller_episode;
+    // The episode `codesign evaluate --blob FILE --fidelity arm` runs for this seed, in process...
+    let task = TaskId::Scoop;
+    let dir = temp_dir("evaluate-blob");
+    let bytes = blob_bytes(task, 3);
+    let path = dir.join("policy.blob");
+    std::fs::write(&path, &bytes).unwrap();
+    let blob = shared::blob::decode(&bytes).unwrap();
+    let mut config = TaskEnvConfig::new(task);
+    config.fidelity = firmware_sim::Fidelity::Arm;
+    let seed = 17;
+    let episode = controller_episode(&blob, &config, seed).unwrap();
+    config.morphology = Some(blob.morphology.clone());
+    let (morphology, shape, scene) = episode_scene(&config, seed);
+    // ... and the same episode served over iceoryx2 to `runtime run`, in lock-step.
+    let service = unique_service("evaluate-blob");
+    let final_state = dir.join("sim.json");
+    let design: Vec<String> = morphology.values().iter().map(|v| v.to_string()).collect();
+    let shape_name = task.spec().shapes[shape.0 as usize].name;
+    let cycles = episode.cycles.to_string();
+    let sim = std::process::Command::new(binary("firmware-sim"))
+        .args([
+            "serve",
+            "--task",
+            task.name(),
+            "--service",
+            &service,
+            "--fidelity",
+            "arm",
+        ])
+        .args([
+            "--seed",
+            &scene.seed.to_string(),
+            "--sigma",
+            &scene.sigma.to_string(),
+        ])
+        .args(["--morphology", &design.join(","), "--shape", shape_name])
+        .args([
+            "--cycles",
+            &cycles,
+            "--final-state",
+            final_state.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn firmware-sim");
+    let rt = spawn_runtime(
+        &path,
+        &service,
+        &["--shape", shape_name, "--cycles", &cycles],
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "runtime failed: {err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "firmware-sim failed: {err}");
+    let s = &read_json(&final_state)["last_state"];
+    let bits = |key: &str| -> Vec<u64> {
+        s[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().to_bits())
+            .collect()
+    };
+    let local = episode.last_state;
+    assert_eq!(s["seq"], local.seq);
+    let expect = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+    assert_eq!(
+        bits("object_pose"),
+        expect(&local.object_pose),
+        "object differs"
+    );
+    assert_eq!(bits("tool_pose"), expect(&local.tool_pose), "tool differs");
+    assert_eq!(bits("joints"), expect(&local.joints), "joints differ");
+    assert!(episode.cycles > 100, "the episode ran: {episode:?}");
+}

@@ -7,54 +7,125 @@ use std::path::PathBuf;
 use firmware_sim::Fidelity;
 use shared::task::TaskId;
 
+use super::parse_task;
 use super::train::load_checkpoint;
 use crate::env::task::TaskEnvConfig;
-use crate::eval::{EvalResult, FloatPolicy, evaluate};
+use crate::eval::{EvalResult, FloatPolicy, evaluate, evaluate_controller};
+use crate::export::Int8Policy;
+use crate::io::read_bounded;
+use shared::blob::{self, MAX_BLOB_LEN};
 
 /// What `evaluate` was asked.
+#[derive(Clone, Debug, clap::Args)]
 pub struct EvaluateArgs {
-    pub policy: PathBuf,
+    /// Checkpoint of a `train` run (`<out>/checkpoint.bin`): the float policy.
+    #[arg(long, conflicts_with = "blob", required_unless_present = "blob")]
+    pub policy: Option<PathBuf>,
+    /// A policy blob from `codesign export`: the int8 policy with its design. With `--fidelity
+    /// arm` it runs exactly the HIL control path (the robot of `firmware-sim serve` and
+    /// `shared::control::Controller`) in this process.
+    #[arg(long)]
+    pub blob: Option<PathBuf>,
+    /// The task the policy is for.
+    #[arg(long, value_parser = parse_task)]
     pub task: TaskId,
+    /// Pin the design (values in schema order, comma-separated); random per episode otherwise
+    /// (a blob runs with its own design).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub morphology: Option<Vec<f64>>,
+    /// Pin the shape (name or index); random per episode otherwise.
+    #[arg(long)]
     pub shape: Option<String>,
+    /// Episodes.
+    #[arg(long, default_value_t = 250)]
     pub episodes: usize,
+    /// Disturbance sigma (default: the one the policy trained with; a blob: the task's training
+    /// sigma).
+    #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
+    /// Seed of the episodes.
+    #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    pub arm: bool,
+    /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
+    pub fidelity: String,
+    /// Print JSON instead of text.
+    #[arg(long)]
     pub json: bool,
 }
 
 /// Runs `evaluate` and prints the result.
 pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> {
-    let c = load_checkpoint(&a.policy)?;
-    let task = c.task().map_err(|e| e.to_string())?;
-    if task != a.task {
-        return Err(format!(
-            "{}: the policy is for {task}, not {}",
-            a.policy.display(),
-            a.task
-        ));
-    }
     if a.episodes == 0 {
         return Err("--episodes must be at least 1".into());
     }
-    let mut cfg = TaskEnvConfig::new(task);
-    cfg.mee_weight = c.env.mee_weight;
-    cfg.horizon = c.env.horizon;
-    cfg.sigma = match a.sigma {
-        Some(s) => super::args::sigma(s)?,
-        None => c.env.sigma,
-    };
-    cfg.morphology = super::args::morphology(task, a.morphology.as_deref())?;
-    cfg.shape = super::args::shape(task, a.shape.as_deref())?;
-    if a.arm {
+    let arm = a.fidelity == "arm";
+    let mut cfg = TaskEnvConfig::new(a.task);
+    cfg.shape = super::args::shape(a.task, a.shape.as_deref())?;
+    if arm {
         cfg.fidelity = Fidelity::Arm;
     }
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
+    let (r, source) = match (&a.policy, &a.blob) {
+        (Some(path), None) => {
+            let c = load_checkpoint(path)?;
+            let task = c.task().map_err(|e| e.to_string())?;
+            if task != a.task {
+                return Err(format!(
+                    "{}: the policy is for {task}, not {}",
+                    path.display(),
+                    a.task
+                ));
+            }
+            cfg.mee_weight = c.env.mee_weight;
+            cfg.horizon = c.env.horizon;
+            cfg.sigma = match a.sigma {
+                Some(s) => super::args::sigma(s)?,
+                None => c.env.sigma,
+            };
+            cfg.morphology = super::args::morphology(task, a.morphology.as_deref())?;
+            let policy = FloatPolicy {
+                agent: &c.state.agent,
+                obs_stats: &c.state.obs_stats,
+            };
+            (evaluate(&policy, &cfg, a.episodes, a.seed), path)
+        }
+        (None, Some(path)) => {
+            let bytes =
+                read_bounded(path, MAX_BLOB_LEN, "policy blob").map_err(|e| e.to_string())?;
+            let blob = blob::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            if blob.task() != a.task {
+                return Err(format!(
+                    "{}: the blob is for {}, not {}",
+                    path.display(),
+                    blob.task(),
+                    a.task
+                ));
+            }
+            if let Some(m) = super::args::morphology(a.task, a.morphology.as_deref())?
+                && m != blob.morphology
+            {
+                return Err(format!(
+                    "{}: the blob runs with the design {:?}; --morphology cannot change it",
+                    path.display(),
+                    blob.morphology.values()
+                ));
+            }
+            cfg.sigma = match a.sigma {
+                Some(s) => super::args::sigma(s)?,
+                None => cfg.sigma,
+            };
+            cfg.morphology = Some(blob.morphology.clone());
+            let r = if arm {
+                evaluate_controller(&blob, &cfg, a.episodes, a.seed)?
+            } else {
+                evaluate(&Int8Policy(&blob.network), &cfg, a.episodes, a.seed)
+            };
+            (r, path)
+        }
+        _ => return Err("give --policy CHECKPOINT or --blob FILE".into()),
     };
-    let r = evaluate(&policy, &cfg, a.episodes, a.seed);
+    let task = a.task;
+    let path_of = source.display().to_string();
     // Writing to stdout can only fail when the reader went away: nothing to report.
     let _ = if a.json {
         writeln!(
@@ -62,9 +133,10 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
             "{}",
             serde_json::json!({
                 "task": task.name(),
-                "policy": a.policy.display().to_string(),
+                "policy": path_of,
+                "int8": a.blob.is_some(),
                 "sigma": cfg.sigma,
-                "fidelity": if a.arm { "arm" } else { "kinematic" },
+                "fidelity": a.fidelity,
                 "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
                 "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
                 "seed": a.seed,
@@ -72,10 +144,24 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
             })
         )
     } else {
+        let path = if a.blob.is_some() {
+            if arm {
+                "blob through the HIL control path"
+            } else {
+                "blob (int8)"
+            }
+        } else {
+            "float policy"
+        };
+        let ret = if r.mean_return.is_finite() {
+            format!(", mean return {:.1}", r.mean_return)
+        } else {
+            String::new()
+        };
         writeln!(
             out,
-            "{task}: success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes), mean MEE {:.4} J, mean return {:.1}",
-            r.success_rate, r.ci_low, r.ci_high, r.successes, r.episodes, r.mean_mee, r.mean_return
+            "{task} ({path}, {} fidelity): success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes), mean MEE {:.4} J{ret}",
+            a.fidelity, r.success_rate, r.ci_low, r.ci_high, r.successes, r.episodes, r.mean_mee
         )
     };
     Ok(r)

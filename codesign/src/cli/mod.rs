@@ -75,36 +75,9 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Evaluate a trained policy: success rate with its 95% interval, and mean MEE.
-    Evaluate {
-        /// Checkpoint of a `train` run (`<out>/checkpoint.bin`).
-        #[arg(long)]
-        policy: PathBuf,
-        /// The task the policy is for.
-        #[arg(long, value_parser = parse_task)]
-        task: TaskId,
-        /// Pin the design (values in schema order, comma-separated); random per episode otherwise.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-        morphology: Option<Vec<f64>>,
-        /// Pin the shape (name or index); random per episode otherwise.
-        #[arg(long)]
-        shape: Option<String>,
-        /// Episodes.
-        #[arg(long, default_value_t = 250)]
-        episodes: usize,
-        /// Disturbance sigma (default: the one the policy trained with).
-        #[arg(long, allow_negative_numbers = true)]
-        sigma: Option<f64>,
-        /// Seed of the episodes.
-        #[arg(long, default_value_t = 12345)]
-        seed: u64,
-        /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
-        #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
-        fidelity: String,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    /// Evaluate a trained policy or a policy blob: success rate with its 95% interval, and mean
+    /// MEE.
+    Evaluate(evaluate::EvaluateArgs),
     /// Quantise a trained policy to int8, verify it against the float policy, write the blob.
     Export {
         /// Checkpoint of a `train` run.
@@ -269,31 +242,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::Evaluate {
-            policy,
-            task,
-            morphology,
-            shape,
-            episodes,
-            sigma,
-            seed,
-            fidelity,
-            json,
-        } => evaluate::run(
-            evaluate::EvaluateArgs {
-                policy,
-                task,
-                morphology,
-                shape,
-                episodes,
-                sigma,
-                seed,
-                arm: fidelity == "arm",
-                json,
-            },
-            &mut out,
-        )
-        .map(|_| ())
-        .map_err(CliError::Message),
+        Command::Evaluate(a) => evaluate::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
     }
 }

@@ -78,9 +78,7 @@ pub struct TaskEnv {
     scene: Option<Scene>,
     morphology: Morphology,
     shape: ShapeId,
-    t: u32,
-    held: u32,
-    start_z: f64,
+    judge: Option<Judge>,
     last_action: f64,
     prev: Progress,
 }
@@ -106,9 +104,7 @@ impl TaskEnv {
             scene: None,
             morphology,
             shape: ShapeId(0),
-            t: 0,
-            held: 0,
-            start_z: 0.0,
+            judge: None,
             last_action: 0.0,
             prev: Progress::default(),
         }
@@ -211,13 +207,51 @@ impl TaskEnv {
             TaskId::Scoop => 10.0 * (prev.a - now.a),
         }
     }
+}
 
-    /// Success, termination and truncation of the state reached at step `t`.
-    fn outcome(&mut self, s: &RobotState) -> (bool, bool, bool) {
+/// The success, termination and truncation rules of a task (TASKS.md), applied to the state
+/// after every policy action; shared by the environment and the controller's episodes.
+#[derive(Clone, Debug)]
+pub struct Judge {
+    task: TaskId,
+    morphology: Morphology,
+    shape: ShapeId,
+    horizon: u32,
+    /// Policy actions taken.
+    t: u32,
+    /// Catch: consecutive actions with the object in the basket.
+    held: u32,
+    /// Scoop: the cube's height at the start.
+    start_z: f64,
+}
+
+impl Judge {
+    /// The rules of an episode of `task` with this design and shape, starting in `start`.
+    pub fn new(
+        task: TaskId,
+        morphology: Morphology,
+        shape: ShapeId,
+        horizon: u32,
+        start: &RobotState,
+    ) -> Judge {
+        Judge {
+            task,
+            morphology,
+            shape,
+            horizon,
+            t: 0,
+            held: 0,
+            start_z: start.object_pose[2],
+        }
+    }
+
+    /// Success, termination and truncation of the state reached by one more policy action.
+    pub fn judge(&mut self, s: &RobotState) -> (bool, bool, bool) {
+        self.t += 1;
         let (o, t) = (xy(&s.object_pose), xy(&s.tool_pose));
-        let spec = self.config.task.spec();
-        let horizon = self.t >= self.config.horizon;
-        match self.config.task {
+        let spec = self.task.spec();
+        let horizon = self.t >= self.horizon;
+        match self.task {
             TaskId::Catch => {
                 let b = Basket::from_values(self.morphology.values());
                 let rel = [o[0] - t[0], o[1] - t[1]];
@@ -261,6 +295,31 @@ fn firmware_sim_table_top() -> f64 {
     firmware_sim::scene::CATCH_TABLE_TOP as f64
 }
 
+/// The design, shape and scene of the episode from `seed`: the design drawn uniformly from the
+/// bounds (valid ones only) and the shape from the set, unless `config` pins them. Both draws
+/// happen whether or not they are pinned, so pinning one does not change the other's sequence.
+pub fn episode_scene(config: &TaskEnvConfig, seed: u64) -> (Morphology, ShapeId, SceneConfig) {
+    let mut rng = SceneRng::new(seed);
+    let task = config.task;
+    let spec = task.spec();
+    let drawn = loop {
+        let v: Vec<f64> = spec
+            .morphology
+            .iter()
+            .map(|p| rng.uniform(p.lower, p.upper))
+            .collect();
+        if let Ok(m) = Morphology::new(task, &v) {
+            break m;
+        }
+    };
+    let drawn_shape = ShapeId((rng.next_u64() % spec.shapes.len() as u64) as u8);
+    let morphology = config.morphology.clone().unwrap_or(drawn);
+    let shape = config.shape.unwrap_or(drawn_shape);
+    let mut sc = SceneConfig::new(morphology.clone(), shape, rng.next_u64()).sigma(config.sigma);
+    sc.fidelity = config.fidelity;
+    (morphology, shape, sc)
+}
+
 impl Env for TaskEnv {
     fn obs_dim(&self) -> usize {
         self.config.task.spec().observation.len()
@@ -271,37 +330,21 @@ impl Env for TaskEnv {
     }
 
     fn reset(&mut self, seed: u64, obs: &mut [f64]) {
-        let mut rng = SceneRng::new(seed);
-        let task = self.config.task;
-        let spec = task.spec();
-        // Both draws happen whether or not they are pinned, so pinning one does not change the
-        // other's sequence.
-        let drawn = loop {
-            let v: Vec<f64> = spec
-                .morphology
-                .iter()
-                .map(|p| rng.uniform(p.lower, p.upper))
-                .collect();
-            if let Ok(m) = Morphology::new(task, &v) {
-                break m;
-            }
-        };
-        let drawn_shape = ShapeId((rng.next_u64() % spec.shapes.len() as u64) as u8);
-        let morphology = self.config.morphology.clone().unwrap_or(drawn);
-        let shape = self.config.shape.unwrap_or(drawn_shape);
-        let mut sc =
-            SceneConfig::new(morphology.clone(), shape, rng.next_u64()).sigma(self.config.sigma);
-        sc.fidelity = self.config.fidelity;
+        let (morphology, shape, sc) = episode_scene(&self.config, seed);
         // The design was checked, the shape is the task's and sigma was validated by the caller:
         // a scene error here is a bug, not an input error.
         let mut scene = Scene::new(sc).expect("valid scene config");
         self.morphology = morphology;
         self.shape = shape;
-        self.t = 0;
-        self.held = 0;
         self.last_action = 0.0;
         let state = scene.state();
-        self.start_z = state.object_pose[2];
+        self.judge = Some(Judge::new(
+            self.config.task,
+            self.morphology.clone(),
+            shape,
+            self.config.horizon,
+            &state,
+        ));
         let mee = min_escape_energy(&self.morphology, shape, &state);
         self.prev = self.progress(&state, mee);
         self.observe(&state, obs);
@@ -324,12 +367,14 @@ impl Env for TaskEnv {
         scene.set_command(&cmd[..spec.actions.len()]);
         scene.step_n(steps);
         let state = scene.state();
-        self.t += 1;
         let mee = min_escape_energy(&self.morphology, self.shape, &state);
         let now = self.progress(&state, mee);
         let r_int = self.intrinsic(self.prev, now);
         self.prev = now;
-        let (success, terminated, truncated) = self.outcome(&state);
+        let (success, terminated, truncated) = match self.judge.as_mut() {
+            Some(j) => j.judge(&state),
+            None => (false, true, false),
+        };
         self.observe(&state, obs);
         let reward =
             r_int + if success { spec.success_reward } else { 0.0 } + self.config.mee_weight * mee;
