@@ -38,6 +38,29 @@ impl Policy for FloatPolicy<'_> {
     }
 }
 
+/// The baseline: uniform random actions in `[-1, 1]` (the policy's output range), drawn from a
+/// hash of the observation and `seed`, so that an episode is as reproducible as any other.
+pub struct RandomPolicy {
+    /// Action dimensions.
+    pub actions: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+impl Policy for RandomPolicy {
+    fn act(&self, obs: &[f64], action: &mut Vec<f64>) {
+        let mut h = self.seed;
+        for v in obs {
+            h = derive_seed(h, v.to_bits(), 0);
+        }
+        action.clear();
+        action.extend((0..self.actions).map(|k| {
+            let bits = derive_seed(h, 1, k as u64) >> 11;
+            2.0 * (bits as f64 / (1u64 << 53) as f64) - 1.0
+        }));
+    }
+}
+
 /// What an evaluation measured.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {

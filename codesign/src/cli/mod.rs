@@ -6,6 +6,8 @@ pub mod evaluate;
 pub mod export;
 mod inspect;
 pub mod optimize;
+pub mod pipeline;
+pub mod sweep;
 pub mod table;
 mod tasks;
 pub mod train;
@@ -123,6 +125,11 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// The whole co-design: train, search the design with MTBO, export the blob, evaluate it,
+    /// sweep the disturbance, write the report. Resumable stage by stage.
+    Pipeline(pipeline::PipelineArgs),
+    /// The disturbance sweep: success rate and mean MEE of a policy or blob at a list of sigmas.
+    Sweep(sweep::SweepArgs),
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -198,6 +205,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         )
         .map_err(CliError::Message),
         Command::Optimize(a) => optimize::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
+        Command::Pipeline(a) => pipeline::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
+        Command::Sweep(a) => sweep::run(a, &mut out)
             .map(|_| ())
             .map_err(CliError::Message),
         Command::Table(a) => table::run(a, &mut out)

@@ -126,6 +126,9 @@ pub struct Disturbance {
     pub train_sigma: f64,
     /// The largest sigma of the paper's disturbance sweep (the sweep starts at 0).
     pub sweep_max_sigma: f64,
+    /// Evenly spaced sigmas of the sweep, 0 and the largest included (the paper's figure: 10 for
+    /// Catch and VPush, 9 for Scoop).
+    pub sweep_points: u32,
 }
 
 /// The time base of a task's simulation and policy.
@@ -177,6 +180,14 @@ pub struct TaskSpec {
 }
 
 impl TaskSpec {
+    /// Sigma number `k` of the disturbance sweep (`k < sweep_points`), rounded to 1e-9 so the
+    /// grid reads as the paper's (0.3, not 0.30000000000000004).
+    pub fn sweep_sigma(&self, k: u32) -> f64 {
+        let d = &self.disturbance;
+        let s = d.sweep_max_sigma * k as f64 / (d.sweep_points.max(2) - 1) as f64;
+        libm::round(s * 1e9) / 1e9
+    }
+
     /// The shape with index `id`, if the task has it.
     pub fn shape(&self, id: ShapeId) -> Option<&'static ShapeSpec> {
         self.shapes.get(id.0 as usize)
@@ -212,6 +223,7 @@ static CATCH: TaskSpec = TaskSpec {
         kind: DisturbanceKind::VelocityKickX,
         train_sigma: 0.5,
         sweep_max_sigma: 0.9,
+        sweep_points: 10,
     },
     timing: Timing {
         physics_dt: 1.0 / 60.0,
@@ -238,6 +250,7 @@ static VPUSH: TaskSpec = TaskSpec {
         kind: DisturbanceKind::ForceXY,
         train_sigma: 0.5,
         sweep_max_sigma: 0.9,
+        sweep_points: 10,
     },
     // The reference truncates at 10,000 steps; TASKS.md recommends 1,000 for training speed.
     timing: Timing {
@@ -265,6 +278,7 @@ static PANDA_UPUSH: TaskSpec = TaskSpec {
         kind: DisturbanceKind::ForceXY,
         train_sigma: 1.8,
         sweep_max_sigma: 3.6,
+        sweep_points: 10,
     },
     // Policy at 20 Hz (TASKS.md); the training world steps physics at 200 Hz, 10 steps per action
     // (the reference's PyBullet world runs 240 Hz); the arm fidelity steps at 1 kHz.
@@ -293,6 +307,7 @@ static SCOOP: TaskSpec = TaskSpec {
         kind: DisturbanceKind::ForceXYZ,
         train_sigma: 0.1,
         sweep_max_sigma: 2.4,
+        sweep_points: 9,
     },
     // 1.0 s episode, policy at 100 Hz, physics at 1 kHz (the paper).
     timing: Timing {

@@ -1,0 +1,126 @@
+//! `codesign sweep`: the paper's disturbance sweep, success rate (and mean MEE) of a policy or a
+//! blob at a list of disturbance sigmas, as a table and a CSV.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use shared::task::TaskId;
+
+use super::evaluate::{self, EvaluateArgs};
+use super::parse_task;
+use crate::eval::EvalResult;
+use crate::io::write_atomically;
+
+/// What `sweep` was asked.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Checkpoint of a `train` run: the float policy.
+    #[arg(long, conflicts_with = "blob", required_unless_present = "blob")]
+    pub policy: Option<PathBuf>,
+    /// A policy blob: the int8 policy with its design.
+    #[arg(long)]
+    pub blob: Option<PathBuf>,
+    /// The task.
+    #[arg(long, value_parser = parse_task)]
+    pub task: TaskId,
+    /// Pin the design (values in schema order); random per episode otherwise (a blob: its own).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub morphology: Option<Vec<f64>>,
+    /// Disturbance sigmas (comma-separated); default the paper's grid for the task (`codesign
+    /// tasks`: 0 to the sweep maximum).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub sigmas: Option<Vec<f64>>,
+    /// Episodes per sigma.
+    #[arg(long, default_value_t = 250)]
+    pub episodes: usize,
+    /// Seed of the episodes (the same episodes at every sigma).
+    #[arg(long, default_value_t = 12345)]
+    pub seed: u64,
+    /// World fidelity: kinematic (training world) or arm (with --blob: the HIL control path).
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
+    pub fidelity: String,
+    /// Also write the sweep to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One point of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// The disturbance sigma.
+    pub sigma: f64,
+    /// What the episodes measured.
+    pub result: EvalResult,
+}
+
+/// The sweep as CSV.
+pub fn csv(points: &[SweepPoint]) -> String {
+    let mut s = String::from("sigma,episodes,successes,success_rate,ci_low,ci_high,mean_mee\n");
+    for p in points {
+        let r = &p.result;
+        s.push_str(&format!(
+            "{},{},{},{:.4},{:.4},{:.4},{:.6}\n",
+            p.sigma, r.episodes, r.successes, r.success_rate, r.ci_low, r.ci_high, r.mean_mee
+        ));
+    }
+    s
+}
+
+/// Runs the sweep, prints it, writes the CSV if asked, and returns the points.
+pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String> {
+    let spec = a.task.spec();
+    let sigmas = a.sigmas.clone().unwrap_or_else(|| {
+        (0..spec.disturbance.sweep_points)
+            .map(|k| spec.sweep_sigma(k))
+            .collect()
+    });
+    if sigmas.is_empty() {
+        return Err("--sigmas is empty".into());
+    }
+    let mut points = Vec::with_capacity(sigmas.len());
+    for &sigma in &sigmas {
+        let args = EvaluateArgs {
+            policy: a.policy.clone(),
+            blob: a.blob.clone(),
+            task: a.task,
+            morphology: a.morphology.clone(),
+            shape: None,
+            episodes: a.episodes,
+            sigma: Some(sigma),
+            seed: a.seed,
+            fidelity: a.fidelity.clone(),
+            json: false,
+        };
+        let result = evaluate::run(args, &mut std::io::sink())?;
+        points.push(SweepPoint { sigma, result });
+    }
+    if let Some(path) = &a.csv {
+        write_atomically(path, csv(&points).as_bytes()).map_err(|e| e.to_string())?;
+    }
+    // Writing to stdout can only fail when the reader went away: nothing to report.
+    let _ = if a.json {
+        writeln!(
+            out,
+            "{}",
+            serde_json::json!({ "task": a.task.name(), "points": points })
+        )
+    } else {
+        let mut text = format!(
+            "{}: success vs disturbance sigma ({} episodes each)\n  sigma  success  (95% CI)       mean MEE (J)\n",
+            a.task, a.episodes
+        );
+        for p in &points {
+            let r = &p.result;
+            text.push_str(&format!(
+                "  {:<5}  {:.3}    ({:.3}-{:.3})  {:.4}\n",
+                p.sigma, r.success_rate, r.ci_low, r.ci_high, r.mean_mee
+            ));
+        }
+        write!(out, "{text}")
+    };
+    Ok(points)
+}

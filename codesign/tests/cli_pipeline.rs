@@ -1,0 +1,74 @@
+//! `codesign pipeline`: killed part-way and rerun, it ends with the same outputs as a run never
+//! interrupted; its summary names the design, the blob and the report.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+fn pipeline(out: &Path, config: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_codesign"));
+    c.args(["pipeline", "--task", "vpush", "--quiet", "--seed", "3"])
+        .arg("--config")
+        .arg(config)
+        .arg("--out")
+        .arg(out);
+    c
+}
+
+fn outputs(dir: &Path) -> Vec<Vec<u8>> {
+    [
+        "summary.json",
+        "report.md",
+        "sweep.csv",
+        "policy.blob",
+        "mtbo/state.json",
+        "train/checkpoint.bin",
+    ]
+    .iter()
+    .map(|f| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")))
+    .collect()
+}
+
+#[test]
+fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
+    let dir = std::env::temp_dir().join(format!("codesign-pipeline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // A short training run keeps the test fast; everything else is the quick budget.
+    let config = dir.join("config.json");
+    std::fs::write(
+        &config,
+        r#"{"ppo": {"total_steps": 8192, "segment_updates": 1}}"#,
+    )
+    .unwrap();
+
+    let whole = dir.join("whole");
+    let o = pipeline(&whole, &config).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        printed.contains("chosen design theta=") && printed.contains("report.md"),
+        "{printed}"
+    );
+
+    // Killed twice at different points, then left to finish.
+    let cut = dir.join("cut");
+    for wait in [1500, 4000] {
+        let mut child = pipeline(&cut, &config).spawn().unwrap();
+        std::thread::sleep(Duration::from_millis(wait));
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let o = pipeline(&cut, &config).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (outputs(&whole), outputs(&cut));
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        // summary.json and report.md name their folder; compare them with the folder swapped.
+        let (x, y) = (
+            String::from_utf8_lossy(x).replace(whole.to_str().unwrap(), "DIR"),
+            String::from_utf8_lossy(y).replace(cut.to_str().unwrap(), "DIR"),
+        );
+        assert!(x == y, "output {k} differs after the kills");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
