@@ -47,9 +47,26 @@ fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let printed = String::from_utf8_lossy(&o.stdout);
     assert!(
-        printed.contains("chosen design theta=") && printed.contains("report.md"),
+        printed.contains("chosen design theta=") && printed.contains("report.html"),
         "{printed}"
     );
+    // The report: a page and every figure as SVG, and as PNG where a font exists.
+    let page = std::fs::read_to_string(whole.join("report.html")).unwrap();
+    let font = std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists();
+    for fig in ["training", "sweep", "designs"] {
+        let svg =
+            std::fs::read_to_string(whole.join("figures").join(format!("{fig}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("</svg>"), "{fig}.svg");
+        assert_eq!(
+            whole.join("figures").join(format!("{fig}.png")).exists(),
+            font,
+            "{fig}.png"
+        );
+        assert!(
+            page.contains(&format!("figures/{fig}.")),
+            "{fig} missing from the page"
+        );
+    }
 
     // Killed twice at different points, then left to finish.
     let cut = dir.join("cut");

@@ -7,6 +7,7 @@ pub mod export;
 mod inspect;
 pub mod optimize;
 pub mod pipeline;
+pub mod report;
 pub mod sweep;
 pub mod table;
 mod tasks;
@@ -128,6 +129,8 @@ enum Command {
     /// The whole co-design: train, search the design with MTBO, export the blob, evaluate it,
     /// sweep the disturbance, write the report. Resumable stage by stage.
     Pipeline(pipeline::PipelineArgs),
+    /// Plots (SVG, PNG) and report.html for a pipeline folder.
+    Report(report::ReportArgs),
     /// The disturbance sweep: success rate and mean MEE of a policy or blob at a list of sigmas.
     Sweep(sweep::SweepArgs),
     /// Read a policy blob, check it completely, and print its header.
@@ -208,6 +211,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             .map(|_| ())
             .map_err(CliError::Message),
         Command::Pipeline(a) => pipeline::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
+        Command::Report(a) => report::run(a, &mut out)
             .map(|_| ())
             .map_err(CliError::Message),
         Command::Sweep(a) => sweep::run(a, &mut out)

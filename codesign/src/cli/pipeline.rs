@@ -1,7 +1,7 @@
 //! `codesign pipeline`: the whole co-design in one command. Trains the universal policy, searches
 //! the morphology with MTBO, exports the blob with the chosen design, evaluates it (beside a
-//! random policy on the same design) and sweeps the disturbance, then writes `summary.json` and
-//! `report.md`. Every stage lives in its own file or folder under `--out`; a rerun resumes an
+//! random policy on the same design) and sweeps the disturbance, then writes `summary.json`,
+//! `report.md` and the plotted `report.html` (`codesign report`). Every stage lives in its own file or folder under `--out`; a rerun resumes an
 //! unfinished stage, skips a finished one after checking it, and recomputes the (deterministic)
 //! evaluations, so a pipeline killed anywhere and rerun ends with the same outputs.
 
@@ -36,9 +36,13 @@ pub struct PipelineArgs {
     /// JSON file overriding the task's training defaults (as `codesign train --config`).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output folder: train/, mtbo/, policy.blob, sweep.csv, summary.json, report.md.
+    /// Output folder: train/, mtbo/, policy.blob, sweep.csv, summary.json, report.md,
+    /// report.html and figures/.
     #[arg(long, default_value = "runs/pipeline")]
     pub out: PathBuf,
+    /// The paper's figures (paper_results.json), drawn beside ours in the report.
+    #[arg(long)]
+    pub paper: Option<PathBuf>,
     /// Seed of training and search.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -215,7 +219,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
         &mut sink,
     )?;
 
-    let report_path = a.out.join("report.md");
+    let report_path = a.out.join("report.html");
     let summary = Summary {
         task: task.name().to_string(),
         budget: a.budget.clone(),
@@ -231,7 +235,17 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|e| e.to_string())?;
     write_atomically(&a.out.join("summary.json"), &json).map_err(|e| e.to_string())?;
-    write_atomically(&report_path, report(&summary).as_bytes()).map_err(|e| e.to_string())?;
+    write_atomically(&a.out.join("report.md"), report(&summary).as_bytes())
+        .map_err(|e| e.to_string())?;
+    stage(out, a.quiet, "report");
+    super::report::run(
+        super::report::ReportArgs {
+            dir: a.out.clone(),
+            paper: a.paper.clone(),
+            table: None,
+        },
+        &mut sink,
+    )?;
     let design: Vec<String> = summary
         .names
         .iter()

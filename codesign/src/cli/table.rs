@@ -129,7 +129,8 @@ pub struct Table {
     pub test_episodes: usize,
 }
 
-fn paper_name(task: TaskId) -> &'static str {
+/// The task's name in the paper's figures.
+pub fn paper_name(task: TaskId) -> &'static str {
     match task {
         TaskId::Catch => "Catch",
         TaskId::VPush => "VPush",

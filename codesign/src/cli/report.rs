@@ -1,0 +1,469 @@
+//! `codesign report DIR`: plots (SVG and PNG) and one `report.html` for a `codesign pipeline`
+//! folder: training success against steps, success against disturbance sigma beside the paper's
+//! curves, and the design MTBO recommended at each iteration drawn as the tool's outline; with
+//! `--table DIR`, the MTBO/BO/GA table beside the paper's.
+//!
+//! PNG text needs a TrueType font: DejaVu Sans from the system (Debian's fonts-dejavu-core), or
+//! the file named by `CAGECOOPT_FONT`. Without one the SVGs are still written and the page
+//! says why the PNGs are missing.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use shared::task::geometry::{Basket, ScoopTip, UTool, VTool};
+use shared::task::{DisturbanceKind, TaskId};
+
+use super::optimize;
+use crate::bo::rollouts::design_values;
+use crate::io::{read_bounded, write_atomically};
+
+/// What `report` was asked.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ReportArgs {
+    /// A `codesign pipeline` folder (train/metrics.csv, mtbo/, sweep.csv, summary.json).
+    pub dir: PathBuf,
+    /// The paper's figures (paper_results.json), drawn beside ours.
+    #[arg(long)]
+    pub paper: Option<PathBuf>,
+    /// A `codesign table` folder whose table.md goes into the page.
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+}
+
+const FONT_CANDIDATES: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+/// Registers a font for text in bitmaps; returns why not if none is found.
+fn register_font() -> Result<(), String> {
+    let candidates: Vec<PathBuf> = std::env::var_os("CAGECOOPT_FONT")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain(FONT_CANDIDATES.iter().map(PathBuf::from))
+        .collect();
+    for path in &candidates {
+        if let Ok(bytes) = std::fs::read(path) {
+            // The font lives as long as the process: plotters keeps a reference to it.
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                .map_err(|_| format!("{}: not a TrueType font", path.display()));
+        }
+    }
+    Err(format!(
+        "no TrueType font found (tried {}; set CAGECOOPT_FONT)",
+        candidates
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
+}
+
+/// One curve of a plot.
+struct Series {
+    label: String,
+    points: Vec<(f64, f64)>,
+    color: RGBColor,
+    /// Draw markers at the points.
+    markers: bool,
+}
+
+/// A line plot: title, axis labels with units, ranges, curves with a legend.
+struct LinePlot {
+    title: String,
+    x_label: String,
+    y_label: String,
+    x: (f64, f64),
+    y: (f64, f64),
+    series: Vec<Series>,
+}
+
+fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &LinePlot) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&p.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(p.x.0..p.x.1, p.y.0..p.y.1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_label_formatter(&|v| {
+            if v.abs() >= 1000.0 {
+                format!("{v:.0}")
+            } else {
+                format!("{v}")
+            }
+        })
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for s in &p.series {
+        let color = s.color;
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(&s.label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        if s.markers {
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 3, color.filled())),
+                )
+                .map_err(e)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// Outlines (polylines, tool frame) of a design, m or the task's units.
+fn tool_outline(task: TaskId, values: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
+    match task {
+        TaskId::Catch => vec![pts(&Basket::from_values(values).polygon())],
+        TaskId::VPush => {
+            // The two fingers: upper tip, apex, lower tip (the triangle's open side is the mouth).
+            let [apex, upper, lower] = VTool::from_values(values).triangle();
+            vec![pts(&[upper, apex, lower])]
+        }
+        TaskId::PandaUPush => {
+            let upper = UTool::from_values(values).upper_polyline();
+            let lower: Vec<[f64; 2]> = upper.iter().map(|p| [p[0], -p[1]]).collect();
+            vec![pts(&upper), pts(&lower)]
+        }
+        TaskId::Scoop => {
+            let tip = ScoopTip::from_values(values).polyline(0.0, 0.0);
+            let mirror: Vec<[f64; 2]> = tip.iter().map(|p| [-p[0], p[1]]).collect();
+            vec![pts(&tip), pts(&mirror)]
+        }
+    }
+}
+
+/// The design of every MTBO iteration drawn as the tool, light to dark, the last one red.
+fn draw_designs<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    task: TaskId,
+    designs: &[Vec<f64>],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let outlines: Vec<Vec<Vec<(f64, f64)>>> =
+        designs.iter().map(|d| tool_outline(task, d)).collect();
+    let all = outlines.iter().flatten().flatten();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in all {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let pad = 0.08 * (x1 - x0).max(y1 - y0).max(1e-6);
+    root.fill(&WHITE).map_err(e)?;
+    let unit = if task == TaskId::Catch {
+        "world units"
+    } else {
+        "m"
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{task}: recommended design per MTBO iteration (light: early, red: final)"),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(format!("x in the tool frame ({unit})"))
+        .y_desc(format!("y in the tool frame ({unit})"))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    let n = outlines.len().max(1);
+    for (k, outline) in outlines.iter().enumerate() {
+        let last = k + 1 == n;
+        let shade = (200.0 * (1.0 - k as f64 / n as f64)) as u8;
+        let color = if last {
+            RED
+        } else {
+            RGBColor(shade, shade, 255)
+        };
+        for (j, line) in outline.iter().enumerate() {
+            let series = chart
+                .draw_series(LineSeries::new(
+                    line.iter().copied(),
+                    color.stroke_width(if last { 3 } else { 1 }),
+                ))
+                .map_err(e)?;
+            if last && j == 0 {
+                series.label("final recommendation").legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3))
+                });
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// Writes `<stem>.svg` and, with a font, `<stem>.png`.
+fn both(
+    stem: &Path,
+    png: bool,
+    draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+) -> Result<(), String> {
+    let svg = stem.with_extension("svg");
+    let tmp = stem.with_extension("svg.tmp");
+    draw_svg(SVGBackend::new(&tmp, (900, 560)).into_drawing_area())?;
+    std::fs::rename(&tmp, &svg).map_err(|e| format!("{}: {e}", svg.display()))?;
+    if png {
+        let path = stem.with_extension("png");
+        // plotters picks the image format from the extension: the temporary name ends in .png.
+        let tmp = stem.with_extension("tmp.png");
+        draw_png(BitMapBackend::new(&tmp, (900, 560)).into_drawing_area())?;
+        std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn read_text(path: &Path) -> Result<String, String> {
+    let bytes = read_bounded(path, 64 << 20, "report input").map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))
+}
+
+/// `(x, y)` columns of a CSV with a header, by name; rows that do not parse are errors.
+fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String> {
+    let text = read_text(path)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("{}: no column '{name}'", path.display()))
+    };
+    let (ix, iy) = (col(x)?, col(y)?);
+    lines
+        .enumerate()
+        .map(|(k, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            let get = |i: usize| {
+                f.get(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .ok_or_else(|| format!("{}: line {}: bad value", path.display(), k + 2))
+            };
+            Ok((get(ix)?, get(iy)?))
+        })
+        .collect()
+}
+
+fn range(points: impl Iterator<Item = f64>, floor: Option<f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for v in points {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if let Some(f) = floor {
+        lo = lo.min(f);
+    }
+    if lo >= hi {
+        hi = lo + 1.0;
+    }
+    (lo, hi)
+}
+
+const PAPER_COLORS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+/// Runs `report` and prints where the page is.
+pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
+    let run = optimize::load_run(&a.dir.join("mtbo"))?;
+    let task: TaskId = run
+        .task
+        .parse()
+        .map_err(|_| format!("{}: unknown task '{}'", a.dir.display(), run.task))?;
+    let png = register_font();
+    let figures = a.dir.join("figures");
+    crate::io::create_dir(&figures).map_err(|e| e.to_string())?;
+
+    // Training success against steps.
+    let train = csv_columns(
+        &a.dir.join("train").join("metrics.csv"),
+        "steps",
+        "success_rate",
+    )?;
+    let training = LinePlot {
+        title: format!("{task}: training success (w/ MEE, under disturbance)"),
+        x_label: "environment steps".into(),
+        y_label: "success rate of recent training episodes".into(),
+        x: range(train.iter().map(|p| p.0), Some(0.0)),
+        y: (0.0, 1.0),
+        series: vec![Series {
+            label: "this run".into(),
+            points: train,
+            color: PAPER_COLORS[0],
+            markers: false,
+        }],
+    };
+    both(
+        &figures.join("training"),
+        png.is_ok(),
+        |r| draw_lines(r, &training),
+        |r| draw_lines(r, &training),
+    )?;
+
+    // Success against disturbance, beside the paper's curves.
+    let sweep = csv_columns(&a.dir.join("sweep.csv"), "sigma", "success_rate")?;
+    let unit = match task.spec().disturbance.kind {
+        DisturbanceKind::VelocityKickX => "m/s velocity kick per step",
+        DisturbanceKind::ForceXY | DisturbanceKind::ForceXYZ => "N per step",
+    };
+    let mut series = vec![Series {
+        label: "ours: int8 blob, chosen design".into(),
+        points: sweep,
+        color: RED,
+        markers: true,
+    }];
+    if let Some(path) = &a.paper {
+        let v = super::table::read_paper(path)?;
+        let name = super::table::paper_name(task);
+        if let Some(curves) = v["disturbance_sweep_success"][name].as_object() {
+            for (k, (label, c)) in curves.iter().enumerate() {
+                let xs = c["sigma"].as_array().cloned().unwrap_or_default();
+                let ys = c["success"].as_array().cloned().unwrap_or_default();
+                let points = xs
+                    .iter()
+                    .zip(&ys)
+                    .filter_map(|(x, y)| Some((x.as_f64()?, y.as_f64()?)))
+                    .collect();
+                series.push(Series {
+                    label: format!("paper: {label}"),
+                    points,
+                    color: PAPER_COLORS[k % 4],
+                    markers: false,
+                });
+            }
+        }
+    }
+    let sweep_plot = LinePlot {
+        title: format!("{task}: success against disturbance"),
+        x_label: format!("disturbance sigma ({unit})"),
+        y_label: "success rate".into(),
+        x: range(
+            series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+            Some(0.0),
+        ),
+        y: (0.0, 1.0),
+        series,
+    };
+    both(
+        &figures.join("sweep"),
+        png.is_ok(),
+        |r| draw_lines(r, &sweep_plot),
+        |r| draw_lines(r, &sweep_plot),
+    )?;
+
+    // The recommendation of every MTBO iteration, drawn.
+    let designs: Vec<Vec<f64>> = run
+        .search
+        .iterations
+        .iter()
+        .map(|it| design_values(task, &it.best_design))
+        .collect();
+    both(
+        &figures.join("designs"),
+        png.is_ok(),
+        |r| draw_designs(r, task, &designs),
+        |r| draw_designs(r, task, &designs),
+    )?;
+
+    // The page.
+    let summary = read_text(&a.dir.join("report.md")).unwrap_or_default();
+    let table = match &a.table {
+        Some(t) => read_text(&t.join("table.md"))?,
+        None => String::new(),
+    };
+    let img = |name: &str, alt: &str| {
+        if png.is_ok() {
+            format!(
+                "<p><img src=\"figures/{name}.png\" alt=\"{alt}\" width=\"900\"><br><a href=\"figures/{name}.svg\">SVG</a></p>\n"
+            )
+        } else {
+            format!("<p><img src=\"figures/{name}.svg\" alt=\"{alt}\" width=\"900\"></p>\n")
+        }
+    };
+    let escape = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut html = format!(
+        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>CageCoOpt report: {task}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}pre{{background:#f4f4f4;padding:1em;overflow-x:auto}}</style>\n\
+         </head><body>\n<h1>CageCoOpt report: {task}</h1>\n"
+    );
+    if let Err(why) = &png {
+        html.push_str(&format!(
+            "<p><em>PNG figures not drawn: {}</em></p>\n",
+            escape(why)
+        ));
+    }
+    html.push_str("<h2>Training</h2>\n");
+    html.push_str(&img("training", "training success against steps"));
+    html.push_str("<h2>Disturbance</h2>\n");
+    html.push_str(&img("sweep", "success against disturbance sigma"));
+    html.push_str("<h2>Design search</h2>\n");
+    html.push_str(&img("designs", "recommended design per MTBO iteration"));
+    html.push_str(&format!(
+        "<h2>Summary</h2>\n<pre>{}</pre>\n",
+        escape(&summary)
+    ));
+    if !table.is_empty() {
+        html.push_str(&format!(
+            "<h2>MTBO, BO and GA</h2>\n<pre>{}</pre>\n",
+            escape(&table)
+        ));
+    }
+    html.push_str("</body></html>\n");
+    let page = a.dir.join("report.html");
+    write_atomically(&page, html.as_bytes()).map_err(|e| e.to_string())?;
+    let _ = writeln!(out, "{}", page.display());
+    Ok(page)
+}
