@@ -111,19 +111,47 @@ pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> (bool,
     }
 }
 
-/// `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`; the result does not depend on
-/// the number of threads.
-pub fn evaluate(
+/// How one evaluation episode ended: the unit that shards of an evaluation exchange.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeOutcome {
+    /// Episode index `i` (its seed is `derive_seed(seed, 0, i)`).
+    pub index: u64,
+    /// Success by the task's rule.
+    pub success: bool,
+    /// Mean per-step MEE, J.
+    pub mee: f64,
+    /// Undiscounted return (NaN on the HIL control path, which computes no reward).
+    pub ret: f64,
+}
+
+/// The episodes `indices` of an evaluation from `seed`, in parallel, in the order given.
+pub fn episodes(
     policy: &dyn Policy,
     config: &TaskEnvConfig,
-    episodes: usize,
+    indices: &[u64],
     seed: u64,
-) -> EvalResult {
-    let runs: Vec<(bool, f64, f64)> = (0..episodes)
-        .into_par_iter()
-        .map(|i| episode(policy, config, derive_seed(seed, 0, i as u64)))
-        .collect();
-    let successes = runs.iter().filter(|r| r.0).count();
+) -> Vec<EpisodeOutcome> {
+    indices
+        .par_iter()
+        .map(|&index| {
+            let (success, mee, ret) = episode(policy, config, derive_seed(seed, 0, index));
+            EpisodeOutcome {
+                index,
+                success,
+                mee,
+                ret,
+            }
+        })
+        .collect()
+}
+
+/// The statistics of a set of episodes, summed in episode-index order whatever order they
+/// come in, so an evaluation split into shards and merged equals the whole one bit for bit.
+pub fn summarise(outcomes: &[EpisodeOutcome]) -> EvalResult {
+    let mut runs = outcomes.to_vec();
+    runs.sort_by_key(|o| o.index);
+    let episodes = runs.len();
+    let successes = runs.iter().filter(|r| r.success).count();
     let n = episodes.max(1) as f64;
     let (ci_low, ci_high) = wilson(successes, episodes);
     EvalResult {
@@ -132,9 +160,21 @@ pub fn evaluate(
         success_rate: successes as f64 / n,
         ci_low,
         ci_high,
-        mean_mee: runs.iter().map(|r| r.1).sum::<f64>() / n,
-        mean_return: runs.iter().map(|r| r.2).sum::<f64>() / n,
+        mean_mee: runs.iter().map(|r| r.mee).sum::<f64>() / n,
+        mean_return: runs.iter().map(|r| r.ret).sum::<f64>() / n,
     }
+}
+
+/// `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`; the result does not depend on
+/// the number of threads.
+pub fn evaluate(
+    policy: &dyn Policy,
+    config: &TaskEnvConfig,
+    episodes: usize,
+    seed: u64,
+) -> EvalResult {
+    let all: Vec<u64> = (0..episodes as u64).collect();
+    summarise(&self::episodes(policy, config, &all, seed))
 }
 
 /// How one episode of the HIL control path ended.
@@ -203,6 +243,26 @@ pub fn controller_episode(
     }
 }
 
+/// [`controller_episode`] for the episodes `indices` (seeds as in [`episodes`]).
+pub fn controller_episodes(
+    blob: &PolicyBlob<'_>,
+    config: &TaskEnvConfig,
+    indices: &[u64],
+    seed: u64,
+) -> Result<Vec<EpisodeOutcome>, String> {
+    indices
+        .par_iter()
+        .map(|&index| {
+            controller_episode(blob, config, derive_seed(seed, 0, index)).map(|e| EpisodeOutcome {
+                index,
+                success: e.success,
+                mee: e.mean_mee,
+                ret: f64::NAN,
+            })
+        })
+        .collect()
+}
+
 /// [`controller_episode`] over `episodes` episodes, episode `i` from `derive_seed(seed, 0, i)`
 /// (the seeds of [`evaluate`]); the result does not depend on the number of threads.
 pub fn evaluate_controller(
@@ -211,22 +271,8 @@ pub fn evaluate_controller(
     episodes: usize,
     seed: u64,
 ) -> Result<EvalResult, String> {
-    let runs: Vec<ControllerEpisode> = (0..episodes)
-        .into_par_iter()
-        .map(|i| controller_episode(blob, config, derive_seed(seed, 0, i as u64)))
-        .collect::<Result<_, _>>()?;
-    let successes = runs.iter().filter(|r| r.success).count();
-    let n = episodes.max(1) as f64;
-    let (ci_low, ci_high) = wilson(successes, episodes);
-    Ok(EvalResult {
-        episodes,
-        successes,
-        success_rate: successes as f64 / n,
-        ci_low,
-        ci_high,
-        mean_mee: runs.iter().map(|r| r.mean_mee).sum::<f64>() / n,
-        mean_return: f64::NAN,
-    })
+    let all: Vec<u64> = (0..episodes as u64).collect();
+    Ok(summarise(&controller_episodes(blob, config, &all, seed)?))
 }
 
 /// Observations visited by `policy` in episodes from seeds `derive_seed(seed, 1, i)`, until `n`

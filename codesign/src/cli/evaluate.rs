@@ -10,7 +10,11 @@ use shared::task::TaskId;
 use super::parse_task;
 use super::train::load_checkpoint;
 use crate::env::task::TaskEnvConfig;
-use crate::eval::{EvalResult, FloatPolicy, evaluate, evaluate_controller};
+use serde::{Deserialize, Serialize};
+
+use crate::eval::{
+    EpisodeOutcome, EvalResult, FloatPolicy, controller_episodes, episodes, summarise,
+};
 use crate::export::Int8Policy;
 use crate::io::read_bounded;
 use shared::blob::{self, MAX_BLOB_LEN};
@@ -52,6 +56,85 @@ pub struct EvaluateArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Run only shard I of N (episodes I, I+N, I+2N, ...) and print its episodes as JSON for
+    /// `codesign merge`, which gives the unsharded result bit for bit.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+}
+
+/// Parses `I/N` with `I < N`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+    if i < n { Ok((i, n)) } else { Err(bad()) }
+}
+
+/// The episode indices of a shard (all of them without one).
+fn shard_indices(episodes: usize, shard: Option<(usize, usize)>) -> Result<Vec<u64>, String> {
+    let (i, n) = shard.unwrap_or((0, 1));
+    if n > episodes {
+        return Err(format!(
+            "--shard {i}/{n}: more shards than the {episodes} episodes"
+        ));
+    }
+    Ok((i..episodes).step_by(n).map(|k| k as u64).collect())
+}
+
+/// One episode in a shard file (the return as `null` where none is computed).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardOutcome {
+    /// Episode index.
+    pub index: u64,
+    /// Success.
+    pub success: bool,
+    /// Mean MEE, J.
+    pub mee: f64,
+    /// Return, if computed.
+    pub ret: Option<f64>,
+}
+
+impl From<&EpisodeOutcome> for ShardOutcome {
+    fn from(o: &EpisodeOutcome) -> Self {
+        ShardOutcome {
+            index: o.index,
+            success: o.success,
+            mee: o.mee,
+            ret: o.ret.is_finite().then_some(o.ret),
+        }
+    }
+}
+
+impl From<&ShardOutcome> for EpisodeOutcome {
+    fn from(o: &ShardOutcome) -> Self {
+        EpisodeOutcome {
+            index: o.index,
+            success: o.success,
+            mee: o.mee,
+            ret: o.ret.unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// What `evaluate --shard` prints: what was evaluated, and the shard's episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    /// Task, policy, sigma, fidelity, design, shape and seed, as `evaluate --json` prints them.
+    pub header: serde_json::Value,
+    /// Episodes of the whole evaluation.
+    pub episodes: usize,
+    /// (I, N).
+    pub shard: (usize, usize),
+    /// The shard's episodes.
+    pub outcomes: Vec<ShardOutcome>,
+}
+
+/// `header` with the result added: what `evaluate --json` prints.
+pub fn with_result(header: serde_json::Value, r: &EvalResult) -> serde_json::Value {
+    let mut v = header;
+    v["result"] = serde_json::to_value(r).unwrap_or(serde_json::Value::Null);
+    v
 }
 
 /// Runs `evaluate` and prints the result.
@@ -65,7 +148,8 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
     if arm {
         cfg.fidelity = Fidelity::Arm;
     }
-    let (r, source) = match (&a.policy, &a.blob) {
+    let indices = shard_indices(a.episodes, a.shard)?;
+    let (outcomes, source) = match (&a.policy, &a.blob) {
         (Some(path), None) => {
             let c = load_checkpoint(path)?;
             let task = c.task().map_err(|e| e.to_string())?;
@@ -87,7 +171,7 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
                 agent: &c.state.agent,
                 obs_stats: &c.state.obs_stats,
             };
-            (evaluate(&policy, &cfg, a.episodes, a.seed), path)
+            (episodes(&policy, &cfg, &indices, a.seed), path)
         }
         (None, Some(path)) => {
             let bytes =
@@ -116,9 +200,9 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
             };
             cfg.morphology = Some(blob.morphology.clone());
             let r = if arm {
-                evaluate_controller(&blob, &cfg, a.episodes, a.seed)?
+                controller_episodes(&blob, &cfg, &indices, a.seed)?
             } else {
-                evaluate(&Int8Policy(&blob.network), &cfg, a.episodes, a.seed)
+                episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed)
             };
             (r, path)
         }
@@ -126,23 +210,31 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
     };
     let task = a.task;
     let path_of = source.display().to_string();
+    let header = serde_json::json!({
+        "task": task.name(),
+        "policy": path_of,
+        "int8": a.blob.is_some(),
+        "sigma": cfg.sigma,
+        "fidelity": a.fidelity,
+        "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
+        "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
+        "seed": a.seed,
+    });
+    if let Some((i, n)) = a.shard {
+        let shard = Shard {
+            header,
+            episodes: a.episodes,
+            shard: (i, n),
+            outcomes: outcomes.iter().map(ShardOutcome::from).collect(),
+        };
+        let json = serde_json::to_string(&shard).map_err(|e| e.to_string())?;
+        let _ = writeln!(out, "{json}");
+        return Ok(summarise(&outcomes));
+    }
+    let r = summarise(&outcomes);
     // Writing to stdout can only fail when the reader went away: nothing to report.
     let _ = if a.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::json!({
-                "task": task.name(),
-                "policy": path_of,
-                "int8": a.blob.is_some(),
-                "sigma": cfg.sigma,
-                "fidelity": a.fidelity,
-                "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
-                "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
-                "seed": a.seed,
-                "result": r,
-            })
-        )
+        writeln!(out, "{}", with_result(header, &r))
     } else {
         let path = if a.blob.is_some() {
             if arm {

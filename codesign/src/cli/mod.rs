@@ -5,6 +5,7 @@ mod bench_gp;
 pub mod evaluate;
 pub mod export;
 mod inspect;
+pub mod merge;
 pub mod optimize;
 pub mod pipeline;
 pub mod report;
@@ -126,6 +127,8 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// Combine the shards of `evaluate --shard I/N` into the unsharded result, bit for bit.
+    Merge(merge::MergeArgs),
     /// The whole co-design: train, search the design with MTBO, export the blob, evaluate it,
     /// sweep the disturbance, write the report. Resumable stage by stage.
     Pipeline(pipeline::PipelineArgs),
@@ -208,6 +211,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         )
         .map_err(CliError::Message),
         Command::Optimize(a) => optimize::run(a, &mut out)
+            .map(|_| ())
+            .map_err(CliError::Message),
+        Command::Merge(a) => merge::run(a, &mut out)
             .map(|_| ())
             .map_err(CliError::Message),
         Command::Pipeline(a) => pipeline::run(a, &mut out)

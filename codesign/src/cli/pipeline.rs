@@ -185,6 +185,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             seed: 12345,
             fidelity: "kinematic".into(),
             json: false,
+            shard: None,
         },
         &mut sink,
     )?;

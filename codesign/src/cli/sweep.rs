@@ -94,6 +94,7 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
             seed: a.seed,
             fidelity: a.fidelity.clone(),
             json: false,
+            shard: None,
         };
         let result = evaluate::run(args, &mut std::io::sink())?;
         points.push(SweepPoint { sigma, result });

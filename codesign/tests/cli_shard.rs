@@ -1,0 +1,110 @@
+//! `evaluate --shard I/N` and `merge`: the merged shards equal the unsharded evaluation bit for
+//! bit, for the float policy and for a blob on the HIL control path; incomplete or mixed shard
+//! sets are refused.
+
+use std::path::Path;
+use std::process::Command;
+
+fn codesign(args: &[&str]) -> (bool, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_codesign"))
+        .args(args)
+        .output()
+        .expect("codesign runs");
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn ok(args: &[&str]) -> String {
+    let (success, out, err) = codesign(args);
+    assert!(success, "codesign {args:?}: {err}");
+    out
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn merged_shards_equal_the_whole_evaluation() {
+    let dir = std::env::temp_dir().join(format!("codesign-shard-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("policy");
+    ok(&[
+        "train",
+        "--task",
+        "vpush",
+        "--steps",
+        "2048",
+        "--seed",
+        "2",
+        "--out",
+        s(&run),
+        "--quiet",
+    ]);
+    let ckpt = run.join("checkpoint.bin");
+    let blob = dir.join("p.blob");
+    ok(&[
+        "export",
+        "--policy",
+        s(&ckpt),
+        "--morphology",
+        "1.2",
+        "--out",
+        s(&blob),
+        "--states",
+        "200",
+        "--episodes",
+        "2",
+    ]);
+    for source in [
+        vec!["--policy", s(&ckpt)],
+        vec!["--blob", s(&blob), "--fidelity", "arm"],
+    ] {
+        let mut base: Vec<&str> = vec!["evaluate", "--task", "vpush", "--episodes", "7"];
+        base.extend(&source);
+        let mut whole = base.clone();
+        whole.push("--json");
+        let expected = ok(&whole);
+        let mut files = Vec::new();
+        for i in 0..3 {
+            let shard = format!("{i}/3");
+            let mut args = base.clone();
+            args.extend(["--shard", shard.as_str()]);
+            let file = dir.join(format!("shard{i}.json"));
+            std::fs::write(&file, ok(&args)).unwrap();
+            files.push(file);
+        }
+        let merged = ok(&["merge", s(&files[2]), s(&files[0]), s(&files[1]), "--json"]);
+        assert_eq!(merged, expected, "{source:?}");
+        let (success, _, err) = codesign(&["merge", s(&files[0]), s(&files[2])]);
+        assert!(!success && err.contains("shards missing: 1/3"), "{err}");
+        let (success, _, err) = codesign(&["merge", s(&files[0]), s(&files[0]), s(&files[1])]);
+        assert!(!success && err.contains("given twice"), "{err}");
+    }
+    // Shards of different evaluations do not merge.
+    let a = dir.join("a.json");
+    let b = dir.join("b.json");
+    let ev = |seed: &str, shard: &str| {
+        ok(&[
+            "evaluate",
+            "--task",
+            "vpush",
+            "--episodes",
+            "4",
+            "--policy",
+            s(&ckpt),
+            "--seed",
+            seed,
+            "--shard",
+            shard,
+        ])
+    };
+    std::fs::write(&a, ev("1", "0/2")).unwrap();
+    std::fs::write(&b, ev("2", "1/2")).unwrap();
+    let (success, _, err) = codesign(&["merge", s(&a), s(&b)]);
+    assert!(!success && err.contains("another evaluation"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
