@@ -2,38 +2,14 @@
 //! search reproduces it exactly, mismatched resumes and existing folders are refused, and
 //! `export --from-optimize` takes the design it chose.
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn codesign(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_codesign"))
-        .args(args)
-        .output()
-        .expect("codesign runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = codesign(args);
-    assert!(
-        o.status.success(),
-        "codesign {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = codesign(args);
-    assert!(!o.status.success(), "codesign {args:?} should fail");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{fails, ok, s};
 
 fn refs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]

@@ -2,29 +2,17 @@
 //! bit, for the float policy and for a blob on the HIL control path; incomplete or mixed shard
 //! sets are refused.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn codesign(args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_codesign"))
-        .args(args)
-        .output()
-        .expect("codesign runs");
+use common::{codesign, ok, s};
+
+/// Whether `codesign args...` failed, and its standard error.
+fn refused(args: &[&str]) -> (bool, String) {
+    let o = codesign(args);
     (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
+        !o.status.success(),
         String::from_utf8_lossy(&o.stderr).into_owned(),
     )
-}
-
-fn ok(args: &[&str]) -> String {
-    let (success, out, err) = codesign(args);
-    assert!(success, "codesign {args:?}: {err}");
-    out
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]
@@ -79,10 +67,10 @@ fn merged_shards_equal_the_whole_evaluation() {
         }
         let merged = ok(&["merge", s(&files[2]), s(&files[0]), s(&files[1]), "--json"]);
         assert_eq!(merged, expected, "{source:?}");
-        let (success, _, err) = codesign(&["merge", s(&files[0]), s(&files[2])]);
-        assert!(!success && err.contains("shards missing: 1/3"), "{err}");
-        let (success, _, err) = codesign(&["merge", s(&files[0]), s(&files[0]), s(&files[1])]);
-        assert!(!success && err.contains("given twice"), "{err}");
+        let err = fails(&["merge", s(&files[0]), s(&files[2])]);
+        assert!(err.contains("shards missing: 1/3"), "{err}");
+        let err = fails(&["merge", s(&files[0]), s(&files[0]), s(&files[1])]);
+        assert!(err.contains("given twice"), "{err}");
     }
     // Shards of different evaluations do not merge.
     let a = dir.join("a.json");
@@ -104,7 +92,7 @@ fn merged_shards_equal_the_whole_evaluation() {
     };
     std::fs::write(&a, ev("1", "0/2")).unwrap();
     std::fs::write(&b, ev("2", "1/2")).unwrap();
-    let (success, _, err) = codesign(&["merge", s(&a), s(&b)]);
-    assert!(!success && err.contains("another evaluation"), "{err}");
+    let err = fails(&["merge", s(&a), s(&b)]);
+    assert!(err.contains("another evaluation"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
