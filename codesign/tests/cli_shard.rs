@@ -4,16 +4,7 @@
 
 mod common;
 
-use common::{codesign, ok, s};
-
-/// Whether `codesign args...` failed, and its standard error.
-fn refused(args: &[&str]) -> (bool, String) {
-    let o = codesign(args);
-    (
-        !o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use common::{fails, ok, s};
 
 #[test]
 fn merged_shards_equal_the_whole_evaluation() {
