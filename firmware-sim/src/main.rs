@@ -58,6 +58,10 @@ struct SceneArgs {
 }
 
 #[derive(Debug, Subcommand)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "parsed once at start-up; boxing the serve flags would only obscure clap's derive"
+)]
 enum Command {
     /// Serve a scene over iceoryx2 as the robot: a state per 1 ms cycle, commands applied.
     Serve {
@@ -97,6 +101,12 @@ enum Command {
         /// Fault injection: abort the process at this cycle, as a crash (no cleanup).
         #[arg(long)]
         abort_at: Option<u64>,
+        /// Fault injection: from this cycle on, publish states whose object pose is NaN.
+        #[arg(long)]
+        nan_at: Option<u64>,
+        /// Fault injection: for this many cycles.
+        #[arg(long, default_value_t = 1)]
+        nan_cycles: u64,
         /// Seed of the fault injection.
         #[arg(long, default_value_t = 0)]
         fault_seed: u64,
@@ -190,6 +200,7 @@ fn state_json(summary: &serve::ServeSummary) -> String {
         "clipped": summary.clipped,
         "dropped": summary.dropped,
         "delayed": summary.delayed,
+        "nan_states": summary.nan_states,
         "overruns": summary.overruns,
         "last_state": {
             "seq": s.seq, "stamp_ns": s.stamp_ns, "flags": s.flags,
@@ -215,6 +226,8 @@ fn run_serve(cmd: Command) -> Result<(), String> {
         freeze_at,
         freeze_ms,
         abort_at,
+        nan_at,
+        nan_cycles,
         fault_seed,
         final_state,
     } = cmd
@@ -246,6 +259,8 @@ fn run_serve(cmd: Command) -> Result<(), String> {
             freeze_at,
             freeze_ms,
             abort_at,
+            nan_at,
+            nan_cycles,
         },
     };
     let summary = serve::serve(&config).map_err(|e| e.to_string())?;

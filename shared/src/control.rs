@@ -234,6 +234,11 @@ impl<'b> Controller<'b> {
             Some(s) if !s.is_finite() => {
                 self.events |= telemetry_events::NON_FINITE_STATE;
                 self.enter_safe_stop(StopReason::NonFinite);
+                // The state is unusable but new: the safe-stop command answers it, so a
+                // lock-step robot waiting for the answer to this state gets one.
+                if s.seq > self.last_seq {
+                    self.last_seq = s.seq;
+                }
                 None
             }
             Some(s) if self.sane(s, now_ns) => Some(s),
@@ -467,6 +472,12 @@ mod tests {
         assert_eq!(c.stop_reason(), Some(StopReason::NonFinite));
         assert_ne!(c.take_events() & telemetry_events::NON_FINITE_STATE, 0);
         assert!(cmd.velocity.iter().all(|v| v.is_finite()));
+        // The stop answers the unusable state (a lock-step robot waits for that answer); an
+        // older non-finite state does not move the echo back.
+        assert_eq!(cmd.seq, 2);
+        let mut old = state(task, 1);
+        old.object_pose[0] = f64::INFINITY;
+        assert_eq!(c.step(Some(&old), now(3)).seq, 2);
     }
 
     #[test]

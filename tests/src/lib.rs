@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use codesign::export::quantise;
@@ -16,8 +17,10 @@ use shared::control::{Controller, ControllerConfig};
 use shared::task::{Morphology, ShapeId, TaskId};
 use shared::wire::RobotState;
 
-/// The workspace's binary `name`, built by `cargo build` if it is not there yet.
+/// The workspace's binary `name`, built (or brought up to date) by `cargo build` once per test
+/// process: a binary left from an older build would test old code.
 pub fn binary(name: &str) -> PathBuf {
+    static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
     // The test executable is target/<profile>/deps/<test>: the binaries are in target/<profile>.
     let exe = std::env::current_exe().expect("test executable path");
     let dir = exe
@@ -25,7 +28,8 @@ pub fn binary(name: &str) -> PathBuf {
         .and_then(Path::parent)
         .expect("target/<profile>");
     let path = dir.join(name);
-    if !path.exists() {
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if !built.iter().any(|b| b == name) {
         let release = dir.file_name().is_some_and(|d| d == "release");
         let mut cmd = Command::new(env!("CARGO"));
         cmd.args(["build", "-p", name, "--bin", name]);
@@ -34,6 +38,7 @@ pub fn binary(name: &str) -> PathBuf {
         }
         let status = cmd.status().expect("run cargo build");
         assert!(status.success(), "cargo build -p {name} failed");
+        built.push(name.to_string());
     }
     path
 }

@@ -286,3 +286,63 @@ fn evaluate_blob_at_arm_fidelity_is_the_lockstep_hil_path() {
     assert_eq!(bits("joints"), expect(&local.joints), "joints differ");
     assert!(episode.cycles > 100, "the episode ran: {episode:?}");
 }
+
+#[test]
+fn nan_states_bring_a_safe_stop_and_never_a_non_finite_command() {
+    let task = TaskId::PandaUPush;
+    let dir = temp_dir("nan");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 4)).unwrap();
+    let service = unique_service("nan");
+    let (fs, rs) = (dir.join("sim.json"), dir.join("rt.json"));
+    // Five states with a NaN object pose from cycle 300, then sane ones again.
+    let sim = spawn_sim(
+        task,
+        &service,
+        &[
+            "--cycles",
+            "700",
+            "--nan-at",
+            "300",
+            "--nan-cycles",
+            "5",
+            "--final-state",
+            fs.to_str().unwrap(),
+        ],
+    );
+    let rt = spawn_runtime(
+        &blob,
+        &service,
+        &["--cycles", "700", "--summary-json", rs.to_str().unwrap()],
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "runtime failed: {err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "firmware-sim failed: {err}");
+    let (sim, r) = (read_json(&fs), read_json(&rs));
+    assert_eq!(sim["nan_states"], 5, "{sim}");
+    assert!(r["safe_stops"].as_u64().unwrap() >= 1, "{r}");
+    // Every state was answered (lock-step), and what the robot did with the answers stayed
+    // finite: a NaN velocity would have put NaN into its joints.
+    assert_eq!(sim["commands"], 700, "{sim}");
+    assert_eq!(sim["missed"], 0, "{sim}");
+    let finite = |key: &str| {
+        sim["last_state"][key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().is_some_and(f64::is_finite))
+    };
+    assert!(
+        finite("joints") && finite("tool_pose") && finite("tool_twist"),
+        "{sim}"
+    );
+    // Without --resume-after-stop the robot is brought to rest and held there.
+    let speed: f64 = sim["last_state"]["tool_twist"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap().abs())
+        .sum();
+    assert!(speed < 1e-6, "still moving after the safe stop: {sim}");
+}

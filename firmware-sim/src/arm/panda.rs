@@ -263,7 +263,12 @@ pub fn pose_error(f: &Transform, x: f64, y: f64, z: f64, yaw: f64) -> Vector6<f6
     let p = f.translation.vector;
     let r_des = Rotation3::from_matrix_unchecked(down_rotation(yaw));
     let r_err = r_des * f.rotation.to_rotation_matrix().inverse();
-    let w = r_err.scaled_axis();
+    let mut w = r_err.scaled_axis();
+    if !w.iter().all(|v| v.is_finite()) {
+        // Within rounding of the identity the matrix's trace can exceed 3 and its angle (an
+        // arccosine) is NaN; the quaternion's angle is robust there (found holding at rest).
+        w = nalgebra::UnitQuaternion::from_rotation_matrix(&r_err).scaled_axis();
+    }
     Vector6::new(x - p.x, y - p.y, z - p.z, w.x, w.y, w.z)
 }
 

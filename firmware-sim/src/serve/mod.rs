@@ -49,6 +49,11 @@ pub struct Faults {
     pub freeze_ms: u64,
     /// At this cycle the process aborts (no cleanup, as a crash).
     pub abort_at: Option<u64>,
+    /// From this cycle on, for `nan_cycles` cycles, the published object pose is NaN (a broken
+    /// motion-capture reading).
+    pub nan_at: Option<u64>,
+    /// Cycles of NaN states.
+    pub nan_cycles: u64,
 }
 
 impl Default for Faults {
@@ -62,6 +67,8 @@ impl Default for Faults {
             freeze_at: None,
             freeze_ms: 0,
             abort_at: None,
+            nan_at: None,
+            nan_cycles: 1,
         }
     }
 }
@@ -102,6 +109,8 @@ pub struct ServeSummary {
     pub dropped: u64,
     /// States delayed by fault injection.
     pub delayed: u64,
+    /// States published with a NaN object pose by fault injection.
+    pub nan_states: u64,
     /// Free-run: cycles that started late.
     pub overruns: u64,
     /// The last state.
@@ -235,6 +244,12 @@ impl Injector {
         out: &mut Vec<RobotState>,
     ) {
         let f = &self.faults;
+        if f.nan_at
+            .is_some_and(|at| cycle >= at && cycle < at + f.nan_cycles)
+        {
+            state.object_pose = [f64::NAN; 6];
+            summary.nan_states += 1;
+        }
         if f.noise > 0.0 {
             state.object_pose[0] += self.rng.normal(0.0, f.noise);
             state.object_pose[1] += self.rng.normal(0.0, f.noise);
