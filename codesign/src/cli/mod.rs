@@ -175,6 +175,11 @@ pub enum CliError {
     },
 }
 
+/// A subcommand's result, its value dropped (it has printed what it had to say).
+fn done<T>(r: Result<T, String>) -> Result<(), CliError> {
+    r.map(|_| ()).map_err(CliError::Message)
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     let mut out = std::io::stdout().lock();
@@ -210,24 +215,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             &mut out,
         )
         .map_err(CliError::Message),
-        Command::Optimize(a) => optimize::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
-        Command::Merge(a) => merge::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
-        Command::Pipeline(a) => pipeline::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
-        Command::Report(a) => report::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
-        Command::Sweep(a) => sweep::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
-        Command::Table(a) => table::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
+        Command::Optimize(a) => done(optimize::run(a, &mut out)),
+        Command::Merge(a) => done(merge::run(a, &mut out)),
+        Command::Pipeline(a) => done(pipeline::run(a, &mut out)),
+        Command::Report(a) => done(report::run(a, &mut out)),
+        Command::Sweep(a) => done(sweep::run(a, &mut out)),
+        Command::Table(a) => done(table::run(a, &mut out)),
         Command::Train {
             task,
             steps,
@@ -267,8 +260,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::Evaluate(a) => evaluate::run(a, &mut out)
-            .map(|_| ())
-            .map_err(CliError::Message),
+        Command::Evaluate(a) => done(evaluate::run(a, &mut out)),
     }
 }
