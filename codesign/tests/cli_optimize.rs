@@ -14,22 +14,7 @@ fn refs(v: &[String]) -> Vec<&str> {
 
 #[test]
 fn optimize_writes_resumes_refuses_and_feeds_export() {
-    let dir = std::env::temp_dir().join(format!("codesign-optimize-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let run = dir.join("policy");
-    ok(&[
-        "train",
-        "--task",
-        "vpush",
-        "--steps",
-        "2048",
-        "--seed",
-        "1",
-        "--out",
-        s(&run),
-        "--quiet",
-    ]);
-    let ckpt = run.join("checkpoint.bin");
+    let (dir, ckpt) = common::tiny_policy("optimize", 1);
     let opt = dir.join("mtbo");
     let args = |out: &Path, method: &str, extra: &[&str]| -> Vec<String> {
         let mut v: Vec<String> = [

@@ -8,22 +8,7 @@ use common::{fails, ok, s};
 
 #[test]
 fn merged_shards_equal_the_whole_evaluation() {
-    let dir = std::env::temp_dir().join(format!("codesign-shard-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let run = dir.join("policy");
-    ok(&[
-        "train",
-        "--task",
-        "vpush",
-        "--steps",
-        "2048",
-        "--seed",
-        "2",
-        "--out",
-        s(&run),
-        "--quiet",
-    ]);
-    let ckpt = run.join("checkpoint.bin");
+    let (dir, ckpt) = common::tiny_policy("shard", 2);
     let blob = dir.join("p.blob");
     ok(&[
         "export",

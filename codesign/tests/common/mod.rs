@@ -33,3 +33,26 @@ pub fn fails(args: &[&str]) -> String {
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// A fresh temporary folder `codesign-<tag>-<pid>` holding a barely trained VPush policy (2,048
+/// steps from `seed`): (the folder, its checkpoint).
+pub fn tiny_policy(tag: &str, seed: u64) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("codesign-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("policy");
+    let seed = seed.to_string();
+    ok(&[
+        "train",
+        "--task",
+        "vpush",
+        "--steps",
+        "2048",
+        "--seed",
+        &seed,
+        "--out",
+        s(&run),
+        "--quiet",
+    ]);
+    let ckpt = run.join("checkpoint.bin");
+    (dir, ckpt)
+}
