@@ -44,6 +44,9 @@ pub struct RunConfig {
     /// Controller settings.
     pub controller: ControllerConfig,
     /// Stop after this many cycles (None: until interrupted or the robot goes away for good).
+    /// Lock-step counts the robot's cycles: the run ends once it has answered the state `N - 1`
+    /// sequence numbers after the first it saw, however many stale turns its loop took on the
+    /// way (a late or lost state costs a turn, not a robot cycle). Free-run counts loop turns.
     pub cycles: Option<u64>,
     /// Publish telemetry every this many cycles.
     pub telemetry_every: u64,
@@ -56,8 +59,10 @@ pub struct RunConfig {
 /// What a run measured.
 #[derive(Default)]
 pub struct RunSummary {
-    /// Cycles run.
+    /// Cycles run (loop turns, stale ones included).
     pub cycles: u64,
+    /// Robot cycles spanned: newest state's sequence number minus the first's, plus one.
+    pub robot_cycles: u64,
     /// Compute time per cycle, ns.
     pub compute: Histogram,
     /// |actual - nominal| period, ns (free-run only).
@@ -176,6 +181,7 @@ fn cycles(
     controller: &mut Controller<'_>,
     first: RobotState,
 ) -> Result<(), RunError> {
+    let first_seq = first.seq;
     let mut pending = Some(first);
     let mut window = SuccessWindow {
         bits: [true; 100],
@@ -193,7 +199,11 @@ fn cycles(
     let mut next_deadline = start + period;
     let mut last_cycle_start = start;
     loop {
-        if config.cycles.is_some_and(|n| summary.cycles >= n) {
+        let done = match config.pacing {
+            Pacing::LockStep { .. } => summary.robot_cycles,
+            Pacing::FreeRun => summary.cycles,
+        };
+        if config.cycles.is_some_and(|n| done >= n) {
             break;
         }
         if ports.node.wait(Duration::ZERO).is_err() {
@@ -248,6 +258,7 @@ fn cycles(
                 checked_task = true;
             }
             last_seq = last_seq.max(s.seq);
+            summary.robot_cycles = last_seq.saturating_sub(first_seq) + 1;
             stale_in_a_row = 0;
             summary.last_state = Some(*s);
         } else {

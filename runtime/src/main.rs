@@ -71,7 +71,8 @@ struct RunArgs {
     /// The object's shape: name or index in the blob task's set.
     #[arg(long, default_value = "0")]
     shape: String,
-    /// Stop after this many cycles (default: until interrupted).
+    /// Stop after this many cycles (default: until interrupted). Lock-step counts robot cycles
+    /// from the first state seen (stale turns of the loop do not count); free-run, loop turns.
     #[arg(long)]
     cycles: Option<u64>,
     /// Resume after a safe stop when fresh, sane states return.
@@ -127,8 +128,9 @@ enum Command {
 fn summary_text(s: &RunSummary, allocations: u64) -> String {
     let us = |ns: u64| ns as f64 / 1000.0;
     format!(
-        "runtime: {} cycles; compute p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us; period error p50 {:.1} us, p99 {:.1} us, max {:.1} us; command success rate {:.3}; {} safe stops, {} stale cycles, {} cage breaks; {} allocations in the loop{}",
+        "runtime: {} cycles ({} robot cycles); compute p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us; period error p50 {:.1} us, p99 {:.1} us, max {:.1} us; command success rate {:.3}; {} safe stops, {} stale cycles, {} cage breaks; {} allocations in the loop{}",
         s.cycles,
+        s.robot_cycles,
         us(s.compute.quantile(0.5)),
         us(s.compute.quantile(0.99)),
         us(s.compute.quantile(0.999)),
@@ -153,6 +155,7 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
     let last = s.last_state.unwrap_or(shared::wire::RobotState::ZERO);
     serde_json::json!({
         "cycles": s.cycles,
+        "robot_cycles": s.robot_cycles,
         "compute_ns": {"p50": s.compute.quantile(0.5), "p99": s.compute.quantile(0.99),
                        "p999": s.compute.quantile(0.999), "max": s.compute.max()},
         "period_error_ns": {"p50": s.period_error.quantile(0.5), "p99": s.period_error.quantile(0.99),

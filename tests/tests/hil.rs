@@ -113,7 +113,7 @@ fn a_frozen_robot_brings_a_safe_stop_and_resumes_when_allowed() {
         &service,
         &[
             "--cycles",
-            "900",
+            "800",
             "--state-timeout-ms",
             "20",
             "--resume-after-stop",
@@ -345,4 +345,69 @@ fn nan_states_bring_a_safe_stop_and_never_a_non_finite_command() {
         .map(|v| v.as_f64().unwrap().abs())
         .sum();
     assert!(speed < 1e-6, "still moving after the safe stop: {sim}");
+}
+
+#[test]
+fn late_out_of_order_states_are_skipped_without_a_safe_stop() {
+    let task = TaskId::PandaUPush;
+    let dir = temp_dir("late");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 5)).unwrap();
+    let service = unique_service("late");
+    let (fs, rs) = (dir.join("sim.json"), dir.join("rt.json"));
+    // One state in 20 comes 3 cycles late, after newer ones: the runtime must answer the newest,
+    // ignore the old one when it turns up, and still stop at the robot's 600th cycle. The robot
+    // waits 150 ms for a command, the runtime 20 ms for a state: a late state costs ~7 stale
+    // turns, two late in a row ~14, under the 20 that make a safe stop.
+    let sim = spawn_sim(
+        task,
+        &service,
+        &[
+            "--cycles",
+            "600",
+            "--delay",
+            "0.05",
+            "--delay-cycles",
+            "3",
+            "--fault-seed",
+            "9",
+            "--cycle-timeout-ms",
+            "150",
+            "--final-state",
+            fs.to_str().unwrap(),
+        ],
+    );
+    let rt = spawn_runtime(
+        &blob,
+        &service,
+        &[
+            "--cycles",
+            "600",
+            "--state-timeout-ms",
+            "20",
+            "--summary-json",
+            rs.to_str().unwrap(),
+        ],
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "runtime failed: {err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "firmware-sim failed: {err}");
+    let (sim, r) = (read_json(&fs), read_json(&rs));
+    let delayed = sim["delayed"].as_u64().unwrap();
+    assert!(delayed >= 10, "the fault fired: {sim}");
+    // A delayed state costs the robot at most its own cycle's command; never a safe stop.
+    assert!(sim["missed"].as_u64().unwrap() <= delayed, "{sim}");
+    assert_eq!(sim["reflex_stops"], 0, "{sim}");
+    assert_eq!(r["safe_stops"], 0, "{r}");
+    assert_eq!(r["robot_cycles"], 600, "{r}");
+    assert_eq!(r["last_state"]["seq"], 600, "{r}");
+    assert!(
+        sim["last_state"]["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().is_some_and(f64::is_finite)),
+        "{sim}"
+    );
 }
