@@ -81,6 +81,8 @@ pub struct TaskEnv {
     judge: Option<Judge>,
     last_action: f64,
     prev: Progress,
+    /// The success reward was paid this episode (Scoop's success lasts to the episode's end).
+    paid: bool,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -107,6 +109,7 @@ impl TaskEnv {
             judge: None,
             last_action: 0.0,
             prev: Progress::default(),
+            paid: false,
         }
     }
 
@@ -203,8 +206,10 @@ impl TaskEnv {
                     0.0
                 }
             }
-            // Lift progress (weight 10 per m).
-            TaskId::Scoop => 10.0 * (prev.a - now.a),
+            // Lift progress (weight 1000 per m: the 0.06 m of a success are worth 60, the size of
+            // the caging term over an episode, w_E MEE ~ 100 x 0.01-0.03 J per step; at 10 per m
+            // a 1 M-step run learnt to cage and never to lift).
+            TaskId::Scoop => 1000.0 * (prev.a - now.a),
         }
     }
 }
@@ -223,6 +228,8 @@ pub struct Judge {
     held: u32,
     /// Scoop: the cube's height at the start.
     start_z: f64,
+    /// Scoop: the lift was reached (success is kept to the end of the episode).
+    lifted: bool,
 }
 
 impl Judge {
@@ -242,6 +249,7 @@ impl Judge {
             t: 0,
             held: 0,
             start_z: start.object_pose[2],
+            lifted: false,
         }
     }
 
@@ -281,10 +289,13 @@ impl Judge {
                     |p: [f64; 2]| (0.2..=0.75).contains(&p[0]) && (-0.4..=0.4).contains(&p[1]);
                 (success, success, horizon || !inside(o) || !inside(t))
             }
+            // "Lifted at least 0.06 m within 1.0 s": once reached, the episode goes on to its end
+            // (holding the cube caged keeps earning the MEE term, so success does not end that
+            // income early) and stays a success.
             TaskId::Scoop => {
-                let success = s.object_pose[2] - self.start_z >= SCOOP_LIFT;
+                self.lifted |= s.object_pose[2] - self.start_z >= SCOOP_LIFT;
                 let lost = s.object_pose[0].abs() > 0.2 || s.object_pose[1].abs() > 0.2;
-                (success, success || lost, horizon)
+                (self.lifted, lost, horizon)
             }
         }
     }
@@ -337,6 +348,7 @@ impl Env for TaskEnv {
         self.morphology = morphology;
         self.shape = shape;
         self.last_action = 0.0;
+        self.paid = false;
         let state = scene.state();
         self.judge = Some(Judge::new(
             self.config.task,
@@ -376,8 +388,13 @@ impl Env for TaskEnv {
             None => (false, true, false),
         };
         self.observe(&state, obs);
-        let reward =
-            r_int + if success { spec.success_reward } else { 0.0 } + self.config.mee_weight * mee;
+        let bonus = if success && !self.paid {
+            self.paid = true;
+            spec.success_reward
+        } else {
+            0.0
+        };
+        let reward = r_int + bonus + self.config.mee_weight * mee;
         Step {
             reward,
             terminated,
