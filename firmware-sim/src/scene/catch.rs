@@ -46,6 +46,34 @@ fn plate(a: [f64; 2], b: [f64; 2]) -> (Pose, SharedShape) {
     )
 }
 
+/// The basket's plates in its frame: the bottom below the origin, the walls centred on their
+/// lines.
+pub(crate) fn basket_parts(b: &Basket) -> Vec<(Pose, SharedShape)> {
+    let half_t = BASKET_PLATE_THICKNESS / 2.0;
+    let bottom = plate([0.0, -half_t], [b.d0, -half_t]);
+    let right = plate([b.d0, 0.0], b.right_tip());
+    let left = plate([0.0, 0.0], b.left_tip());
+    vec![bottom, right, left]
+}
+
+/// The object's collider shape: a ball for a disk (it rolls in the plane), a prism
+/// `2 DEPTH_HALF` deep for a polygon.
+pub(crate) fn object_shape(kind: ShapeKind) -> SharedShape {
+    match kind {
+        ShapeKind::Disk { radius } => SharedShape::ball(radius as f32),
+        ShapeKind::Polygon { vertices } => {
+            let pts: Vec<Vector> = vertices
+                .iter()
+                .flat_map(|v| {
+                    [-DEPTH_HALF, DEPTH_HALF].map(|z| Vector::new(v[0] as f32, v[1] as f32, z))
+                })
+                .collect();
+            SharedShape::convex_hull(&pts).expect("task polygons are convex and non-degenerate")
+        }
+        ShapeKind::Cube { half } => SharedShape::cuboid(half as f32, half as f32, half as f32),
+    }
+}
+
 impl Catch {
     pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Catch {
         world.gravity = Vector::new(0.0, -shared::task::GRAVITY as f32, 0.0);
@@ -55,37 +83,17 @@ impl Catch {
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, TABLE_TOP - 0.25, 0.0)),
             ColliderBuilder::cuboid(40.0, 0.25, DEPTH_HALF).friction(PLATE_FRICTION),
         );
-        // The bottom plate lies below the frame's origin; the walls are centred on their lines.
-        let half_t = BASKET_PLATE_THICKNESS / 2.0;
-        let bottom = plate([0.0, -half_t], [b.d0, -half_t]);
-        let right = plate([b.d0, 0.0], b.right_tip());
-        let left = plate([0.0, 0.0], b.left_tip());
         let (basket, basket_collider) = world.insert(
             RigidBodyBuilder::kinematic_velocity_based().translation(Vector::new(
                 BASKET_START[0] as f32,
                 BASKET_START[1] as f32,
                 0.0,
             )),
-            ColliderBuilder::compound(vec![bottom, right, left]).friction(PLATE_FRICTION),
+            ColliderBuilder::compound(basket_parts(&b)).friction(PLATE_FRICTION),
         );
         let spec = config.task().spec();
         let shape = spec.shapes[config.shape.0 as usize];
-        let collider = match shape.kind {
-            ShapeKind::Disk { radius } => ColliderBuilder::ball(radius as f32),
-            ShapeKind::Polygon { vertices } => {
-                let pts: Vec<Vector> = vertices
-                    .iter()
-                    .flat_map(|v| {
-                        [-DEPTH_HALF, DEPTH_HALF].map(|z| Vector::new(v[0] as f32, v[1] as f32, z))
-                    })
-                    .collect();
-                ColliderBuilder::convex_hull(&pts)
-                    .expect("task polygons are convex and non-degenerate")
-            }
-            ShapeKind::Cube { half } => {
-                ColliderBuilder::cuboid(half as f32, half as f32, half as f32)
-            }
-        };
+        let collider = ColliderBuilder::new(object_shape(shape.kind));
         let vx = rng.normal(OBJECT_VX.0, OBJECT_VX.1);
         let (object, object_collider) = world.insert(
             RigidBodyBuilder::dynamic()

@@ -8,6 +8,7 @@ mod catch;
 /// The Catch table's top surface, y *(ref)*.
 pub use catch::TABLE_TOP as CATCH_TABLE_TOP;
 mod convert;
+pub mod geometry;
 mod scoop;
 mod upush;
 mod vpush;
@@ -18,24 +19,39 @@ use shared::wire::RobotState;
 
 use crate::rng::SceneRng;
 
-/// The collider of an object shape standing on the table (vertical prism of half-height `h`)
-/// or lying in the plane (planar tasks pass their half-depth), with its mass and friction.
-fn object_collider(shape: &shared::task::ShapeSpec, h: f32) -> ColliderBuilder {
+/// An object shape standing on the table (vertical prism of half-height `h`) or lying in the
+/// plane (planar tasks pass their half-depth): the shape and its pose in the object's frame.
+pub(crate) fn standing_object(shape: &shared::task::ShapeSpec, h: f32) -> (Pose, SharedShape) {
     use shared::task::ShapeKind;
-    let c = match shape.kind {
+    match shape.kind {
         // rapier's cylinder stands along y: turn it upright (along z).
-        ShapeKind::Disk { radius } => ColliderBuilder::cylinder(h, radius as f32)
-            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+        ShapeKind::Disk { radius } => (
+            Pose::rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+            SharedShape::cylinder(h, radius as f32),
+        ),
         ShapeKind::Polygon { vertices } => {
             let pts: Vec<Vector> = vertices
                 .iter()
                 .flat_map(|p| [-h, h].map(|z| Vector::new(p[0] as f32, p[1] as f32, z)))
                 .collect();
-            ColliderBuilder::convex_hull(&pts).expect("task polygons are convex and non-degenerate")
+            let hull = SharedShape::convex_hull(&pts)
+                .expect("task polygons are convex and non-degenerate");
+            (Pose::IDENTITY, hull)
         }
-        ShapeKind::Cube { half } => ColliderBuilder::cuboid(half as f32, half as f32, half as f32),
-    };
-    c.mass(shape.mass as f32).friction(shape.friction as f32)
+        ShapeKind::Cube { half } => (
+            Pose::IDENTITY,
+            SharedShape::cuboid(half as f32, half as f32, half as f32),
+        ),
+    }
+}
+
+/// The collider of [`standing_object`], with its mass and friction.
+fn object_collider(shape: &shared::task::ShapeSpec, h: f32) -> ColliderBuilder {
+    let (pose, s) = standing_object(shape, h);
+    ColliderBuilder::new(s)
+        .position(pose)
+        .mass(shape.mass as f32)
+        .friction(shape.friction as f32)
 }
 
 /// The physics step of a scene, s.

@@ -79,6 +79,65 @@ fn pose_xz(x: f64, z: f64, pitch: f64) -> Pose {
     )
 }
 
+/// The cube's half-side (Scoop's shapes are cubes; anything else stands in by its bounding
+/// radius).
+pub(crate) fn cube_half(kind: ShapeKind) -> f64 {
+    match kind {
+        ShapeKind::Cube { half } => half,
+        _ => kind.bounding_radius(),
+    }
+}
+
+/// A finger: a plate from its body's origin (the tip's base) upward, with its pose in the body.
+pub(crate) fn finger_part() -> (Pose, SharedShape) {
+    (
+        Pose::from_translation(Vector::new(0.0, 0.0, (SCOOP_FINGER_LENGTH / 2.0) as f32)),
+        SharedShape::cuboid(
+            (SCOOP_PLATE_THICKNESS / 2.0) as f32,
+            (SCOOP_PLATE_WIDTH / 2.0) as f32,
+            (SCOOP_FINGER_LENGTH / 2.0) as f32,
+        ),
+    )
+}
+
+/// The right and the left tip's segments, each in its own body's frame.
+pub(crate) type TipParts = Vec<(Pose, SharedShape)>;
+
+/// The right tip's segments and their mirror image in x, the left tip's.
+pub(crate) fn tip_parts(tip: &ScoopTip) -> (TipParts, TipParts) {
+    let right = tip_segments(tip);
+    let left = right
+        .iter()
+        .map(|(p, s)| {
+            // Mirror in x: the centre's x flips, the angle about y flips.
+            let (axis, angle) = p.rotation.to_axis_angle();
+            let mirrored = Pose::new(
+                Vector::new(-p.translation.x, p.translation.y, p.translation.z),
+                Vector::new(0.0, -axis.y * angle, 0.0),
+            );
+            (mirrored, s.clone())
+        })
+        .collect();
+    (right, left)
+}
+
+/// The poses of the right finger, left finger, right tip and left tip bodies for the gripper
+/// joints `[z, pitch, opening, flex]`, in the world (the gripper's frame is at `(0, 0, z)`
+/// pitched by `pitch`).
+pub(crate) fn part_poses([z, pitch, opening, flex]: [f64; 4]) -> [Pose; 4] {
+    let (c, s) = (libm::cos(pitch), libm::sin(pitch));
+    // Ry(pitch) maps the gripper's x to (cos, -sin) in world (x, z).
+    let at = |x: f64| (x * c, z - x * s);
+    let (rx, rz) = at(opening / 2.0);
+    let (lx, lz) = at(-opening / 2.0);
+    [
+        pose_xz(rx, rz, pitch),
+        pose_xz(lx, lz, pitch),
+        pose_xz(rx, rz, pitch + flex),
+        pose_xz(lx, lz, pitch - flex),
+    ]
+}
+
 impl Scoop {
     pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Scoop {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
@@ -89,37 +148,19 @@ impl Scoop {
         let tip = ScoopTip::from_values(config.morphology.values());
         let spec = config.task().spec();
         let shape = spec.shapes[config.shape.0 as usize];
-        let half = match shape.kind {
-            ShapeKind::Cube { half } => half,
-            _ => shape.kind.bounding_radius(),
-        };
+        let half = cube_half(shape.kind);
         let z0 = -tip_bottom(&tip, 0.0) + START_GAP;
         let mut gripper = Gripper::new([z0, 0.0, START_OPENING, 0.0]);
         gripper.z_floor = -tip_bottom(&tip, 0.0) + TABLE_CLEARANCE;
 
-        let finger = || {
-            ColliderBuilder::cuboid(
-                (SCOOP_PLATE_THICKNESS / 2.0) as f32,
-                (SCOOP_PLATE_WIDTH / 2.0) as f32,
-                (SCOOP_FINGER_LENGTH / 2.0) as f32,
-            )
-            .translation(Vector::new(0.0, 0.0, (SCOOP_FINGER_LENGTH / 2.0) as f32))
-            .friction(FINGER_FRICTION)
-        };
-        let right_tip = tip_segments(&tip);
-        let left_tip: Vec<(Pose, SharedShape)> = right_tip
-            .iter()
-            .map(|(p, s)| {
-                // Mirror in x: the centre's x flips, the angle about y flips.
-                let (axis, angle) = p.rotation.to_axis_angle();
-                let mirrored = Pose::new(
-                    Vector::new(-p.translation.x, p.translation.y, p.translation.z),
-                    Vector::new(0.0, -axis.y * angle, 0.0),
-                );
-                (mirrored, s.clone())
-            })
-            .collect();
+        let (right_tip, left_tip) = tip_parts(&tip);
         let body = || RigidBodyBuilder::kinematic_position_based();
+        let finger = || {
+            let (pose, shape) = finger_part();
+            ColliderBuilder::new(shape)
+                .position(pose)
+                .friction(FINGER_FRICTION)
+        };
         let (rf, _) = world.insert(body(), finger());
         let (lf, _) = world.insert(body(), finger());
         let (rt, tool_collider) = world.insert(
@@ -157,18 +198,7 @@ impl Scoop {
     /// Poses of the four parts from the gripper's joints: `teleport` at reset, otherwise as the
     /// kinematic targets of the next step (so contacts see their velocities).
     fn place_parts(&self, world: &mut PhysicsWorld, teleport: bool) {
-        let [z, pitch, opening, flex] = self.gripper.pos;
-        let (c, s) = (libm::cos(pitch), libm::sin(pitch));
-        // Ry(pitch) maps the gripper's x to (cos, -sin) in world (x, z).
-        let at = |x: f64| (x * c, z - x * s);
-        let (rx, rz) = at(opening / 2.0);
-        let (lx, lz) = at(-opening / 2.0);
-        let poses = [
-            pose_xz(rx, rz, pitch),
-            pose_xz(lx, lz, pitch),
-            pose_xz(rx, rz, pitch + flex),
-            pose_xz(lx, lz, pitch - flex),
-        ];
+        let poses = part_poses(self.gripper.pos);
         for (h, p) in self.parts.iter().zip(poses) {
             let b = &mut world.bodies[*h];
             if teleport {

@@ -33,7 +33,7 @@ pub struct UPush {
 }
 
 /// The tool's plates in the tool frame (x along the U's axis, z up, origin at the flange).
-fn plates(u: &UTool) -> Vec<(Pose, SharedShape)> {
+pub(crate) fn plates(u: &UTool) -> Vec<(Pose, SharedShape)> {
     let [apex, knee, tip] = u.upper_polyline();
     let z = (-(U_TIP_HEIGHT - PLATE_CLEARANCE - U_HEIGHT / 2.0)) as f32;
     let mut out = Vec::new();

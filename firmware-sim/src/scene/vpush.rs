@@ -22,11 +22,37 @@ pub const GOAL: [f64; 2] = [4.5, 2.5];
 const MIN_START_DISTANCE: f64 = 1.1;
 /// Clearance between the tool and the plane (the tool never touches it), m.
 const TOOL_CLEARANCE: f64 = 0.002;
+/// Height of the tool's frame above the plane, m.
+pub(crate) const TOOL_Z: f64 = V_HEIGHT / 2.0 + TOOL_CLEARANCE;
 
 #[derive(Debug)]
 pub struct VPush {
     pub bodies: Bodies,
     goal: [f64; 2],
+}
+
+/// The V's fingers in the tool frame (apex at the origin, axis along x), centred on the tool's
+/// height.
+pub(crate) fn fingers(v: &VTool) -> Vec<(Pose, SharedShape)> {
+    [1.0, -1.0]
+        .iter()
+        .map(|side| {
+            let a = side * v.theta / 2.0;
+            let c = Vector::new(
+                (V_FINGER_LENGTH / 2.0 * libm::cos(a)) as f32,
+                (V_FINGER_LENGTH / 2.0 * libm::sin(a)) as f32,
+                0.0,
+            );
+            (
+                Pose::new(c, Vector::new(0.0, 0.0, a as f32)),
+                SharedShape::cuboid(
+                    (V_FINGER_LENGTH / 2.0) as f32,
+                    (V_FINGER_THICKNESS / 2.0) as f32,
+                    (V_HEIGHT / 2.0) as f32,
+                ),
+            )
+        })
+        .collect()
 }
 
 impl VPush {
@@ -55,31 +81,12 @@ impl VPush {
         ];
 
         let v = VTool::from_values(config.morphology.values());
-        let z = (V_HEIGHT / 2.0 + TOOL_CLEARANCE) as f32;
-        let fingers: Vec<(Pose, SharedShape)> = [1.0, -1.0]
-            .iter()
-            .map(|side| {
-                let a = side * v.theta / 2.0;
-                let c = Vector::new(
-                    (V_FINGER_LENGTH / 2.0 * libm::cos(a)) as f32,
-                    (V_FINGER_LENGTH / 2.0 * libm::sin(a)) as f32,
-                    0.0,
-                );
-                (
-                    Pose::new(c, Vector::new(0.0, 0.0, a as f32)),
-                    SharedShape::cuboid(
-                        (V_FINGER_LENGTH / 2.0) as f32,
-                        (V_FINGER_THICKNESS / 2.0) as f32,
-                        (V_HEIGHT / 2.0) as f32,
-                    ),
-                )
-            })
-            .collect();
+        let z = TOOL_Z as f32;
         let (tool_body, tool_collider) = world.insert(
             RigidBodyBuilder::kinematic_velocity_based()
                 .translation(Vector::new(tool[0] as f32, tool[1] as f32, z))
                 .rotation(Vector::new(0.0, 0.0, tool_yaw as f32)),
-            ColliderBuilder::compound(fingers).friction(FINGER_FRICTION),
+            ColliderBuilder::compound(fingers(&v)).friction(FINGER_FRICTION),
         );
 
         let spec = config.task().spec();
