@@ -8,6 +8,7 @@ use firmware_sim::serve::Robot;
 use shared::blob::PolicyBlob;
 use shared::control::{Controller, ControllerConfig};
 use shared::mee::min_escape_energy;
+use shared::task::{Morphology, ShapeId};
 use shared::wire::RobotState;
 
 use crate::env::Env;
@@ -303,6 +304,52 @@ pub fn rollout_states(
                     }
                     seen.push(obs.clone());
                 }
+            })
+            .collect();
+        i += 16;
+        for ep in batch {
+            states.extend(ep);
+        }
+    }
+    states.truncate(n);
+    states
+}
+
+/// Scene states visited by `policy`, every `stride` policy actions, in episodes from seeds
+/// `derive_seed(seed, 2, i)` until `n` are collected (in episode order: independent of the
+/// thread count), each with its episode's design and shape.
+pub fn scene_states(
+    policy: &dyn Policy,
+    config: &TaskEnvConfig,
+    n: usize,
+    stride: usize,
+    seed: u64,
+) -> Vec<(Morphology, ShapeId, RobotState)> {
+    let stride = stride.max(1);
+    let mut states = Vec::with_capacity(n);
+    let mut i = 0u64;
+    while states.len() < n {
+        let batch: Vec<Vec<_>> = (i..i + 16)
+            .into_par_iter()
+            .map(|k| {
+                let mut env = TaskEnv::new(config.clone());
+                let mut obs = vec![0.0; env.obs_dim()];
+                let mut action = Vec::new();
+                env.reset(derive_seed(seed, 2, k), &mut obs);
+                let mut seen = vec![];
+                for t in 0.. {
+                    if t % stride == 0
+                        && let Some(s) = env.scene_state()
+                    {
+                        seen.push((env.morphology().clone(), env.shape(), s));
+                    }
+                    policy.act(&obs, &mut action);
+                    let s = env.step(&action, &mut obs);
+                    if s.terminated || s.truncated {
+                        break;
+                    }
+                }
+                seen
             })
             .collect();
         i += 16;

@@ -3,6 +3,7 @@
 //! - [`env`]: the RL environments over firmware-sim's worlds;
 //! - [`ppo`]: PPO with hand-written backward passes, the lower level;
 //! - [`gp`]: the GP with the ICM kernel; [`bo`]: MTBO, BO, GA and random search, the upper level;
+//! - [`mee`]: the reference Minimum Escape Energy (lattice and sampling escape-path search);
 //! - [`eval`] and [`export`]: evaluation, and the int8 blob;
 //! - [`cli`]: the `codesign` command line.
 
@@ -14,4 +15,5 @@ pub mod eval;
 pub mod export;
 pub mod gp;
 pub mod io;
+pub mod mee;
 pub mod ppo;

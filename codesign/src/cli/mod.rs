@@ -5,6 +5,7 @@ mod bench_gp;
 pub mod evaluate;
 pub mod export;
 mod inspect;
+pub mod mee;
 pub mod merge;
 pub mod optimize;
 pub mod pipeline;
@@ -136,6 +137,14 @@ enum Command {
     Report(report::ReportArgs),
     /// The disturbance sweep: success rate and mean MEE of a policy or blob at a list of sigmas.
     Sweep(sweep::SweepArgs),
+    /// The reference Minimum Escape Energy of one object pose (lattice and sampling escape-path
+    /// search) beside the fast formula; optionally the escape path as CSV and a picture.
+    Mee(mee::MeeArgs),
+    /// Compare the fast MEE with the reference over states from rollouts: error statistics and a
+    /// scatter plot.
+    MeeValidate(mee::ValidateArgs),
+    /// Time the reference MEE solvers on the U-cage escape problem (error against time).
+    BenchMee(mee::BenchMeeArgs),
     /// Read a policy blob, check it completely, and print its header.
     Inspect {
         /// The blob file.
@@ -261,5 +270,20 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Evaluate(a) => done(evaluate::run(a, &mut out)),
+        Command::Mee(a) => done(mee::run(a, &mut out)),
+        Command::MeeValidate(a) => done(mee::validate(a, &mut out)),
+        Command::BenchMee(a) => done(mee::bench(a, &mut out)),
     }
+}
+
+/// A progress bar on stderr for `total` items of `what`.
+fn progress(total: u64, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {what} eta {{eta}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }

@@ -38,7 +38,7 @@ const FONT_CANDIDATES: [&str; 2] = [
 ];
 
 /// Registers a font for text in bitmaps; returns why not if none is found.
-fn register_font() -> Result<(), String> {
+pub(super) fn register_font() -> Result<(), String> {
     let candidates: Vec<PathBuf> = std::env::var_os("CAGECOOPT_FONT")
         .map(PathBuf::from)
         .into_iter()
@@ -63,25 +63,30 @@ fn register_font() -> Result<(), String> {
 }
 
 /// One curve of a plot.
-struct Series {
-    label: String,
-    points: Vec<(f64, f64)>,
-    color: RGBColor,
+pub(super) struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    /// Join the points with a line.
+    pub line: bool,
     /// Draw markers at the points.
-    markers: bool,
+    pub markers: bool,
 }
 
 /// A line plot: title, axis labels with units, ranges, curves with a legend.
-struct LinePlot {
-    title: String,
-    x_label: String,
-    y_label: String,
-    x: (f64, f64),
-    y: (f64, f64),
-    series: Vec<Series>,
+pub(super) struct LinePlot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+    pub series: Vec<Series>,
 }
 
-fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &LinePlot) -> Result<(), String>
+pub(super) fn draw_lines<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    p: &LinePlot,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -110,24 +115,31 @@ where
         .map_err(e)?;
     for s in &p.series {
         let color = s.color;
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(&s.label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        if s.markers {
+        if s.line {
             chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?
+                .label(&s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        if s.markers {
+            let markers = chart
                 .draw_series(
                     s.points
                         .iter()
                         .map(|&(x, y)| Circle::new((x, y), 3, color.filled())),
                 )
                 .map_err(e)?;
+            if !s.line {
+                markers
+                    .label(&s.label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+            }
         }
     }
     chart
@@ -142,7 +154,7 @@ where
 }
 
 /// Outlines (polylines, tool frame) of a design, m or the task's units.
-fn tool_outline(task: TaskId, values: &[f64]) -> Vec<Vec<(f64, f64)>> {
+pub(super) fn tool_outline(task: TaskId, values: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
     match task {
         TaskId::Catch => vec![pts(&Basket::from_values(values).polygon())],
@@ -239,7 +251,7 @@ where
 }
 
 /// Writes `<stem>.svg` and, with a font, `<stem>.png`.
-fn both(
+pub(super) fn both(
     stem: &Path,
     png: bool,
     draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
@@ -290,7 +302,7 @@ fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String>
         .collect()
 }
 
-fn range(points: impl Iterator<Item = f64>, floor: Option<f64>) -> (f64, f64) {
+pub(super) fn range(points: impl Iterator<Item = f64>, floor: Option<f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::MAX, f64::MIN);
     for v in points {
         lo = lo.min(v);
@@ -339,6 +351,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
             label: "this run".into(),
             points: train,
             color: PAPER_COLORS[0],
+            line: true,
             markers: false,
         }],
     };
@@ -359,6 +372,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         label: "ours: int8 blob, chosen design".into(),
         points: sweep,
         color: RED,
+        line: true,
         markers: true,
     }];
     if let Some(path) = &a.paper {
@@ -377,6 +391,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
                     label: format!("paper: {label}"),
                     points,
                     color: PAPER_COLORS[k % 4],
+                    line: true,
                     markers: false,
                 });
             }

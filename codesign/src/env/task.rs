@@ -123,6 +123,11 @@ impl TaskEnv {
         self.shape
     }
 
+    /// The scene's state now (None before the first reset).
+    pub fn scene_state(&mut self) -> Option<RobotState> {
+        self.scene.as_mut().map(|s| s.state())
+    }
+
     fn observe(&self, state: &RobotState, obs: &mut [f64]) {
         let mut o = [0.0f32; MAX_OBSERVATION];
         // The shape is one of the task's (drawn from its set) and the buffer is the maximum size.

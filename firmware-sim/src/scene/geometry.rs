@@ -96,6 +96,21 @@ impl CageGeometry {
         Ok(g)
     }
 
+    /// A planar cage of any parts (the tool frame's (x, y) plane at z = 0): for test problems
+    /// that are not one of the tasks.
+    pub fn planar(tool: Vec<(Pose, SharedShape)>, object: SharedShape) -> CageGeometry {
+        CageGeometry {
+            tool,
+            object: (Pose::IDENTITY, object),
+            plane: Plane::Xy { z: 0.0 },
+        }
+    }
+
+    /// The 3-D point of the planar point `p` in the tool frame, at the object's plane.
+    pub fn point(&self, p: [f64; 2]) -> Vector {
+        self.object_pose([p[0], p[1], 0.0]).translation
+    }
+
     /// The pose, in the tool frame, of the object's frame at planar configuration
     /// `[u, v, angle]`.
     pub fn object_pose(&self, q: [f64; 3]) -> Pose {

@@ -1,0 +1,127 @@
+use super::*;
+use shared::task::geometry::{V_FINGER_LENGTH, V_FINGER_THICKNESS};
+use shared::task::{Morphology, ShapeId, TaskId};
+use shared::wire::RobotState;
+
+fn rel_error(got: Option<f64>, want: f64) -> f64 {
+    (got.expect("an escape was found") - want).abs() / want
+}
+
+#[test]
+fn a_disk_in_a_u_bowl_needs_the_rim_height() {
+    let p = u_cage_benchmark();
+    let grid = solve_grid(&p, &GridConfig::default());
+    let e = rel_error(grid.energy, UCAGE_ANALYTIC);
+    assert!(e < 0.02, "grid {grid:?}");
+    // The path it found climbs over a wall: its energy is what the solver says.
+    assert!((path_energy(&p, &grid.path) - grid.energy.unwrap()).abs() < 1e-9);
+    assert!(grid.path.iter().any(|q| q[1] > 2.0));
+    let sampled = solve_sampling(&p, &SamplingConfig::default());
+    let e = rel_error(sampled.energy, UCAGE_ANALYTIC);
+    assert!(e < 0.05, "sampling {:?} {e}", sampled.energy);
+    // Both are upper bounds up to the contact tolerance (0.002 here): a found path is a path.
+    assert!(grid.energy.unwrap() > UCAGE_ANALYTIC - 0.003);
+    assert!(sampled.energy.unwrap() > UCAGE_ANALYTIC - 0.003);
+}
+
+#[test]
+fn the_grid_converges_as_it_is_refined() {
+    let p = u_cage_benchmark();
+    let errors: Vec<f64> = [60, 120, 480]
+        .iter()
+        .map(|&cells| {
+            let s = solve_grid(&p, &GridConfig { cells, angles: 1 });
+            rel_error(s.energy, UCAGE_ANALYTIC)
+        })
+        .collect();
+    assert!(errors[2] < errors[0] && errors[2] < 0.01, "{errors:?}");
+}
+
+#[test]
+fn the_planner_is_deterministic_and_improves_with_its_budget() {
+    let p = u_cage_benchmark();
+    let run = |samples| {
+        solve_sampling(
+            &p,
+            &SamplingConfig {
+                samples,
+                batch: 200,
+                seed: 7,
+            },
+        )
+    };
+    let (a, b) = (run(1000), run(1000));
+    assert_eq!(a, b);
+    let more = run(4000);
+    assert!(more.energy.unwrap() <= a.energy.unwrap());
+}
+
+/// A VPush state: tool at the origin facing +x, object at `x` on its axis.
+fn vpush_state(x: f64) -> RobotState {
+    let mut s = RobotState::ZERO;
+    s.object_pose[0] = x;
+    s
+}
+
+#[test]
+fn a_disk_deep_in_a_v_slides_out_of_the_mouth() {
+    let theta = std::f64::consts::FRAC_PI_2;
+    let m = Morphology::new(TaskId::VPush, &[theta]).unwrap();
+    let spec = TaskId::VPush.spec();
+    let disk = &spec.shapes[0];
+    let r = disk.kind.bounding_radius();
+    // Touching both walls: the centre's distance to each wall's line is r plus half a plate.
+    let touching = (r + V_FINGER_THICKNESS / 2.0) / (theta / 2.0).sin();
+    let x = touching + 0.02;
+    let p = from_state(&m, ShapeId(0), &vpush_state(x)).unwrap();
+    let want = disk.friction
+        * disk.mass
+        * shared::task::GRAVITY
+        * (V_FINGER_LENGTH * (theta / 2.0).cos() + r - x);
+    let grid = solve_grid(&p, &GridConfig::default());
+    assert!(
+        rel_error(grid.energy, want) < 0.02,
+        "{:?} vs {want}",
+        grid.energy
+    );
+    let sampled = solve_sampling(&p, &SamplingConfig::default());
+    assert!(
+        rel_error(sampled.energy, want) < 0.05,
+        "{:?} vs {want}",
+        sampled.energy
+    );
+    // The fast formula is the same straight slide.
+    let fast = shared::mee::min_escape_energy(&m, ShapeId(0), &vpush_state(x));
+    assert!((fast - want).abs() / want < 1e-9, "{fast} vs {want}");
+}
+
+#[test]
+fn an_unconfined_object_needs_nothing() {
+    // Behind the V's apex, and above a Catch basket.
+    let m = Morphology::new(TaskId::VPush, &[1.5]).unwrap();
+    let p = from_state(&m, ShapeId(1), &vpush_state(-1.0)).unwrap();
+    assert_eq!(solve_grid(&p, &GridConfig::default()).energy, Some(0.0));
+    assert_eq!(
+        solve_sampling(&p, &SamplingConfig::default()).energy,
+        Some(0.0)
+    );
+    let m = Morphology::midpoint(TaskId::Catch);
+    let mut s = RobotState::ZERO;
+    s.object_pose[1] = 40.0;
+    let p = from_state(&m, ShapeId(0), &s).unwrap();
+    assert_eq!(solve_grid(&p, &GridConfig::default()).energy, Some(0.0));
+}
+
+#[test]
+fn a_disk_at_the_bottom_of_a_basket_needs_the_lower_rim() {
+    // Walls straight up, 6 (right) and 8 (left) long: the rim is 6 above the bottom plate.
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let m = Morphology::new(TaskId::Catch, &[10.0, 6.0, 8.0, half_pi, half_pi]).unwrap();
+    let mut s = RobotState::ZERO;
+    s.object_pose[0] = 5.0;
+    s.object_pose[1] = 3.0 + 0.3;
+    let p = from_state(&m, ShapeId(0), &s).unwrap();
+    let want = shared::mee::min_escape_energy(&m, ShapeId(0), &s);
+    let got = solve_grid(&p, &GridConfig::default());
+    assert!(rel_error(got.energy, want) < 0.02, "{got:?} vs {want}");
+}
