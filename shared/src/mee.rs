@@ -45,40 +45,47 @@ pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     libm::sqrt(dx * dx + dy * dy)
 }
 
-/// Catch (gravity): while the object's centre is inside the basket's polygon,
-/// `m g max(0, min(y_left_tip, y_right_tip) - y_bottom)`, the energy to rise over the lower rim;
-/// 0 outside. `rel` is the object's centre in the basket frame and `yaw` its rotation; the
-/// object's lowest point is its support distance straight down. Assumes the basket stays level
-/// (it only translates) and the object escapes over a rim, not through a plate.
+/// Catch (gravity): while the object's centre or its lowest point is inside the basket's
+/// polygon, `m g max(0, min(y_left_tip, y_right_tip) - y_bottom)`, the energy to rise over the
+/// lower rim; 0 outside. `rel` is the object's centre in the basket frame and `yaw` its rotation;
+/// the object's lowest point is its support distance straight down. Assumes the basket stays
+/// level (it only translates) and the object escapes over a rim, not through a plate. (The
+/// lowest point counts because a large object can rest in the basket with its centre above the
+/// line between the tips: the reference planner found those caged, `codesign mee-validate`.)
 pub fn catch(basket: &Basket, shape: &ShapeSpec, rel: [f64; 2], yaw: f64) -> f64 {
-    if !point_in_polygon(rel, &basket.polygon()) {
+    let poly = basket.polygon();
+    let bottom = rel[1] - shape.kind.support(yaw, -FRAC_PI_2);
+    let lowest = [rel[0], bottom + 1e-3 * shape.kind.bounding_radius()];
+    if !point_in_polygon(rel, &poly) && !point_in_polygon(lowest, &poly) {
         return 0.0;
     }
     let rim = basket.left_tip()[1].min(basket.right_tip()[1]);
-    let bottom = rel[1] - shape.kind.support(yaw, -FRAC_PI_2);
     shape.mass * GRAVITY * (rim - bottom).max(0.0)
 }
 
-/// VPush (friction): in the tool frame, when the object's centre is within its bounding radius of
-/// the V's triangle, `mu m g max(0, L cos(theta/2) - x + r)`: the friction work to slide the
-/// object's rear (its reach `r` toward the apex) out past the mouth; 0 otherwise. `rel` and
-/// `rel_yaw` are the object's centre and rotation in the tool frame. Assumes sliding straight out
-/// along the tool axis is the cheapest escape (the reference planner checks that).
+/// Whether the object (centre `rel`, rotation `rel_yaw` in a tool frame whose mouth faces +x)
+/// reaches into `poly`: its centre, or its rearmost point toward the apex, inside.
+fn reaches_into(poly: &[[f64; 2]], shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> bool {
+    let rear = [rel[0] - shape.kind.support(rel_yaw, PI), rel[1]];
+    point_in_polygon(rel, poly) || point_in_polygon(rear, poly)
+}
+
+/// VPush (friction): in the tool frame, when the object's centre or its rear point (its reach
+/// `r` toward the apex) is inside the V's triangle, `mu m g max(0, L cos(theta/2) - x + r)`: the
+/// friction work to slide the object's rear out past the mouth; 0 otherwise. `rel` and `rel_yaw`
+/// are the object's centre and rotation in the tool frame. Assumes sliding straight out along
+/// the tool axis is the cheapest escape (the reference planner checks that). (An object merely
+/// near the triangle, beside a finger, is not counted: the reference planner found those free.)
 pub fn vpush(v: &VTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
-    let tri = v.triangle();
-    let near = point_in_polygon(rel, &tri)
-        || (0..3).any(|i| {
-            distance_to_segment(rel, tri[i], tri[(i + 1) % 3]) <= shape.kind.bounding_radius()
-        });
-    if !near {
+    if !reaches_into(&v.triangle(), shape, rel, rel_yaw) {
         return 0.0;
     }
     let r = shape.kind.support(rel_yaw, PI);
     shape.friction * shape.mass * GRAVITY * (v.depth() - rel[0] + r).max(0.0)
 }
 
-/// Panda-UPush (friction): when the object's centre is inside the U (the polygon of apex, knees
-/// and tips), `mu m g (max(0, D - x + r) + c)`: the friction work to slide the rear of the object
+/// Panda-UPush (friction): when the object's centre or its rear point is inside the U (the
+/// polygon of apex, knees and tips), `mu m g (max(0, D - x + r) + c)`: the friction work to slide the rear of the object
 /// out past the mouth, `D = l1 cos(v_angle/2) + l2 cos(a2)` the U's depth, plus a mouth term
 /// `c = w clamp(2 - m / w, 0, 1)` with `m` the mouth half-width and `w` the object's half-width
 /// across the tool axis: the full `w` when the mouth is no wider than the object, falling to 0 at
@@ -88,7 +95,7 @@ pub fn vpush(v: &VTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
 pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     let [apex, knee, tip] = u.upper_polyline();
     let poly = [apex, [knee[0], -knee[1]], [tip[0], -tip[1]], tip, knee];
-    if !point_in_polygon(rel, &poly) {
+    if !reaches_into(&poly, shape, rel, rel_yaw) {
         return 0.0;
     }
     let r = shape.kind.support(rel_yaw, PI);
@@ -102,13 +109,14 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
 }
 
 /// Scoop (gravity): in the gripper's plane, the cube is cradled when its centre is between the
-/// fingers, its bottom is below the rim, and the gap between the two tips somewhere below its
-/// bottom is narrower than the cube (it cannot drop through). The rim is the highest point of the
-/// tips (they are mirror images: the lowest rim of the two is the same height); MEE =
-/// `m g (rim - bottom)` when cradled, 0 otherwise. `rel` is the cube's centre in the gripper frame
-/// (x across, z up), `rel_pitch` its rotation in that plane, `opening` the distance between the
-/// fingers and `flex` the tips' flex angle. Assumes a symmetric grasp and escape over a rim,
-/// in the plane.
+/// fingers, its lowest point is below the rim, and the gap between the two tips somewhere below
+/// its bottom is narrower than the cube (it cannot drop through). Heights are along world up as
+/// seen in the gripper frame pitched by `pitch`: the rim is the lower of the two tips' highest
+/// points (a pitched gripper spills over its lower side); MEE = `m g (rim - bottom)` when
+/// cradled, 0 otherwise. `rel` is the cube's centre in the gripper frame (x across, z up),
+/// `rel_pitch` its rotation in that plane, `opening` the distance between the fingers and `flex`
+/// the tips' flex angle. Assumes escape over a rim, in the plane.
+#[allow(clippy::too_many_arguments)]
 pub fn scoop(
     tip: &ScoopTip,
     shape: &ShapeSpec,
@@ -116,21 +124,36 @@ pub fn scoop(
     flex: f64,
     rel: [f64; 2],
     rel_pitch: f64,
+    pitch: f64,
 ) -> f64 {
     let pts = tip.polyline(opening, flex);
     if fabs(rel[0]) >= 0.5 * opening {
         return 0.0;
     }
-    let bottom = rel[1] - shape.kind.support(rel_pitch, -FRAC_PI_2);
+    // World up in the gripper frame, and the cube's reach straight down.
+    let up = [-libm::sin(pitch), libm::cos(pitch)];
+    let height = |p: [f64; 2]| up[0] * p[0] + up[1] * p[1];
+    let down = libm::atan2(-up[1], -up[0]);
+    let bottom = height(rel) - shape.kind.support(rel_pitch, down);
     let half_width = shape
         .kind
         .support(rel_pitch, 0.0)
         .max(shape.kind.support(rel_pitch, PI));
-    let rim = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
-    // The narrowest gap between the mirrored tips at points below the cube's bottom.
+    let rim_right = pts
+        .iter()
+        .map(|p| height(*p))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let rim_left = pts
+        .iter()
+        .map(|p| height([-p[0], p[1]]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let rim = rim_right.min(rim_left);
+    // The narrowest gap between the mirrored tips at points below the cube's bottom (in the
+    // gripper frame).
+    let bottom_z = rel[1] - shape.kind.support(rel_pitch, -FRAC_PI_2);
     let gap = pts
         .iter()
-        .filter(|p| p[1] <= bottom)
+        .filter(|p| p[1] <= bottom_z)
         .map(|p| 2.0 * p[0].max(0.0))
         .fold(f64::INFINITY, f64::min);
     if bottom >= rim || gap >= 2.0 * half_width {
@@ -174,6 +197,7 @@ pub fn min_escape_energy(morphology: &Morphology, shape: ShapeId, state: &RobotS
             state.joints[3],
             scoop_relative(state),
             o[4] - t[4],
+            t[4],
         ),
     };
     // Non-finite state gives a non-finite answer; the contract is a finite value >= 0.
@@ -202,6 +226,11 @@ mod tests {
         // Outside the basket: 0.
         assert_eq!(catch(&b, circle, [-5.0, 3.0], 0.0), 0.0);
         assert_eq!(catch(&b, circle, [5.0, 20.0], 0.0), 0.0);
+        // A big object whose centre is above the line between the tips but whose bottom is in
+        // the basket is caged.
+        let low = Basket::from_values(&[10.0, 5.0, 5.0, FRAC_PI_2, FRAC_PI_2]);
+        let e = catch(&low, circle, [5.0, 5.5], 0.0);
+        assert!((e - circle.mass * 9.81 * 2.5).abs() < EPS, "{e}");
         // A square turned 45 degrees reaches lower by its half diagonal.
         let square = &spec.shapes[1];
         let e = catch(&b, square, [5.0, 3.0 * 2f64.sqrt()], PI / 4.0);
@@ -221,8 +250,13 @@ mod tests {
         assert!(vpush(&v, circle, [depth + 0.15, 0.0], 0.0).abs() < EPS);
         // Far away: 0.
         assert_eq!(vpush(&v, circle, [3.0, 3.0], 0.0), 0.0);
-        // Behind the apex but touching: caged by more than its depth.
-        assert!(vpush(&v, circle, [-0.1, 0.0], 0.0) > e);
+        // Behind the apex, touching the V from outside: not in it, free (as the reference
+        // planner finds); so is a disk beside a finger.
+        assert_eq!(vpush(&v, circle, [-0.1, 0.0], 0.0), 0.0);
+        assert_eq!(vpush(&v, circle, [0.4, 0.6], 0.0), 0.0);
+        // Half in the mouth, its centre outside the triangle: its rear is in, it is counted.
+        let e = vpush(&v, circle, [depth + 0.1, 0.0], 0.0);
+        assert!((e - mu_mg * 0.05).abs() < EPS, "{e}");
     }
 
     #[test]
@@ -258,18 +292,24 @@ mod tests {
         let lowest = pts.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
         // Cube resting with its bottom at the tips' lowest point.
         let rel = [0.0, lowest + 0.015];
-        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0);
+        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.0);
         assert!((e - 0.1 * 9.81 * (rim - lowest)).abs() < EPS, "{e}");
         // Above the tips entirely: free.
-        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0), 0.0);
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0, 0.0), 0.0);
         // Outside the fingers: free.
         assert_eq!(
-            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0),
+            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0, 0.0),
             0.0
         );
+        // Pitched, the gripper spills over its lower side: less energy than level.
+        let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.3);
+        assert!(tilted > 0.0 && tilted < e, "{tilted} vs {e}");
         // Fingers wide open with straight tips: the cube drops through the gap.
         let straight = ScoopTip::from_values(&[0.03, 10.0]);
-        assert_eq!(scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0), 0.0);
+        assert_eq!(
+            scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0, 0.0),
+            0.0
+        );
     }
 
     #[test]

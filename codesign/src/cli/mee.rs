@@ -514,19 +514,24 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
     let states = scene_states(policy, &cfg, a.states, a.stride, a.seed);
     let bar = super::progress(states.len() as u64, "reference MEE queries");
     let started = Instant::now();
-    // Per state: the object's start in the tool frame, and (fast, reference) when solved.
-    type Compared = (Option<[f64; 3]>, Option<(f64, f64)>);
+    // Per state: the object's start in the tool frame and the contact tolerance used, and
+    // (fast, reference) when solved.
+    type Compared = (Option<([f64; 3], f64)>, Option<(f64, f64)>);
     let results: Vec<Compared> = states
         .par_iter()
         .map(|(m, shape, s)| {
             let fast = shared::mee::min_escape_energy(m, *shape, s);
             let problem = from_state(m, *shape, s).ok();
-            let reference = problem.as_ref().and_then(|p| match a.method {
-                MeeMethod::Sampling => solve_sampling(p, &sampling_cfg).energy,
-                _ => solve_grid(p, &grid_cfg).energy,
+            let solution = problem.as_ref().map(|p| match a.method {
+                MeeMethod::Sampling => solve_sampling(p, &sampling_cfg),
+                _ => solve_grid(p, &grid_cfg),
             });
             bar.inc(1);
-            (problem.map(|p| p.start), reference.map(|r| (fast, r)))
+            let start = problem
+                .zip(solution.as_ref())
+                .map(|(p, s)| (p.start, s.tolerance));
+            let reference = solution.and_then(|s| s.energy);
+            (start, reference.map(|r| (fast, r)))
         })
         .collect();
     bar.finish_and_clear();
@@ -540,11 +545,11 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         elapsed * 1e3 * threads / results.len().max(1) as f64,
     );
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-    let mut csv = String::from("state,design,shape,u,v,angle,fast_j,reference_j\n");
+    let mut csv = String::from("state,design,shape,u,v,angle,tolerance,fast_j,reference_j\n");
     for (k, ((m, shape, _), (start, r))) in states.iter().zip(&results).enumerate() {
         let design: Vec<String> = m.values().iter().map(|v| format!("{v}")).collect();
-        let q = start.map_or([String::new(), String::new(), String::new()], |q| {
-            q.map(|x| format!("{x}"))
+        let q = start.map_or([const { String::new() }; 4], |(q, tol)| {
+            [q[0], q[1], q[2], tol].map(|x| format!("{x}"))
         });
         let (f, r) = match r {
             Some((f, r)) => (format!("{f}"), format!("{r}")),
