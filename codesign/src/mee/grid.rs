@@ -12,7 +12,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{Energy, Problem, Solution};
+use super::{Energy, Key, Problem, Solution};
 
 /// Lattice resolution.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,21 +30,6 @@ impl Default for GridConfig {
             cells: 240,
             angles: 16,
         }
-    }
-}
-
-/// An f64 ordered totally, for the heap.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Key(f64);
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
     }
 }
 

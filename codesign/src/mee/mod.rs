@@ -387,6 +387,21 @@ fn convex_hull(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
     hull
 }
 
+/// An f64 ordered totally, for the heap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Key(pub f64);
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
 /// Euclidean distance in the (u, v) plane.
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (b[0] - a[0]).hypot(b[1] - a[1])

@@ -13,7 +13,7 @@ use std::collections::{BinaryHeap, HashMap};
 
 use firmware_sim::SceneRng;
 
-use super::{Energy, Problem, Solution};
+use super::{Energy, Key, Problem, Solution};
 
 /// The planner's budget.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,21 +34,6 @@ impl Default for SamplingConfig {
             batch: 300,
             seed: 0,
         }
-    }
-}
-
-/// An f64 ordered totally, for the heap.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Key(f64);
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
     }
 }
 

@@ -36,6 +36,7 @@ pub fn s(p: &Path) -> &str {
 
 /// A fresh temporary folder `codesign-<tag>-<pid>` holding a barely trained VPush policy (2,048
 /// steps from `seed`): (the folder, its checkpoint).
+#[allow(dead_code)] // each test file compiles this module; not all of them train
 pub fn tiny_policy(tag: &str, seed: u64) -> (std::path::PathBuf, std::path::PathBuf) {
     let dir = std::env::temp_dir().join(format!("codesign-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

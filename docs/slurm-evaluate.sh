@@ -1,0 +1,29 @@
+#!/bin/bash
+# Evaluate a policy blob over many episodes as a Slurm job array, then merge the shards into the
+# result an unsharded `codesign evaluate` would print, bit for bit.
+#
+#   sbatch --array=0-15 docs/slurm-evaluate.sh runs/pipeline/policy.blob vpush 4000
+#   # when the array has finished:
+#   codesign merge runs/shards/shard-*.json
+#
+# Each array task runs episodes I, I+N, I+2N, ... of the same seeded evaluation (N = the array's
+# size), so the shards can run in any order, on any nodes, with any number of cores each.
+#SBATCH --job-name=cagecoopt-eval
+#SBATCH --cpus-per-task=2
+#SBATCH --time=00:30:00
+#SBATCH --output=runs/shards/slurm-%A_%a.log
+set -euo pipefail
+
+BLOB=${1:?usage: sbatch --array=0-(N-1) docs/slurm-evaluate.sh BLOB TASK EPISODES [SEED]}
+TASK=${2:?task (catch, vpush, panda-upush, scoop)}
+EPISODES=${3:?episodes in all}
+SEED=${4:-12345}
+I=${SLURM_ARRAY_TASK_ID:?run this under sbatch --array}
+N=${SLURM_ARRAY_TASK_COUNT:?run this under sbatch --array}
+
+mkdir -p runs/shards
+export RAYON_NUM_THREADS=${SLURM_CPUS_PER_TASK:-2}
+# Written to a temporary name first: a shard file is whole or absent.
+./target/release/codesign evaluate --blob "$BLOB" --task "$TASK" --episodes "$EPISODES" \
+    --seed "$SEED" --shard "$I/$N" > "runs/shards/shard-$I.json.tmp"
+mv "runs/shards/shard-$I.json.tmp" "runs/shards/shard-$I.json"
