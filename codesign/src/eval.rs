@@ -276,6 +276,23 @@ pub fn evaluate_controller(
     Ok(summarise(&controller_episodes(blob, config, &all, seed)?))
 }
 
+/// What episodes `0, 1, 2, ...` give through `per_episode`, concatenated in episode order until
+/// `n` items are collected (run in parallel batches of 16, so the result does not depend on the
+/// thread count).
+fn collect_episodes<T: Send>(n: usize, per_episode: impl Fn(u64) -> Vec<T> + Sync) -> Vec<T> {
+    let mut items = Vec::with_capacity(n);
+    let mut i = 0u64;
+    while items.len() < n {
+        let batch: Vec<Vec<T>> = (i..i + 16).into_par_iter().map(&per_episode).collect();
+        i += 16;
+        for ep in batch {
+            items.extend(ep);
+        }
+    }
+    items.truncate(n);
+    items
+}
+
 /// Observations visited by `policy` in episodes from seeds `derive_seed(seed, 1, i)`, until `n`
 /// are collected (in episode order, so the set does not depend on the thread count).
 pub fn rollout_states(
@@ -284,35 +301,21 @@ pub fn rollout_states(
     n: usize,
     seed: u64,
 ) -> Vec<Vec<f64>> {
-    let mut states = Vec::with_capacity(n);
-    let mut i = 0u64;
-    while states.len() < n {
-        // Episodes in parallel batches of 16, appended in order.
-        let batch: Vec<Vec<Vec<f64>>> = (i..i + 16)
-            .into_par_iter()
-            .map(|k| {
-                let mut env = TaskEnv::new(config.clone());
-                let mut obs = vec![0.0; env.obs_dim()];
-                let mut action = Vec::new();
-                env.reset(derive_seed(seed, 1, k), &mut obs);
-                let mut seen = vec![obs.clone()];
-                loop {
-                    policy.act(&obs, &mut action);
-                    let s = env.step(&action, &mut obs);
-                    if s.terminated || s.truncated {
-                        return seen;
-                    }
-                    seen.push(obs.clone());
-                }
-            })
-            .collect();
-        i += 16;
-        for ep in batch {
-            states.extend(ep);
+    collect_episodes(n, |k| {
+        let mut env = TaskEnv::new(config.clone());
+        let mut obs = vec![0.0; env.obs_dim()];
+        let mut action = Vec::new();
+        env.reset(derive_seed(seed, 1, k), &mut obs);
+        let mut seen = vec![obs.clone()];
+        loop {
+            policy.act(&obs, &mut action);
+            let s = env.step(&action, &mut obs);
+            if s.terminated || s.truncated {
+                return seen;
+            }
+            seen.push(obs.clone());
         }
-    }
-    states.truncate(n);
-    states
+    })
 }
 
 /// Scene states visited by `policy`, every `stride` policy actions, in episodes from seeds
@@ -326,39 +329,26 @@ pub fn scene_states(
     seed: u64,
 ) -> Vec<(Morphology, ShapeId, RobotState)> {
     let stride = stride.max(1);
-    let mut states = Vec::with_capacity(n);
-    let mut i = 0u64;
-    while states.len() < n {
-        let batch: Vec<Vec<_>> = (i..i + 16)
-            .into_par_iter()
-            .map(|k| {
-                let mut env = TaskEnv::new(config.clone());
-                let mut obs = vec![0.0; env.obs_dim()];
-                let mut action = Vec::new();
-                env.reset(derive_seed(seed, 2, k), &mut obs);
-                let mut seen = vec![];
-                for t in 0.. {
-                    if t % stride == 0
-                        && let Some(s) = env.scene_state()
-                    {
-                        seen.push((env.morphology().clone(), env.shape(), s));
-                    }
-                    policy.act(&obs, &mut action);
-                    let s = env.step(&action, &mut obs);
-                    if s.terminated || s.truncated {
-                        break;
-                    }
-                }
-                seen
-            })
-            .collect();
-        i += 16;
-        for ep in batch {
-            states.extend(ep);
+    collect_episodes(n, |k| {
+        let mut env = TaskEnv::new(config.clone());
+        let mut obs = vec![0.0; env.obs_dim()];
+        let mut action = Vec::new();
+        env.reset(derive_seed(seed, 2, k), &mut obs);
+        let mut seen = vec![];
+        for t in 0.. {
+            if t % stride == 0
+                && let Some(s) = env.scene_state()
+            {
+                seen.push((env.morphology().clone(), env.shape(), s));
+            }
+            policy.act(&obs, &mut action);
+            let s = env.step(&action, &mut obs);
+            if s.terminated || s.truncated {
+                break;
+            }
         }
-    }
-    states.truncate(n);
-    states
+        seen
+    })
 }
 
 #[cfg(test)]
