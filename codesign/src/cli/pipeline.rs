@@ -244,6 +244,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             dir: a.out.clone(),
             paper: a.paper.clone(),
             table: None,
+            compare: vec![],
         },
         &mut sink,
     )?;

@@ -27,9 +27,176 @@ pub struct ReportArgs {
     /// The paper's figures (paper_results.json), drawn beside ours.
     #[arg(long)]
     pub paper: Option<PathBuf>,
-    /// A `codesign table` folder whose table.md goes into the page.
+    /// A `codesign table` folder: its table.md goes into the page and its Q beside the paper's
+    /// into a figure.
     #[arg(long)]
     pub table: Option<PathBuf>,
+    /// Other `codesign train` folders whose training curves join the pipeline's (e.g. the same
+    /// task w/o MEE, `--no-mee`, or w/o disturbance, `--sigma 0`), labelled from their
+    /// config.json.
+    #[arg(long, value_delimiter = ',')]
+    pub compare: Vec<PathBuf>,
+}
+
+/// A training run's label from its config.json: w/ or w/o MEE, and its disturbance.
+fn run_label(dir: &Path) -> Result<String, String> {
+    let path = dir.join("config.json");
+    let text = read_text(&path)?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let field = |name: &str| {
+        v[name]
+            .as_f64()
+            .ok_or_else(|| format!("{}: no number '{name}'", path.display()))
+    };
+    let (mee, sigma) = (field("mee_weight")?, field("sigma")?);
+    Ok(format!(
+        "{}, {}",
+        if mee > 0.0 { "w/ MEE" } else { "w/o MEE" },
+        if sigma > 0.0 {
+            format!("disturbance {sigma}")
+        } else {
+            "no disturbance".into()
+        }
+    ))
+}
+
+/// One (method, reward) row of a `codesign table` folder.
+#[derive(Clone, Debug, PartialEq)]
+struct TableRow {
+    label: String,
+    q: f64,
+    std: f64,
+    /// The paper's Q and std.
+    paper: Option<(f64, f64)>,
+}
+
+/// Q of each (method, reward) row of a `codesign table` folder beside the paper's.
+fn draw_table<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    task: TaskId,
+    rows: &[TableRow],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let n = rows.len();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{task}: Q of the searches, ours beside the paper's"),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|v| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+                rows[k as usize].label.clone()
+            } else {
+                String::new()
+            }
+        })
+        .disable_x_mesh()
+        .x_desc("method and reward")
+        .y_desc("Q: test success of the best designs (mean +- std)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    let ours = PAPER_COLORS[0];
+    let paper = PAPER_COLORS[1];
+    let bar = |x: f64, w: f64, h: f64, c: RGBColor| {
+        Rectangle::new([(x - w / 2.0, 0.0), (x + w / 2.0, h)], c.filled())
+    };
+    let whisker = |x: f64, lo: f64, hi: f64| {
+        PathElement::new(
+            vec![(x, lo.max(0.0)), (x, hi.min(1.05))],
+            BLACK.stroke_width(2),
+        )
+    };
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .map(|(k, r)| bar(k as f64 - 0.18, 0.34, r.q, ours)),
+        )
+        .map_err(e)?
+        .label("ours")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], ours.filled()));
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .map(|(k, r)| whisker(k as f64 - 0.18, r.q - r.std, r.q + r.std)),
+        )
+        .map_err(e)?;
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .filter_map(|(k, r)| r.paper.map(|(q, _)| bar(k as f64 + 0.18, 0.34, q, paper))),
+        )
+        .map_err(e)?
+        .label("paper")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], paper.filled()));
+    chart
+        .draw_series(rows.iter().enumerate().filter_map(|(k, r)| {
+            r.paper
+                .filter(|(_, sd)| *sd > 0.0)
+                .map(|(q, sd)| whisker(k as f64 + 0.18, q - sd, q + sd))
+        }))
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// The rows of a `codesign table` folder's table.json.
+fn table_rows(dir: &Path) -> Result<Vec<TableRow>, String> {
+    let path = dir.join("table.json");
+    let v: serde_json::Value =
+        serde_json::from_str(&read_text(&path)?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let rows = v["rows"]
+        .as_array()
+        .ok_or_else(|| format!("{}: no 'rows' list", path.display()))?;
+    rows.iter()
+        .map(|r| {
+            let method = r["method"].as_str().unwrap_or("?").to_uppercase();
+            let with = if r["with_mee"].as_bool().unwrap_or(true) {
+                "w/"
+            } else {
+                "w/o"
+            };
+            let q = r["q_mean"]
+                .as_f64()
+                .ok_or_else(|| format!("{}: a row without q_mean", path.display()))?;
+            let paper = r["paper"].as_array().and_then(|p| {
+                Some((
+                    p.first()?.as_f64()?,
+                    p.get(1).and_then(|s| s.as_f64()).unwrap_or(0.0),
+                ))
+            });
+            Ok(TableRow {
+                label: format!("{method} {with} MEE"),
+                q,
+                std: r["q_std"].as_f64().unwrap_or(0.0),
+                paper,
+            })
+        })
+        .collect()
 }
 
 const FONT_CANDIDATES: [&str; 2] = [
@@ -341,19 +508,32 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         "steps",
         "success_rate",
     )?;
-    let training = LinePlot {
-        title: format!("{task}: training success (w/ MEE, under disturbance)"),
-        x_label: "environment steps".into(),
-        y_label: "success rate of recent training episodes".into(),
-        x: range(train.iter().map(|p| p.0), Some(0.0)),
-        y: (0.0, 1.0),
-        series: vec![Series {
-            label: "this run".into(),
-            points: train,
-            color: PAPER_COLORS[0],
+    let mut curves = vec![Series {
+        label: format!("this run ({})", run_label(&a.dir.join("train"))?),
+        points: train,
+        color: PAPER_COLORS[0],
+        line: true,
+        markers: false,
+    }];
+    for (k, dir) in a.compare.iter().enumerate() {
+        curves.push(Series {
+            label: format!("{} ({})", dir.display(), run_label(dir)?),
+            points: csv_columns(&dir.join("metrics.csv"), "steps", "success_rate")?,
+            color: PAPER_COLORS[(k + 1) % 4],
             line: true,
             markers: false,
-        }],
+        });
+    }
+    let training = LinePlot {
+        title: format!("{task}: training success"),
+        x_label: "environment steps".into(),
+        y_label: "success rate of recent training episodes".into(),
+        x: range(
+            curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)),
+            Some(0.0),
+        ),
+        y: (0.0, 1.0),
+        series: curves,
     };
     both(
         &figures.join("training"),
@@ -429,6 +609,16 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         |r| draw_designs(r, task, &designs),
     )?;
 
+    if let Some(t) = &a.table {
+        let rows = table_rows(t)?;
+        both(
+            &figures.join("table"),
+            png.is_ok(),
+            |r| draw_table(r, task, &rows),
+            |r| draw_table(r, task, &rows),
+        )?;
+    }
+
     // The page.
     let summary = read_text(&a.dir.join("report.md")).unwrap_or_default();
     let table = match &a.table {
@@ -471,14 +661,63 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         escape(&summary)
     ));
     if !table.is_empty() {
-        html.push_str(&format!(
-            "<h2>MTBO, BO and GA</h2>\n<pre>{}</pre>\n",
-            escape(&table)
-        ));
+        html.push_str("<h2>MTBO, BO and GA</h2>\n");
+        html.push_str(&img("table", "Q of MTBO, BO and GA beside the paper's"));
+        html.push_str(&format!("<pre>{}</pre>\n", escape(&table)));
     }
     html.push_str("</body></html>\n");
     let page = a.dir.join("report.html");
     write_atomically(&page, html.as_bytes()).map_err(|e| e.to_string())?;
     let _ = writeln!(out, "{}", page.display());
     Ok(page)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("codesign-report-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn runs_are_labelled_from_their_config_and_bad_configs_are_named() {
+        let d = temp("label");
+        std::fs::write(
+            d.join("config.json"),
+            r#"{"mee_weight": 0.0, "sigma": 0.5}"#,
+        )
+        .unwrap();
+        assert_eq!(run_label(&d).unwrap(), "w/o MEE, disturbance 0.5");
+        std::fs::write(d.join("config.json"), r#"{"mee_weight": 1.0, "sigma": 0}"#).unwrap();
+        assert_eq!(run_label(&d).unwrap(), "w/ MEE, no disturbance");
+        std::fs::write(d.join("config.json"), r#"{"sigma": 0}"#).unwrap();
+        let e = run_label(&d).unwrap_err();
+        assert!(e.contains("config.json") && e.contains("mee_weight"), "{e}");
+    }
+
+    #[test]
+    fn table_rows_carry_ours_and_the_papers_q() {
+        let d = temp("table");
+        std::fs::write(
+            d.join("table.json"),
+            r#"{"rows": [{"method": "mtbo", "with_mee": true, "q_mean": 0.9, "q_std": 0.05, "paper": [0.91, 0.06]},
+                         {"method": "ga", "with_mee": false, "q_mean": 0.7, "q_std": 0.1, "paper": null}]}"#,
+        )
+        .unwrap();
+        let rows = table_rows(&d).unwrap();
+        let row = |label: &str, q, std, paper| TableRow {
+            label: label.into(),
+            q,
+            std,
+            paper,
+        };
+        assert_eq!(rows[0], row("MTBO w/ MEE", 0.9, 0.05, Some((0.91, 0.06))));
+        assert_eq!(rows[1], row("GA w/o MEE", 0.7, 0.1, None));
+        std::fs::write(d.join("table.json"), r#"{"rows": [{"method": "bo"}]}"#).unwrap();
+        assert!(table_rows(&d).unwrap_err().contains("q_mean"));
+    }
 }
