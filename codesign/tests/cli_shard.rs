@@ -72,3 +72,59 @@ fn merged_shards_equal_the_whole_evaluation() {
     assert!(err.contains("another evaluation"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_train_shard_trains_its_seeds_exactly_as_single_runs_do() {
+    let dir = std::env::temp_dir().join(format!("codesign-train-shard-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let train = |extra: &[&str], out: &std::path::Path| {
+        let mut args = vec!["train", "--task", "vpush", "--steps", "2048", "--quiet"];
+        args.extend(extra);
+        args.extend(["--out", s(out)]);
+        ok(&args);
+    };
+    // Shard 1/2 of seeds 4,5,6 is seed 5 alone.
+    train(
+        &["--seeds", "4,5,6", "--shard", "1/2"],
+        &dir.join("sharded"),
+    );
+    assert!(!dir.join("sharded/seed-4").exists() && !dir.join("sharded/seed-6").exists());
+    train(&["--seed", "5"], &dir.join("single"));
+    let bytes = |p: std::path::PathBuf| std::fs::read(p).unwrap();
+    assert_eq!(
+        bytes(dir.join("sharded/seed-5/checkpoint.bin")),
+        bytes(dir.join("single/checkpoint.bin"))
+    );
+    let e = fails(&[
+        "train",
+        "--task",
+        "vpush",
+        "--seeds",
+        "1,1",
+        "--out",
+        s(&dir),
+    ]);
+    assert!(e.contains("seed 1 is given twice"), "{e}");
+    let e = fails(&[
+        "train",
+        "--task",
+        "vpush",
+        "--seeds",
+        "1,2",
+        "--shard",
+        "0/3",
+        "--out",
+        s(&dir),
+    ]);
+    assert!(e.contains("more shards than the 2 seeds"), "{e}");
+    let e = fails(&[
+        "train",
+        "--task",
+        "vpush",
+        "--shard",
+        "0/2",
+        "--out",
+        s(&dir),
+    ]);
+    assert!(e.contains("--seeds"), "{e}");
+}

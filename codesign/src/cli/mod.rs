@@ -54,6 +54,14 @@ enum Command {
         /// Seed of everything random in the run.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Train one run per seed (comma-separated), each into `<out>/seed-S`, one after the
+        /// other; with `--shard I/N`, only seeds I, I+N, I+2N, ... of the list (a cluster's job
+        /// array: every shard trains its own seeds, the folders together are the whole set).
+        #[arg(long, value_delimiter = ',', conflicts_with = "seed")]
+        seeds: Option<Vec<u64>>,
+        /// With `--seeds`: this shard's share of them, `I/N`.
+        #[arg(long, value_parser = evaluate::parse_shard, requires = "seeds")]
+        shard: Option<(usize, usize)>,
         /// Disturbance sigma (default: the task's training value).
         #[arg(long)]
         sigma: Option<f64>,
@@ -234,6 +242,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             task,
             steps,
             seed,
+            seeds,
+            shard,
             sigma,
             no_mee,
             config,
@@ -243,30 +253,39 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             checkpoint_every,
             quiet,
         } => {
-            let c = train::run(train::TrainArgs {
-                task,
-                steps,
-                seed,
-                sigma,
-                no_mee,
-                config,
-                out: dir.clone(),
-                resume,
-                envs,
-                checkpoint_every,
-                quiet,
-            })
-            .map_err(CliError::Message)?;
-            let m = c.state.recent.iter().filter(|r| r.success).count() as f64
-                / c.state.recent.len().max(1) as f64;
-            let _ = writeln!(
-                out,
-                "{task}: {} steps, {} episodes, success over the last {} episodes {m:.3}; checkpoint {}",
-                c.state.global_step,
-                c.state.episodes,
-                c.state.recent.len(),
-                dir.join(train::CHECKPOINT).display()
-            );
+            let runs = match &seeds {
+                None => vec![(seed, dir.clone())],
+                Some(list) => train_seeds(list, shard)?
+                    .into_iter()
+                    .map(|s| (s, dir.join(format!("seed-{s}"))))
+                    .collect(),
+            };
+            for (seed, dir) in runs {
+                let c = train::run(train::TrainArgs {
+                    task,
+                    steps,
+                    seed,
+                    sigma,
+                    no_mee,
+                    config: config.clone(),
+                    out: dir.clone(),
+                    resume,
+                    envs,
+                    checkpoint_every,
+                    quiet,
+                })
+                .map_err(CliError::Message)?;
+                let m = c.state.recent.iter().filter(|r| r.success).count() as f64
+                    / c.state.recent.len().max(1) as f64;
+                let _ = writeln!(
+                    out,
+                    "{task}: {} steps, {} episodes, success over the last {} episodes {m:.3}; checkpoint {}",
+                    c.state.global_step,
+                    c.state.episodes,
+                    c.state.recent.len(),
+                    dir.join(train::CHECKPOINT).display()
+                );
+            }
             Ok(())
         }
         Command::Evaluate(a) => done(evaluate::run(a, &mut out)),
@@ -274,6 +293,24 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::MeeValidate(a) => done(mee::validate(a, &mut out)),
         Command::BenchMee(a) => done(mee::bench(a, &mut out)),
     }
+}
+
+/// The seeds of `train --seeds LIST [--shard I/N]`: the list's entries I, I+N, ...
+fn train_seeds(list: &[u64], shard: Option<(usize, usize)>) -> Result<Vec<u64>, CliError> {
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(dup) = list.iter().find(|s| !seen.insert(**s)) {
+        return Err(CliError::Message(format!(
+            "--seeds: seed {dup} is given twice"
+        )));
+    }
+    let (i, n) = shard.unwrap_or((0, 1));
+    if list.is_empty() || n > list.len() {
+        return Err(CliError::Message(format!(
+            "--shard {i}/{n}: more shards than the {} seeds of --seeds",
+            list.len()
+        )));
+    }
+    Ok(list.iter().skip(i).step_by(n).copied().collect())
 }
 
 /// A progress bar on stderr for `total` items of `what`.
