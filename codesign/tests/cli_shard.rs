@@ -128,3 +128,50 @@ fn a_train_shard_trains_its_seeds_exactly_as_single_runs_do() {
     ]);
     assert!(e.contains("--seeds"), "{e}");
 }
+
+#[test]
+fn merged_sweep_shards_equal_the_whole_sweep() {
+    let (dir, ckpt) = common::tiny_policy("sweep-shard", 3);
+    let base = [
+        "sweep",
+        "--task",
+        "vpush",
+        "--policy",
+        s(&ckpt),
+        "--sigmas",
+        "0,0.5,0.9",
+        "--episodes",
+        "5",
+    ];
+    let (whole_csv, merged_csv) = (dir.join("whole.csv"), dir.join("merged.csv"));
+    let mut whole = base.to_vec();
+    whole.extend(["--json", "--csv", s(&whole_csv)]);
+    let expected = ok(&whole);
+    let mut files = vec![];
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        let mut args = base.to_vec();
+        args.extend(["--shard", shard.as_str()]);
+        let file = dir.join(format!("sweep{i}.jsonl"));
+        let text = ok(&args);
+        assert_eq!(text.lines().count(), 3, "one shard line per sigma: {text}");
+        std::fs::write(&file, text).unwrap();
+        files.push(file);
+    }
+    let merged = ok(&[
+        "merge",
+        s(&files[1]),
+        s(&files[0]),
+        "--json",
+        "--csv",
+        s(&merged_csv),
+    ]);
+    assert_eq!(merged, expected);
+    assert_eq!(
+        std::fs::read(&merged_csv).unwrap(),
+        std::fs::read(&whole_csv).unwrap()
+    );
+    let err = fails(&["merge", s(&files[0])]);
+    assert!(err.contains("shards missing: 1/2"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,39 +1,46 @@
-//! `codesign merge`: the shards of one `codesign evaluate --shard I/N` combined into the result
-//! of the unsharded evaluation, bit for bit (episodes are summed in index order).
+//! `codesign merge`: the shards of one `codesign evaluate --shard I/N` (or of one `codesign sweep
+//! --shard I/N`) combined into the result of the unsharded run, bit for bit (episodes are summed
+//! in index order).
 
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::PathBuf;
 
 use super::evaluate::{Shard, with_result};
+use super::sweep::{self, SweepPoint};
 use crate::eval::{EpisodeOutcome, summarise};
 use crate::io::read_bounded;
 
 /// What `merge` was asked.
 #[derive(Clone, Debug, clap::Args)]
 pub struct MergeArgs {
-    /// The shard files (each what `evaluate --shard I/N` printed), in any order.
+    /// The shard files (what `evaluate --shard I/N` or `sweep --shard I/N` printed: one shard
+    /// per line), in any order.
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
-    /// Print JSON (as `evaluate --json` prints it) instead of text.
+    /// Print JSON (as `evaluate --json` or `sweep --json` prints it) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Shards of a sweep: also write the sweep's CSV, as `sweep --csv` does.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
 }
 
-/// Checks that the shards are the whole of one evaluation, merges and prints them.
-pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, String> {
-    let mut shards = Vec::with_capacity(a.shards.len());
-    for path in &a.shards {
-        let bytes = read_bounded(path, 256 << 20, "evaluation shard").map_err(|e| e.to_string())?;
-        let s: Shard =
-            serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        shards.push((path, s));
-    }
+/// The evaluation a shard belongs to, less its disturbance (a sweep's evaluations differ in it
+/// alone).
+fn without_sigma(s: &Shard) -> serde_json::Value {
+    let mut h = s.header.clone();
+    h["sigma"] = serde_json::Value::Null;
+    serde_json::json!({"header": h, "episodes": s.episodes, "n": s.shard.1})
+}
+
+/// Checks that `shards` are the whole of one evaluation and merges them.
+fn merge_one(shards: &[(&PathBuf, Shard)]) -> Result<crate::eval::EvalResult, String> {
     let (first_path, first) = &shards[0];
     let n = first.shard.1;
     let mut seen = BTreeSet::new();
     let mut outcomes: Vec<EpisodeOutcome> = Vec::new();
-    for (path, s) in &shards {
+    for (path, s) in shards {
         if s.header != first.header || s.episodes != first.episodes || s.shard.1 != n {
             return Err(format!(
                 "{} is a shard of another evaluation than {} (task, policy, sigma, design, seed, episodes or N differ)",
@@ -69,23 +76,80 @@ pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, Stri
             .collect();
         return Err(format!("shards missing: {}", missing.join(", ")));
     }
-    let r = summarise(&outcomes);
-    let merged = with_result(first.header.clone(), &r);
-    // Writing to stdout can only fail when the reader went away: nothing to report.
-    let _ = if a.json {
-        writeln!(out, "{merged}")
-    } else {
-        writeln!(
-            out,
-            "{}: success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes from {n} shards), mean MEE {:.4} J",
-            first.header["task"].as_str().unwrap_or("?"),
-            r.success_rate,
-            r.ci_low,
-            r.ci_high,
-            r.successes,
-            r.episodes,
-            r.mean_mee
-        )
-    };
+    Ok(summarise(&outcomes))
+}
+
+/// Checks that the shards are the whole of one evaluation (or of one sweep), merges and prints
+/// them.
+pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, String> {
+    let mut shards: Vec<(&PathBuf, Shard)> = Vec::with_capacity(a.shards.len());
+    for path in &a.shards {
+        let bytes = read_bounded(path, 256 << 20, "evaluation shard").map_err(|e| e.to_string())?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8", path.display()))?;
+        for (k, line) in text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+        {
+            let s: Shard = serde_json::from_str(line)
+                .map_err(|e| format!("{}: line {}: {e}", path.display(), k + 1))?;
+            shards.push((path, s));
+        }
+    }
+    if shards.is_empty() {
+        return Err("no shards in the files given".into());
+    }
+    // One evaluation per sigma, in the order the sigmas first appear.
+    let mut groups: Vec<(f64, Vec<(&PathBuf, Shard)>)> = Vec::new();
+    for (path, s) in shards {
+        let sigma = s.header["sigma"].as_f64().unwrap_or(f64::NAN);
+        match groups.iter_mut().find(|g| g.0.to_bits() == sigma.to_bits()) {
+            Some(g) => g.1.push((path, s)),
+            None => groups.push((sigma, vec![(path, s)])),
+        }
+    }
+    let (first_path, first) = &groups[0].1[0];
+    let base = without_sigma(first);
+    for (_, g) in &groups {
+        for (path, s) in g {
+            if without_sigma(s) != base {
+                return Err(format!(
+                    "{} is a shard of another evaluation than {} (task, policy, design, seed, episodes or N differ)",
+                    path.display(),
+                    first_path.display()
+                ));
+            }
+        }
+    }
+    let n = first.shard.1;
+    let task = first.header["task"].as_str().unwrap_or("?").to_string();
+    if groups.len() == 1 {
+        if a.csv.is_some() {
+            return Err("--csv is for the shards of a sweep (several sigmas)".into());
+        }
+        let r = merge_one(&groups[0].1)?;
+        let merged = with_result(first.header.clone(), &r);
+        // Writing to stdout can only fail when the reader went away: nothing to report.
+        let _ = if a.json {
+            writeln!(out, "{merged}")
+        } else {
+            writeln!(
+                out,
+                "{task}: success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes from {n} shards), mean MEE {:.4} J",
+                r.success_rate, r.ci_low, r.ci_high, r.successes, r.episodes, r.mean_mee
+            )
+        };
+        return Ok(merged);
+    }
+    let mut points = Vec::with_capacity(groups.len());
+    for (sigma, g) in &groups {
+        points.push(SweepPoint {
+            sigma: *sigma,
+            result: merge_one(g)?,
+        });
+    }
+    let episodes = first.episodes;
+    let merged = sweep::print(&task, episodes, &points, a.json, a.csv.as_deref(), out)?;
     Ok(merged)
 }

@@ -216,6 +216,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             fidelity: "kinematic".into(),
             csv: Some(sweep_csv),
             json: false,
+            shard: None,
         },
         &mut sink,
     )?;

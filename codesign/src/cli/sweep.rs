@@ -46,6 +46,10 @@ pub struct SweepArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Run episodes I, I+N, I+2N, ... of every sigma and print them as shards (one JSON line
+    /// per sigma) for `codesign merge`, which gives the unsharded sweep bit for bit.
+    #[arg(long, value_parser = evaluate::parse_shard)]
+    pub shard: Option<(usize, usize)>,
 }
 
 /// One point of a sweep.
@@ -94,27 +98,53 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
             seed: a.seed,
             fidelity: a.fidelity.clone(),
             json: false,
-            shard: None,
+            shard: a.shard,
         };
-        let result = evaluate::run(args, &mut std::io::sink())?;
+        let result = match a.shard {
+            // The shard's line goes straight out.
+            Some(_) => evaluate::run(args, out)?,
+            None => evaluate::run(args, &mut std::io::sink())?,
+        };
         points.push(SweepPoint { sigma, result });
     }
-    if let Some(path) = &a.csv {
-        write_atomically(path, csv(&points).as_bytes()).map_err(|e| e.to_string())?;
+    if a.shard.is_some() {
+        if a.csv.is_some() {
+            return Err("--csv is written by `codesign merge --csv` from the shards".into());
+        }
+        return Ok(points);
     }
+    print(
+        a.task.name(),
+        a.episodes,
+        &points,
+        a.json,
+        a.csv.as_deref(),
+        out,
+    )?;
+    Ok(points)
+}
+
+/// Prints a sweep (JSON or a table), writes its CSV if asked, and returns its JSON.
+pub fn print(
+    task: &str,
+    episodes: usize,
+    points: &[SweepPoint],
+    json: bool,
+    csv_path: Option<&std::path::Path>,
+    out: &mut impl Write,
+) -> Result<serde_json::Value, String> {
+    if let Some(path) = csv_path {
+        write_atomically(path, csv(points).as_bytes()).map_err(|e| e.to_string())?;
+    }
+    let value = serde_json::json!({ "task": task, "points": points });
     // Writing to stdout can only fail when the reader went away: nothing to report.
-    let _ = if a.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::json!({ "task": a.task.name(), "points": points })
-        )
+    let _ = if json {
+        writeln!(out, "{value}")
     } else {
         let mut text = format!(
-            "{}: success vs disturbance sigma ({} episodes each)\n  sigma  success  (95% CI)       mean MEE (J)\n",
-            a.task, a.episodes
+            "{task}: success vs disturbance sigma ({episodes} episodes each)\n  sigma  success  (95% CI)       mean MEE (J)\n"
         );
-        for p in &points {
+        for p in points {
             let r = &p.result;
             text.push_str(&format!(
                 "  {:<5}  {:.3}    ({:.3}-{:.3})  {:.4}\n",
@@ -123,5 +153,5 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
         }
         write!(out, "{text}")
     };
-    Ok(points)
+    Ok(value)
 }
