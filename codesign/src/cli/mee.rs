@@ -57,6 +57,13 @@ impl SolverArgs {
         if !(4..=4000).contains(&self.cells) || !(1..=360).contains(&self.angles) {
             return Err("--cells must be in 4..=4000 and --angles in 1..=360".into());
         }
+        // About 17 bytes per lattice node (clearance, cost, parent, closed).
+        if self.cells * self.cells * self.angles > 20_000_000 {
+            return Err(format!(
+                "--cells {} with --angles {} is over 20 million lattice nodes (about 340 MB); lower one of them",
+                self.cells, self.angles
+            ));
+        }
         Ok(GridConfig {
             cells: self.cells,
             angles: self.angles,
