@@ -116,7 +116,7 @@ pub enum MeeError {
 
 impl Problem {
     /// A problem over `cage`, searching the box around the tool (and start and goal) with a
-    /// margin of two object reaches. `period` and `reach` describe the object's shape.
+    /// margin of two object reaches; `kind`, the object's shape, gives its reach and symmetry.
     pub fn new(
         cage: CageGeometry,
         start: [f64; 3],
@@ -131,7 +131,6 @@ impl Problem {
         }
         let tool = SharedShape::new(Compound::new(cage.tool.clone()));
         let reach = kind.bounding_radius();
-        // The tool's extent in the plane: its parts' corners mapped back onto (u, v).
         let aabb = tool.compute_aabb(&Pose::IDENTITY);
         let (lo, hi) = (aabb.mins, aabb.maxs);
         // The planes are axis-aligned: the box's corners give the (u, v) extent.
@@ -181,11 +180,6 @@ impl Problem {
         })
     }
 
-    /// The (u, v) coordinates of a 3-D point of the tool frame, projected onto the plane.
-    fn to_plane(&self, p: parry3d::math::Vector) -> [f64; 2] {
-        plane_coords(&self.cage, p)
-    }
-
     /// The tool's cuboid parts as closed outlines in the (u, v) plane (for pictures).
     pub fn tool_outlines(&self) -> Vec<Vec<[f64; 2]>> {
         let mut out = vec![];
@@ -201,7 +195,7 @@ impl Problem {
                         if k & 2 == 0 { -h.y } else { h.y },
                         if k & 4 == 0 { -h.z } else { h.z },
                     );
-                    self.to_plane(*pose * corner)
+                    plane_coords(&self.cage, *pose * corner)
                 })
                 .collect();
             out.push(convex_hull(&mut pts));
