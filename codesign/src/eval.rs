@@ -366,4 +366,38 @@ mod tests {
         let (lo, hi) = wilson(0, 50);
         assert!(lo.abs() < 1e-15 && (hi - 0.0713).abs() < 1e-3, "{lo} {hi}");
     }
+
+    /// Catch's hand-written tracker: the basket's centre driven under the predicted landing
+    /// point, stopped once the object is below y = 15, from the observation alone (TASKS.md's
+    /// layout: positions / 40 and / 60, velocities / 50, d0 / 10).
+    struct CatchTracker;
+
+    impl Policy for CatchTracker {
+        fn act(&self, o: &[f64], action: &mut Vec<f64>) {
+            let (x, y, bx, by) = (o[0] * 40.0, o[1] * 60.0, o[2] * 40.0, o[3] * 60.0);
+            let (vx, vy, d0) = (o[4] * 50.0, o[5] * 50.0, o[7] * 10.0);
+            let g = shared::task::GRAVITY;
+            let t = (vy + (vy * vy + 2.0 * g * (y - by).max(0.0)).sqrt()) / g;
+            action.clear();
+            action.push(if y < 15.0 {
+                0.0
+            } else {
+                ((x + vx * t - (bx + d0 / 2.0)) / 5.0).clamp(-1.0, 1.0)
+            });
+        }
+    }
+
+    /// What a simple controller reaches on Catch's random designs under the training
+    /// disturbance: a yardstick for the learnt policies (`-- --nocapture` prints it).
+    #[test]
+    fn a_hand_written_catch_tracker_catches_most_objects() {
+        let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        let indices: Vec<u64> = (0..250).collect();
+        let r = summarise(&episodes(&CatchTracker, &cfg, &indices, 12345));
+        eprintln!(
+            "Catch tracker, 250 episodes, random designs, sigma {}: success {:.3} ({:.3}-{:.3})",
+            cfg.sigma, r.success_rate, r.ci_low, r.ci_high
+        );
+        assert!(r.success_rate > 0.6, "{r:?}");
+    }
 }
