@@ -149,11 +149,12 @@ pub fn scoop(
         .fold(f64::NEG_INFINITY, f64::max);
     let rim = rim_right.min(rim_left);
     // The narrowest gap between the mirrored tips at points below the cube's bottom (in the
-    // gripper frame).
+    // gripper frame), counting points up to a quarter of the cube's half-width above it: a cube
+    // resting on (or, in the simulator, slightly into) the tips has none strictly below.
     let bottom_z = rel[1] - shape.kind.support(rel_pitch, -FRAC_PI_2);
     let gap = pts
         .iter()
-        .filter(|p| p[1] <= bottom_z)
+        .filter(|p| p[1] <= bottom_z + 0.25 * half_width)
         .map(|p| 2.0 * p[0].max(0.0))
         .fold(f64::INFINITY, f64::min);
     if bottom >= rim || gap >= 2.0 * half_width {
@@ -300,6 +301,12 @@ mod tests {
         assert_eq!(
             scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0, 0.0),
             0.0
+        );
+        // Resting a little into the tips (below their lowest sampled point): still cradled.
+        let sunk = scoop(&tip, cube, opening, 0.0, [0.0, lowest + 0.0145], 0.0, 0.0);
+        assert!(
+            (sunk - 0.1 * 9.81 * (rim - lowest + 0.0005)).abs() < EPS,
+            "{sunk}"
         );
         // Pitched, the gripper spills over its lower side: less energy than level.
         let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.3);
