@@ -400,7 +400,7 @@ pub struct Validation {
     /// Share of states where the two differ by more than 10 % of the reference (or the fast
     /// formula is positive on a free state).
     pub off_by_10_percent: f64,
-    /// Mean time per reference query, ms.
+    /// Time per reference query, ms: wall time x worker threads / queries.
     pub ms_per_query: f64,
 }
 
