@@ -80,6 +80,20 @@ fn mee_refuses_bad_poses_and_designs_by_name() {
         "-1,0",
     ]);
     assert!(e.contains("--gripper"), "{e}");
+    let e = fails(&["bench-mee", "--cells", "100000"]);
+    assert!(e.contains("--cells 100000"), "{e}");
+    let e = fails(&[
+        "mee-validate",
+        "--task",
+        "vpush",
+        "--states",
+        "5",
+        "--method",
+        "fast",
+        "--out",
+        "x",
+    ]);
+    assert!(e.contains("--method must be grid or sampling"), "{e}");
 }
 
 #[test]

@@ -657,6 +657,12 @@ pub fn bench(a: BenchMeeArgs, out: &mut impl Write) -> Result<(), String> {
     if a.repeats == 0 || a.repeats > 1000 {
         return Err("--repeats must be in 1..=1000".into());
     }
+    if let Some(c) = a.cells.iter().find(|c| !(4..=4000).contains(*c)) {
+        return Err(format!("--cells {c}: each must be in 4..=4000"));
+    }
+    if let Some(n) = a.samples.iter().find(|n| !(10..=1_000_000).contains(*n)) {
+        return Err(format!("--samples {n}: each must be in 10..=1000000"));
+    }
     let p = u_cage_benchmark();
     let median = |f: &dyn Fn() -> Solution| {
         let mut times = vec![];
