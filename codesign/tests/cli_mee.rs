@@ -5,8 +5,7 @@ use common::*;
 
 #[test]
 fn mee_answers_a_v_slide_and_writes_its_path_and_picture() {
-    let dir = std::env::temp_dir().join(format!("codesign-mee-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("mee");
     std::fs::create_dir_all(&dir).unwrap();
     let (csv, svg) = (dir.join("path.csv"), dir.join("escape.svg"));
     let out = ok(&[
@@ -98,8 +97,7 @@ fn mee_refuses_bad_poses_and_designs_by_name() {
 
 #[test]
 fn mee_validate_writes_its_statistics_and_is_repeatable() {
-    let dir = std::env::temp_dir().join(format!("codesign-meeval-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("meeval");
     let run = |out: &std::path::Path| {
         ok(&[
             "mee-validate",

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{fails, ok, s};
+use common::{fails, fresh_dir, ok, s};
 
 #[test]
 fn merged_shards_equal_the_whole_evaluation() {
@@ -75,8 +75,7 @@ fn merged_shards_equal_the_whole_evaluation() {
 
 #[test]
 fn a_train_shard_trains_its_seeds_exactly_as_single_runs_do() {
-    let dir = std::env::temp_dir().join(format!("codesign-train-shard-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("train-shard");
     let train = |extra: &[&str], out: &std::path::Path| {
         let mut args = vec!["train", "--task", "vpush", "--steps", "2048", "--quiet"];
         args.extend(extra);

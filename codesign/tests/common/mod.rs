@@ -34,12 +34,19 @@ pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// An empty temporary folder `codesign-<tag>-<pid>` (whatever an earlier run left is removed);
+/// not created, so that commands which make their own output folder can be pointed at it.
+pub fn fresh_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("codesign-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 /// A fresh temporary folder `codesign-<tag>-<pid>` holding a barely trained VPush policy (2,048
 /// steps from `seed`): (the folder, its checkpoint).
 #[allow(dead_code)] // each test file compiles this module; not all of them train
 pub fn tiny_policy(tag: &str, seed: u64) -> (std::path::PathBuf, std::path::PathBuf) {
-    let dir = std::env::temp_dir().join(format!("codesign-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir(tag);
     let run = dir.join("policy");
     let seed = seed.to_string();
     ok(&[
