@@ -53,32 +53,6 @@ pub enum ExportError {
     NoStates,
 }
 
-fn float_layers(agent: &Agent, x: &[f64]) -> Vec<Vec<f64>> {
-    // Pre-activations of every layer of the actor for one normalised input.
-    let mut pre = Vec::new();
-    let mut a = x.to_vec();
-    let last = agent.actor.layers.len() - 1;
-    for (l, layer) in agent.actor.layers.iter().enumerate() {
-        let z: Vec<f64> = (0..layer.outputs)
-            .map(|j| {
-                layer.b[j]
-                    + layer.w[j * layer.inputs..(j + 1) * layer.inputs]
-                        .iter()
-                        .zip(&a)
-                        .map(|(w, x)| w * x)
-                        .sum::<f64>()
-            })
-            .collect();
-        a = if l < last {
-            z.iter().map(|v| v.tanh()).collect()
-        } else {
-            z.clone()
-        };
-        pre.push(z);
-    }
-    pre
-}
-
 /// Quantises `agent`'s actor behind `stats`, calibrated on raw observations `states`.
 pub fn quantise(
     agent: &Agent,
@@ -98,7 +72,7 @@ pub fn quantise(
         for (m, v) in in_max.iter_mut().zip(&norm) {
             *m = m.max(v.abs());
         }
-        for (l, z) in float_layers(agent, &norm).iter().enumerate() {
+        for (l, z) in agent.actor.pre_activations(&norm).iter().enumerate() {
             z_max[l] = z.iter().fold(z_max[l], |m, v| m.max(v.abs()));
         }
     }

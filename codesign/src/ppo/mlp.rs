@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use firmware_sim::SceneRng;
 
+use super::tanh::{tanh, tanh_in_place};
+
 /// One dense layer.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Dense {
@@ -112,13 +114,12 @@ impl Mlp {
         let last = self.layers.len() - 1;
         for (l, layer) in self.layers.iter().enumerate() {
             let mut z = &acts[l] * layer.wt();
-            for mut row in z.row_iter_mut() {
-                for (v, b) in row.iter_mut().zip(&layer.b) {
-                    *v += b;
-                }
+            // Column-major: one output's column is contiguous.
+            for (mut col, b) in z.column_iter_mut().zip(&layer.b) {
+                col.add_scalar_mut(*b);
             }
             if l < last {
-                z.apply(|v| *v = v.tanh());
+                tanh_in_place(z.as_mut_slice());
             }
             acts.push(z);
         }
@@ -132,20 +133,28 @@ impl Mlp {
 
     /// One input row through the network (no cache).
     pub fn forward_one(&self, x: &[f64], out: &mut Vec<f64>) {
+        let mut pre = self.pre_activations(x);
+        *out = pre.pop().expect("an MLP has layers");
+    }
+
+    /// Every layer's pre-activation `W a + b` for one input row (the last is the output).
+    pub fn pre_activations(&self, x: &[f64]) -> Vec<Vec<f64>> {
+        let mut pre: Vec<Vec<f64>> = Vec::with_capacity(self.layers.len());
         let mut a = x.to_vec();
-        let last = self.layers.len() - 1;
-        for (l, layer) in self.layers.iter().enumerate() {
-            let mut z = layer.b.clone();
-            for (j, zj) in z.iter_mut().enumerate() {
-                let row = &layer.w[j * layer.inputs..(j + 1) * layer.inputs];
-                *zj += row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>();
-                if l < last {
-                    *zj = zj.tanh();
-                }
+        for layer in &self.layers {
+            if let Some(z) = pre.last() {
+                a.clear();
+                a.extend(z.iter().map(|v| tanh(*v)));
             }
-            a = z;
+            let z = (0..layer.outputs)
+                .map(|j| {
+                    let row = &layer.w[j * layer.inputs..(j + 1) * layer.inputs];
+                    layer.b[j] + row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>()
+                })
+                .collect();
+            pre.push(z);
         }
-        *out = a;
+        pre
     }
 
     /// Backward pass: given `d_out = dL/d(output)` (`batch x outputs`), accumulates

@@ -1,6 +1,6 @@
 //! PPO for one universal policy, readable against CleanRL's `ppo_continuous_action.py`:
 //! [`mlp`] (networks and their backward pass), [`agent`] (Gaussian actor, critic, the clipped
-//! loss and its gradient), [`adam`], [`normalize`] (observation and reward normalisation) and
+//! loss and its gradient), [`adam`], [`normalize`], [`tanh`] (the hidden activation) (observation and reward normalisation) and
 //! [`train`] (rollouts, GAE, minibatch epochs, checkpoints).
 //!
 //! Matrix work uses nalgebra: the networks are small (tens of thousands of parameters), nalgebra's
@@ -12,4 +12,5 @@ pub mod agent;
 pub mod checkpoint;
 pub mod mlp;
 pub mod normalize;
+pub mod tanh;
 pub mod train;

@@ -227,7 +227,16 @@ impl Trainer {
     }
 
     /// One update: a rollout and the optimisation epochs.
+    ///
+    /// Runs on a thread of rayon's pool: the many small parallel calls inside (every
+    /// environment step, every minibatch's two halves) then queue work to the other thread
+    /// instead of each handing its work into the pool from outside and waiting (that cost 15 %
+    /// of a Catch run in the kernel's scheduler).
     pub fn update(&mut self) -> UpdateMetrics {
+        rayon::scope(|_| self.update_in_pool())
+    }
+
+    fn update_in_pool(&mut self) -> UpdateMetrics {
         let cfg = self.state.config.clone();
         let (n, t_len) = (cfg.num_envs, cfg.rollout_len);
         let (od, ad) = (self.envs.obs_dim(), self.envs.act_dim());
