@@ -174,3 +174,80 @@ fn merged_sweep_shards_equal_the_whole_sweep() {
     assert!(err.contains("shards missing: 1/2"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ga_generations_sharded_and_merged_equal_an_unsharded_search() {
+    let (dir, ckpt) = common::tiny_policy("ga-shard", 3);
+    let args = |out: &std::path::Path, method: &str, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "optimize",
+            "--task",
+            "vpush",
+            "--policy",
+            s(&ckpt),
+            "--method",
+            method,
+            "--iterations",
+            "2",
+            "--episodes",
+            "2",
+            "--test-episodes",
+            "4",
+            "--seed",
+            "5",
+            "--out",
+            s(out),
+            "--quiet",
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+        v.extend(extra.iter().map(|a| a.to_string()));
+        v
+    };
+    let run = |v: Vec<String>| ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    let refuse = |v: Vec<String>| fails(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    let whole = dir.join("whole");
+    run(args(&whole, "ga", &[]));
+
+    // Two generations of a population of 4 over 3 shards (2, 1 and 1 designs), each generation
+    // merged from its shard lines given in reverse order; then the unsharded command finishes.
+    let split = dir.join("split");
+    for generation in 0..2 {
+        let mut files = Vec::new();
+        for i in 0..3 {
+            let shard = format!("{i}/3");
+            let line = run(args(&split, "ga", &["--shard", &shard]));
+            let file = dir.join(format!("g{generation}-{i}.json"));
+            std::fs::write(&file, line).unwrap();
+            files.push(file);
+        }
+        if generation == 0 {
+            // A generation with a shard missing is refused by name.
+            let e = fails(&["merge", "--optimize", s(&split), s(&files[0]), s(&files[2])]);
+            assert!(e.contains("shards missing: 1/3"), "{e}");
+        }
+        let mut merge = vec!["merge", "--optimize", s(&split)];
+        merge.extend(files.iter().rev().map(|f| s(f)));
+        let printed = ok(&merge);
+        assert!(printed.contains("merged from 3 shards"), "{printed}");
+        // The same shards cannot be merged twice.
+        let e = fails(&merge);
+        assert!(e.contains("merged already"), "{e}");
+    }
+    let e = refuse(args(&split, "ga", &["--shard", "0/3"]));
+    assert!(e.contains("all 2 generations are done"), "{e}");
+    run(args(&split, "ga", &["--resume"]));
+    for file in ["state.json", "history.csv", "best.json"] {
+        assert_eq!(
+            std::fs::read(split.join(file)).unwrap(),
+            std::fs::read(whole.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+
+    // One query per iteration leaves nothing to split.
+    let e = refuse(args(&dir.join("m"), "mtbo", &["--shard", "0/2"]));
+    assert!(e.contains("splits a GA generation"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

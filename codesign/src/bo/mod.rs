@@ -320,6 +320,11 @@ impl OptState {
 
     /// Runs the next iteration on `objective`.
     pub fn step(&mut self, objective: &dyn Objective) -> Result<&Iteration, String> {
+        let queries = self.run_pending(objective, (0, 1))?;
+        self.advance(objective, queries.into_iter().map(|(_, q)| q).collect())
+    }
+
+    fn check_objective(&self, objective: &dyn Objective) -> Result<(), String> {
         if objective.dims() != self.dims || objective.shapes() != self.shapes {
             return Err(format!(
                 "the search is over {} dimensions and {} shapes, the objective has {} and {}",
@@ -329,16 +334,53 @@ impl OptState {
                 objective.shapes()
             ));
         }
+        Ok(())
+    }
+
+    /// Evaluates shard `i` of `n` of the next iteration's queries (those of index `i`, `i + n`,
+    /// ...), each with the seed it has in an unsharded [`Self::step`]; returns them with their
+    /// indices. The GA's population is what this splits across machines.
+    pub fn run_pending(
+        &self,
+        objective: &dyn Objective,
+        (i, n): (usize, usize),
+    ) -> Result<Vec<(usize, Query)>, String> {
+        self.check_objective(objective)?;
+        if n == 0 || i >= n {
+            return Err(format!("shard {i}/{n}: need 0 <= I < N"));
+        }
         let index = self.iterations.len();
-        let queries: Vec<Query> = self
+        Ok(self
             .pending
             .iter()
             .enumerate()
+            .skip(i)
+            .step_by(n)
             .map(|(q, (design, shape))| {
                 let seed = derive_seed(self.config.seed, 1 + index as u64, q as u64);
-                run_query(objective, design, *shape, seed)
+                (q, run_query(objective, design, *shape, seed))
             })
-            .collect();
+            .collect())
+    }
+
+    /// Completes the next iteration from all its queries evaluated (in order, as
+    /// [`Self::run_pending`] gives them): the recommendation and the queries that follow.
+    pub fn advance(
+        &mut self,
+        objective: &dyn Objective,
+        queries: Vec<Query>,
+    ) -> Result<&Iteration, String> {
+        self.check_objective(objective)?;
+        let index = self.iterations.len();
+        let asked = self.pending.iter().map(|(d, h)| (d, *h));
+        if queries.len() != self.pending.len()
+            || !queries.iter().map(|q| (&q.design, q.shape)).eq(asked)
+        {
+            return Err(format!(
+                "iteration {index}: the queries given are not the {} the search asked for",
+                self.pending.len()
+            ));
+        }
         let rollouts_total =
             self.rollouts() + queries.iter().map(|q| q.outcome.rollouts).sum::<u64>();
         let mut rng = SceneRng::new(derive_seed(self.config.seed, 1 + index as u64, u64::MAX));

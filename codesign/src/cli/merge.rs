@@ -1,12 +1,14 @@
 //! `codesign merge`: the shards of one `codesign evaluate --shard I/N` (or of one `codesign sweep
 //! --shard I/N`) combined into the result of the unsharded run, bit for bit (episodes are summed
-//! in index order).
+//! in index order); with `--optimize DIR`, the shards of one GA generation of `codesign optimize
+//! --shard I/N` completing that generation in DIR's saved search.
 
 use std::collections::BTreeSet;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::evaluate::{Shard, with_result};
+use super::optimize::{self, GaShard};
 use super::sweep::{self, SweepPoint};
 use crate::eval::{EpisodeOutcome, summarise};
 use crate::io::read_bounded;
@@ -14,10 +16,14 @@ use crate::io::read_bounded;
 /// What `merge` was asked.
 #[derive(Clone, Debug, clap::Args)]
 pub struct MergeArgs {
-    /// The shard files (what `evaluate --shard I/N` or `sweep --shard I/N` printed: one shard
-    /// per line), in any order.
+    /// The shard files (what `evaluate --shard I/N`, `sweep --shard I/N` or `optimize --shard
+    /// I/N` printed: one shard per line), in any order.
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
+    /// The shards are of one GA generation of the search saved in this folder (`optimize
+    /// --shard I/N --out DIR`): complete the generation and save the search there.
+    #[arg(long)]
+    pub optimize: Option<PathBuf>,
     /// Print JSON (as `evaluate --json` or `sweep --json` prints it) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -83,8 +89,9 @@ fn merge_one(shards: &[(&PathBuf, Shard)]) -> Result<crate::eval::EvalResult, St
 /// them.
 pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, String> {
     let mut shards: Vec<(&PathBuf, Shard)> = Vec::with_capacity(a.shards.len());
+    let mut ga: Vec<(&Path, GaShard)> = Vec::new();
     for path in &a.shards {
-        let bytes = read_bounded(path, 256 << 20, "evaluation shard").map_err(|e| e.to_string())?;
+        let bytes = read_bounded(path, 256 << 20, "shard").map_err(|e| e.to_string())?;
         let text =
             String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8", path.display()))?;
         for (k, line) in text
@@ -92,10 +99,19 @@ pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, Stri
             .enumerate()
             .filter(|(_, l)| !l.trim().is_empty())
         {
-            let s: Shard = serde_json::from_str(line)
-                .map_err(|e| format!("{}: line {}: {e}", path.display(), k + 1))?;
-            shards.push((path, s));
+            let at = |e: serde_json::Error| format!("{}: line {}: {e}", path.display(), k + 1);
+            if a.optimize.is_some() {
+                ga.push((path.as_path(), serde_json::from_str(line).map_err(at)?));
+            } else {
+                shards.push((path, serde_json::from_str(line).map_err(at)?));
+            }
         }
+    }
+    if let Some(dir) = &a.optimize {
+        if a.csv.is_some() {
+            return Err("--csv is for the shards of a sweep, not of a GA generation".into());
+        }
+        return optimize::merge_generation(dir, &ga, a.json, out);
     }
     if shards.is_empty() {
         return Err("no shards in the files given".into());

@@ -136,7 +136,8 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
-    /// Combine the shards of `evaluate --shard I/N` into the unsharded result, bit for bit.
+    /// Combine the shards of `evaluate`, `sweep` or `optimize --method ga` with `--shard I/N`
+    /// into the unsharded result, bit for bit.
     Merge(merge::MergeArgs),
     /// The whole co-design: train, search the design with MTBO, export the blob, evaluate it,
     /// sweep the disturbance, write the report. Resumable stage by stage.
@@ -232,6 +233,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             &mut out,
         )
         .map_err(CliError::Message),
+        Command::Optimize(a) if a.shard.is_some() => done(optimize::run_shard(a, &mut out)),
         Command::Optimize(a) => done(optimize::run(a, &mut out)),
         Command::Merge(a) => done(merge::run(a, &mut out)),
         Command::Pipeline(a) => done(pipeline::run(a, &mut out)),

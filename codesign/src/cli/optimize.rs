@@ -66,6 +66,14 @@ pub struct OptimizeArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// GA on a cluster: evaluate only shard I of N of the current generation's population
+    /// (designs I, I+N, ...) and print them as one JSON line; `codesign merge --optimize DIR`
+    /// then completes the generation from all N shard lines, bit for bit as an unsharded run.
+    /// Creates `--out`'s state.json when absent (every shard of the first generation writes
+    /// the same bytes) and continues it when present (as --resume). docs/slurm-optimize-ga.sh
+    /// runs the whole loop.
+    #[arg(long, value_parser = super::evaluate::parse_shard)]
+    pub shard: Option<(usize, usize)>,
 }
 
 /// The saved state of an optimisation: what it runs on and the search itself.
@@ -186,21 +194,60 @@ fn save(dir: &Path, task: TaskId, run: &OptimizeRun) -> Result<(), String> {
     .map_err(|e| e.to_string())
 }
 
-/// Runs (or resumes) `optimize`, prints a summary, and returns the result.
-pub fn run(a: OptimizeArgs, out: &mut impl Write) -> Result<Best, String> {
-    let bytes = read_bounded(&a.policy, crate::ppo::checkpoint::MAX_LEN, "checkpoint")
+/// A search ready to run: its policy, world and saved state.
+struct Setup {
+    task: TaskId,
+    sigma: f64,
+    checkpoint: crate::ppo::checkpoint::Checkpoint,
+    run: OptimizeRun,
+    /// The state was made now (not read from `--out`).
+    created: bool,
+}
+
+/// Reads the policy `path` and checks it is for `task` (when given) and has the CRC-32
+/// `crc` (when given).
+fn load_policy(
+    path: &Path,
+    task: Option<TaskId>,
+    crc: Option<u32>,
+) -> Result<(crate::ppo::checkpoint::Checkpoint, TaskId, u32), String> {
+    let bytes = read_bounded(path, crate::ppo::checkpoint::MAX_LEN, "checkpoint")
         .map_err(|e| e.to_string())?;
     let policy_crc32 = shared::blob::crc32(&bytes);
-    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes)
-        .map_err(|e| format!("{}: {e}", a.policy.display()))?;
-    let task = c.task().map_err(|e| e.to_string())?;
-    if task != a.task {
+    if crc.is_some_and(|c| c != policy_crc32) {
         return Err(format!(
-            "{}: the policy is for {task}, not {}",
-            a.policy.display(),
-            a.task
+            "{}: not the checkpoint the search was started with (its CRC-32 differs)",
+            path.display()
         ));
     }
+    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let found = c.task().map_err(|e| e.to_string())?;
+    if let Some(t) = task.filter(|t| *t != found) {
+        return Err(format!(
+            "{}: the policy is for {found}, not {t}",
+            path.display()
+        ));
+    }
+    Ok((c, found, policy_crc32))
+}
+
+/// The world the search's rollouts run in.
+fn rollout_world(
+    task: TaskId,
+    c: &crate::ppo::checkpoint::Checkpoint,
+    sigma: f64,
+) -> TaskEnvConfig {
+    let mut world = TaskEnvConfig::new(task);
+    world.mee_weight = c.env.mee_weight;
+    world.horizon = c.env.horizon;
+    world.sigma = sigma;
+    world
+}
+
+/// Checks the arguments, and makes the search (or reads it from `--out` when `resume`).
+fn setup(a: &OptimizeArgs, resume: bool) -> Result<Setup, String> {
+    let (c, task, policy_crc32) = load_policy(&a.policy, Some(a.task), None)?;
     if a.episodes == 0 || a.test_episodes == 0 {
         return Err("--episodes and --test-episodes must be at least 1".into());
     }
@@ -210,7 +257,7 @@ pub fn run(a: OptimizeArgs, out: &mut impl Write) -> Result<Best, String> {
     };
     create_dir(&a.out).map_err(|e| e.to_string())?;
     let state_path = a.out.join(STATE);
-    let mut run = if a.resume {
+    let run = if resume {
         let run = load_run(&a.out)?;
         let mismatch = |what: &str| {
             format!(
@@ -261,10 +308,195 @@ pub fn run(a: OptimizeArgs, out: &mut impl Write) -> Result<Best, String> {
             search,
         }
     };
-    let mut world = TaskEnvConfig::new(task);
-    world.mee_weight = c.env.mee_weight;
-    world.horizon = c.env.horizon;
-    world.sigma = sigma;
+    Ok(Setup {
+        task,
+        sigma,
+        checkpoint: c,
+        run,
+        created: !resume,
+    })
+}
+
+/// What `optimize --shard I/N` prints: one shard of one GA generation, evaluated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaShard {
+    /// The generation (0-based), i.e. the iterations the search had done.
+    pub ga_generation: usize,
+    /// CRC-32 of the state.json the shard started from: every shard of a generation must
+    /// share it, and `merge` checks it against the folder's.
+    pub state_crc32: u32,
+    /// (I, N).
+    pub shard: (usize, usize),
+    /// The shard's queries: (index in the population, the evaluated query).
+    pub queries: Vec<(usize, crate::bo::Query)>,
+}
+
+/// `optimize --shard I/N`: evaluates one shard of the current GA generation and prints it.
+pub fn run_shard(a: OptimizeArgs, out: &mut impl Write) -> Result<GaShard, String> {
+    let shard = a.shard.ok_or("run_shard needs --shard")?;
+    if a.method != Method::Ga {
+        return Err(format!(
+            "--shard splits a GA generation's population; {} runs one query per iteration",
+            a.method
+        ));
+    }
+    let state_path = a.out.join(STATE);
+    let s = setup(&a, a.resume || state_path.exists())?;
+    if s.run.search.finished() {
+        return Err(format!(
+            "{}: all {} generations are done; run optimize with --resume and without --shard to re-evaluate the best design",
+            state_path.display(),
+            s.run.search.config.iterations
+        ));
+    }
+    if s.created {
+        save(&a.out, s.task, &s.run)?;
+    }
+    let state =
+        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
+    let policy = FloatPolicy {
+        agent: &s.checkpoint.state.agent,
+        obs_stats: &s.checkpoint.state.obs_stats,
+    };
+    let world = rollout_world(s.task, &s.checkpoint, s.sigma);
+    let objective = RolloutObjective::new(&policy, world, s.run.episodes, s.run.with_mee);
+    let queries = s.run.search.run_pending(&objective, shard)?;
+    let line = GaShard {
+        ga_generation: s.run.search.iterations.len(),
+        state_crc32: shared::blob::crc32(&state),
+        shard,
+        queries,
+    };
+    let json = serde_json::to_string(&line).map_err(|e| e.to_string())?;
+    let _ = writeln!(out, "{json}");
+    Ok(line)
+}
+
+/// `merge --optimize DIR`: completes DIR's current GA generation from all its shards and saves
+/// the state, as an unsharded `optimize` would have after that generation.
+pub fn merge_generation(
+    dir: &Path,
+    shards: &[(&Path, GaShard)],
+    json: bool,
+    out: &mut impl Write,
+) -> Result<serde_json::Value, String> {
+    let state_path = dir.join(STATE);
+    let state =
+        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
+    let crc = shared::blob::crc32(&state);
+    let mut run = load_run(dir)?;
+    let generation = run.search.iterations.len();
+    let n = shards.first().ok_or("no GA shards given")?.1.shard.1;
+    let mut queries: Vec<Option<crate::bo::Query>> = vec![None; run.search.pending.len()];
+    let mut seen = std::collections::BTreeSet::new();
+    for (path, s) in shards {
+        if s.ga_generation != generation || s.state_crc32 != crc {
+            return Err(format!(
+                "{}: a shard of generation {} of another state than {} (at generation {generation}); was it merged already?",
+                path.display(),
+                s.ga_generation,
+                state_path.display()
+            ));
+        }
+        if s.shard.1 != n {
+            return Err(format!(
+                "{}: a shard of {} shards, not {n}",
+                path.display(),
+                s.shard.1
+            ));
+        }
+        if !seen.insert(s.shard.0) {
+            return Err(format!(
+                "{}: shard {}/{n} given twice",
+                path.display(),
+                s.shard.0
+            ));
+        }
+        for (q, query) in &s.queries {
+            if q % n != s.shard.0 || *q >= queries.len() || queries[*q].is_some() {
+                return Err(format!(
+                    "{}: field queries: query {q} is not one of shard {}/{n}",
+                    path.display(),
+                    s.shard.0
+                ));
+            }
+            queries[*q] = Some(query.clone());
+        }
+    }
+    if seen.len() != n {
+        let missing: Vec<String> = (0..n)
+            .filter(|i| !seen.contains(i))
+            .map(|i| format!("{i}/{n}"))
+            .collect();
+        return Err(format!("shards missing: {}", missing.join(", ")));
+    }
+    let queries: Vec<crate::bo::Query> = queries
+        .into_iter()
+        .enumerate()
+        .map(|(q, x)| x.ok_or(format!("query {q} is in no shard")))
+        .collect::<Result<_, _>>()?;
+    let task: TaskId = run.task.parse().map_err(|_| {
+        state_error(&state_path)(format!("field task: unknown task '{}'", run.task))
+    })?;
+    let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
+    let policy = FloatPolicy {
+        agent: &c.state.agent,
+        obs_stats: &c.state.obs_stats,
+    };
+    let world = rollout_world(task, &c, run.sigma);
+    let objective = RolloutObjective::new(&policy, world, run.episodes, run.with_mee);
+    let it = run.search.advance(&objective, queries)?;
+    let (values, best_value, rollouts_total) = (
+        design_values(task, &it.best_design),
+        it.best_value,
+        it.rollouts_total,
+    );
+    let summary = serde_json::json!({
+        "task": task.name(),
+        "generation": generation,
+        "generations": run.search.config.iterations,
+        "shards": n,
+        "best_design": values,
+        "best_value": best_value,
+        "rollouts_total": rollouts_total,
+        "finished": run.search.finished(),
+    });
+    save(dir, task, &run)?;
+    if json {
+        let _ = writeln!(out, "{summary}");
+        return Ok(summary);
+    }
+    let _ = writeln!(
+        out,
+        "{task} ga: generation {} of {} merged from {n} shards; best value {:.4} at {:?}; {} rollouts{}",
+        generation + 1,
+        run.search.config.iterations,
+        best_value,
+        values,
+        rollouts_total,
+        if run.search.finished() {
+            "; all generations done: optimize --resume re-evaluates the best design"
+        } else {
+            ""
+        }
+    );
+    Ok(summary)
+}
+
+/// Runs (or resumes) `optimize`, prints a summary, and returns the result.
+pub fn run(a: OptimizeArgs, out: &mut impl Write) -> Result<Best, String> {
+    if a.shard.is_some() {
+        return Err("--shard prints a shard, not a result: use run_shard".into());
+    }
+    let Setup {
+        task,
+        sigma,
+        checkpoint: c,
+        mut run,
+        ..
+    } = setup(&a, a.resume)?;
+    let world = rollout_world(task, &c, sigma);
     let policy = FloatPolicy {
         agent: &c.state.agent,
         obs_stats: &c.state.obs_stats,

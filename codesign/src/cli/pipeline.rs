@@ -147,6 +147,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             resume: search_dir.join(optimize::STATE).exists(),
             test_episodes: crate::bo::rollouts::REEVALUATION_EPISODES,
             quiet: a.quiet,
+            shard: None,
         },
         &mut sink,
     )?;

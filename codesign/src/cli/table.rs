@@ -265,6 +265,7 @@ pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
                     resume: dir.join(optimize::STATE).exists(),
                     test_episodes: a.test_episodes,
                     quiet: a.quiet,
+                    shard: None,
                 };
                 let best = optimize::run(args, out)?;
                 searches.push(search_q(
