@@ -16,32 +16,8 @@ fn refs(v: &[String]) -> Vec<&str> {
 fn optimize_writes_resumes_refuses_and_feeds_export() {
     let (dir, ckpt) = common::tiny_policy("optimize", 1);
     let opt = dir.join("mtbo");
-    let args = |out: &Path, method: &str, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = [
-            "optimize",
-            "--task",
-            "vpush",
-            "--policy",
-            s(&ckpt),
-            "--method",
-            method,
-            "--iterations",
-            "3",
-            "--episodes",
-            "2",
-            "--test-episodes",
-            "4",
-            "--seed",
-            "5",
-            "--out",
-            s(out),
-            "--quiet",
-        ]
-        .iter()
-        .map(|a| a.to_string())
-        .collect();
-        v.extend(extra.iter().map(|a| a.to_string()));
-        v
+    let args = |out: &Path, method: &str, extra: &[&str]| {
+        common::optimize_args(&ckpt, out, method, 3, extra)
     };
     let printed = ok(&refs(&args(&opt, "mtbo", &[])));
     assert!(printed.contains("best design theta="), "{printed}");

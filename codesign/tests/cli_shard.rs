@@ -178,32 +178,8 @@ fn merged_sweep_shards_equal_the_whole_sweep() {
 #[test]
 fn ga_generations_sharded_and_merged_equal_an_unsharded_search() {
     let (dir, ckpt) = common::tiny_policy("ga-shard", 3);
-    let args = |out: &std::path::Path, method: &str, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = [
-            "optimize",
-            "--task",
-            "vpush",
-            "--policy",
-            s(&ckpt),
-            "--method",
-            method,
-            "--iterations",
-            "2",
-            "--episodes",
-            "2",
-            "--test-episodes",
-            "4",
-            "--seed",
-            "5",
-            "--out",
-            s(out),
-            "--quiet",
-        ]
-        .iter()
-        .map(|a| a.to_string())
-        .collect();
-        v.extend(extra.iter().map(|a| a.to_string()));
-        v
+    let args = |out: &std::path::Path, method: &str, extra: &[&str]| {
+        common::optimize_args(&ckpt, out, method, 2, extra)
     };
     let run = |v: Vec<String>| ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
     let refuse = |v: Vec<String>| fails(&v.iter().map(String::as_str).collect::<Vec<_>>());

@@ -40,6 +40,18 @@ fn without_sigma(s: &Shard) -> serde_json::Value {
     serde_json::json!({"header": h, "episodes": s.episodes, "n": s.shard.1})
 }
 
+/// Checks that shards `seen` are all of `0..n`, naming the missing ones.
+pub fn all_shards(seen: &BTreeSet<usize>, n: usize) -> Result<(), String> {
+    if seen.len() == n {
+        return Ok(());
+    }
+    let missing: Vec<String> = (0..n)
+        .filter(|i| !seen.contains(i))
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    Err(format!("shards missing: {}", missing.join(", ")))
+}
+
 /// Checks that `shards` are the whole of one evaluation and merges them.
 fn merge_one(shards: &[(&PathBuf, Shard)]) -> Result<crate::eval::EvalResult, String> {
     let (first_path, first) = &shards[0];
@@ -75,13 +87,7 @@ fn merge_one(shards: &[(&PathBuf, Shard)]) -> Result<crate::eval::EvalResult, St
         }
         outcomes.extend(s.outcomes.iter().map(EpisodeOutcome::from));
     }
-    if seen.len() != n {
-        let missing: Vec<String> = (0..n)
-            .filter(|i| !seen.contains(i))
-            .map(|i| format!("{i}/{n}"))
-            .collect();
-        return Err(format!("shards missing: {}", missing.join(", ")));
-    }
+    all_shards(&seen, n)?;
     Ok(summarise(&outcomes))
 }
 

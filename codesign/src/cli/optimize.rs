@@ -424,13 +424,7 @@ pub fn merge_generation(
             queries[*q] = Some(query.clone());
         }
     }
-    if seen.len() != n {
-        let missing: Vec<String> = (0..n)
-            .filter(|i| !seen.contains(i))
-            .map(|i| format!("{i}/{n}"))
-            .collect();
-        return Err(format!("shards missing: {}", missing.join(", ")));
-    }
+    super::merge::all_shards(&seen, n)?;
     let queries: Vec<crate::bo::Query> = queries
         .into_iter()
         .enumerate()

@@ -64,3 +64,41 @@ pub fn tiny_policy(tag: &str, seed: u64) -> (std::path::PathBuf, std::path::Path
     let ckpt = run.join("checkpoint.bin");
     (dir, ckpt)
 }
+
+/// `optimize --task vpush --policy CKPT --method M --iterations K --episodes 2 --test-episodes 4
+/// --seed 5 --out OUT --quiet` and `extra`: a search small enough for a test.
+#[allow(dead_code)] // each test file compiles this module; not all of them optimise
+pub fn optimize_args(
+    ckpt: &Path,
+    out: &Path,
+    method: &str,
+    iterations: usize,
+    extra: &[&str],
+) -> Vec<String> {
+    let iterations = iterations.to_string();
+    let mut v: Vec<String> = [
+        "optimize",
+        "--task",
+        "vpush",
+        "--policy",
+        s(ckpt),
+        "--method",
+        method,
+        "--iterations",
+        &iterations,
+        "--episodes",
+        "2",
+        "--test-episodes",
+        "4",
+        "--seed",
+        "5",
+        "--out",
+        s(out),
+        "--quiet",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    v.extend(extra.iter().map(|a| a.to_string()));
+    v
+}
