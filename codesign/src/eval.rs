@@ -370,7 +370,20 @@ mod tests {
     /// Catch's hand-written tracker: the basket's centre driven under the predicted landing
     /// point, stopped once the object is below y = 15, from the observation alone (TASKS.md's
     /// layout: positions / 40 and / 60, velocities / 50, d0 / 10).
-    struct CatchTracker;
+    /// A hand-written Catch controller: drive the basket's centre (plus `offset`) to where the
+    /// object is predicted to land until it is below height `stop`, then stand still or, with
+    /// `follow`, keep the basket under the object.
+    struct CatchTracker {
+        stop: f64,
+        offset: f64,
+        follow: bool,
+    }
+
+    const TRACKER: CatchTracker = CatchTracker {
+        stop: 15.0,
+        offset: 0.0,
+        follow: false,
+    };
 
     impl Policy for CatchTracker {
         fn act(&self, o: &[f64], action: &mut Vec<f64>) {
@@ -378,11 +391,14 @@ mod tests {
             let (vx, vy, d0) = (o[4] * 50.0, o[5] * 50.0, o[7] * 10.0);
             let g = shared::task::GRAVITY;
             let t = (vy + (vy * vy + 2.0 * g * (y - by).max(0.0)).sqrt()) / g;
+            let target = bx + d0 / 2.0 + self.offset;
             action.clear();
-            action.push(if y < 15.0 {
-                0.0
+            action.push(if y >= self.stop {
+                ((x + vx * t - target) / 5.0).clamp(-1.0, 1.0)
+            } else if self.follow {
+                ((x - target) / 5.0).clamp(-1.0, 1.0)
             } else {
-                ((x + vx * t - (bx + d0 / 2.0)) / 5.0).clamp(-1.0, 1.0)
+                0.0
             });
         }
     }
@@ -393,11 +409,54 @@ mod tests {
     fn a_hand_written_catch_tracker_catches_most_objects() {
         let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
         let indices: Vec<u64> = (0..250).collect();
-        let r = summarise(&episodes(&CatchTracker, &cfg, &indices, 12345));
+        let r = summarise(&episodes(&TRACKER, &cfg, &indices, 12345));
         eprintln!(
             "Catch tracker, 250 episodes, random designs, sigma {}: success {:.3} ({:.3}-{:.3})",
             cfg.sigma, r.success_rate, r.ci_low, r.ci_high
         );
         assert!(r.success_rate > 0.6, "{r:?}");
+    }
+
+    /// How many of the 250 evaluation episodes (random designs and shapes, sigma 0.5) some
+    /// simple controller catches: 50 variants of the tracker (when to stop tracking, where to
+    /// aim, whether to follow the object after), an episode counting once any variant succeeds.
+    /// An upper bound of what a policy needs to reach is not this, but it shows how far the
+    /// learnt policies are from what the designs allow (BENCHMARKS.md, "Catch"). About 1 min in
+    /// release: `cargo test --release -p codesign --lib catch_tracker_variants -- --ignored
+    /// --nocapture`.
+    #[test]
+    #[ignore]
+    fn catch_tracker_variants_catch_nearly_every_episode() {
+        let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        let indices: Vec<u64> = (0..250).collect();
+        let mut caught = [false; 250];
+        let mut best = 0.0f64;
+        let mut names = Vec::new();
+        for stop in [8.0, 12.0, 15.0, 20.0, 30.0] {
+            for offset in [-3.0, -1.5, 0.0, 1.5, 3.0] {
+                for follow in [false, true] {
+                    let p = CatchTracker {
+                        stop,
+                        offset,
+                        follow,
+                    };
+                    let out = episodes(&p, &cfg, &indices, 12345);
+                    for o in out.iter().filter(|o| o.success) {
+                        caught[o.index as usize] = true;
+                    }
+                    let r = summarise(&out).success_rate;
+                    names.push(format!(
+                        "stop {stop} offset {offset} follow {follow}: {r:.3}"
+                    ));
+                    best = best.max(r);
+                }
+            }
+        }
+        let any = caught.iter().filter(|c| **c).count() as f64 / 250.0;
+        for n in &names {
+            eprintln!("{n}");
+        }
+        eprintln!("best single variant {best:.3}; caught by some variant {any:.3}");
+        assert!(any > 0.9, "{any}");
     }
 }

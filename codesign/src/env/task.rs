@@ -81,7 +81,8 @@ pub struct TaskEnv {
     judge: Option<Judge>,
     last_action: f64,
     prev: Progress,
-    /// The success reward was paid this episode (Scoop's success lasts to the episode's end).
+    /// The success reward was paid this episode (Catch's and Scoop's success last to the
+    /// episode's end, the reward is paid once).
     paid: bool,
 }
 
@@ -233,8 +234,8 @@ pub struct Judge {
     held: u32,
     /// Scoop: the cube's height at the start.
     start_z: f64,
-    /// Scoop: the lift was reached (success is kept to the end of the episode).
-    lifted: bool,
+    /// The success rule fired (Catch and Scoop keep success to the end of the episode).
+    succeeded: bool,
 }
 
 impl Judge {
@@ -254,7 +255,7 @@ impl Judge {
             t: 0,
             held: 0,
             start_z: start.object_pose[2],
-            lifted: false,
+            succeeded: false,
         }
     }
 
@@ -275,12 +276,12 @@ impl Judge {
                             <= CATCH_SLACK
                     });
                 self.held = if inside { self.held + 1 } else { 0 };
-                let success = self.held >= CATCH_HOLD_STEPS;
+                self.succeeded |= self.held >= CATCH_HOLD_STEPS;
                 let shape = spec.shapes[self.shape.0 as usize];
                 let bottom = o[1] - shape.kind.support(s.object_pose[5], -PI / 2.0);
                 let on_table = !inside && bottom <= firmware_sim_table_top() + 0.05;
                 let out = !(-40.0..=40.0).contains(&o[0]) || !(0.0..=60.0).contains(&o[1]);
-                (success, success || on_table || out, horizon)
+                (self.succeeded, on_table || out, horizon)
             }
             TaskId::VPush => {
                 let success = dist(o, xy(&s.goal)) < VPUSH_GOAL_RADIUS;
@@ -295,12 +296,12 @@ impl Judge {
                 (success, success, horizon || !inside(o) || !inside(t))
             }
             // "Lifted at least 0.06 m within 1.0 s": once reached, the episode goes on to its end
-            // (holding the cube caged keeps earning the MEE term, so success does not end that
-            // income early) and stays a success.
+            // and stays a success, as Catch's (holding the object caged keeps earning the MEE
+            // term, so ending the episode at success made success cost income).
             TaskId::Scoop => {
-                self.lifted |= s.object_pose[2] - self.start_z >= SCOOP_LIFT;
+                self.succeeded |= s.object_pose[2] - self.start_z >= SCOOP_LIFT;
                 let lost = s.object_pose[0].abs() > 0.2 || s.object_pose[1].abs() > 0.2;
-                (self.lifted, lost, horizon)
+                (self.succeeded, lost, horizon)
             }
         }
     }
