@@ -1,5 +1,6 @@
-//! `codesign pipeline`: killed part-way and rerun, it ends with the same outputs as a run never
-//! interrupted; its summary names the design, the blob and the report.
+//! `codesign pipeline --ablations`: killed part-way and rerun, it ends with the same outputs as a
+//! run never interrupted; its summary names the design, the blob and the report, and the report
+//! draws the ablations beside the full method.
 
 use std::path::Path;
 use std::process::Command;
@@ -7,11 +8,19 @@ use std::time::Duration;
 
 fn pipeline(out: &Path, config: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_codesign"));
-    c.args(["pipeline", "--task", "vpush", "--quiet", "--seed", "3"])
-        .arg("--config")
-        .arg(config)
-        .arg("--out")
-        .arg(out);
+    c.args([
+        "pipeline",
+        "--task",
+        "vpush",
+        "--quiet",
+        "--seed",
+        "3",
+        "--ablations",
+    ])
+    .arg("--config")
+    .arg(config)
+    .arg("--out")
+    .arg(out);
     c
 }
 
@@ -23,6 +32,12 @@ fn outputs(dir: &Path) -> Vec<Vec<u8>> {
         "policy.blob",
         "mtbo/state.json",
         "train/checkpoint.bin",
+        "train-nomee/checkpoint.bin",
+        "train-nodist/checkpoint.bin",
+        "train-nomee-nodist/checkpoint.bin",
+        "sweep-nomee.csv",
+        "sweep-nodist.csv",
+        "sweep-nomee-nodist.csv",
     ]
     .iter()
     .map(|f| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")))
@@ -66,6 +81,16 @@ fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
             page.contains(&format!("figures/{fig}.")),
             "{fig} missing from the page"
         );
+        if fig != "designs" {
+            // Training and sweep figures label the ablations by what they were trained with.
+            for label in [
+                "w/o MEE, disturbance 0.5",
+                "w/ MEE, no disturbance",
+                "w/o MEE, no disturbance",
+            ] {
+                assert!(svg.contains(label), "{fig}.svg lacks '{label}'");
+            }
+        }
     }
 
     // Killed twice at different points, then left to finish.

@@ -1,7 +1,9 @@
 //! `codesign pipeline`: the whole co-design in one command. Trains the universal policy, searches
 //! the morphology with MTBO, exports the blob with the chosen design, evaluates it (beside a
 //! random policy on the same design) and sweeps the disturbance, then writes `summary.json`,
-//! `report.md` and the plotted `report.html` (`codesign report`). Every stage lives in its own file or folder under `--out`; a rerun resumes an
+//! `report.md` and the plotted `report.html` (`codesign report`). With `--ablations` (the default
+//! of `--budget paper`) it also trains the paper's ablations (w/o MEE, w/o disturbance, both) and
+//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure. Every stage lives in its own file or folder under `--out`; a rerun resumes an
 //! unfinished stage, skips a finished one after checking it, and recomputes the (deterministic)
 //! evaluations, so a pipeline killed anywhere and rerun ends with the same outputs.
 
@@ -46,10 +48,53 @@ pub struct PipelineArgs {
     /// Seed of training and search.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also train the paper's ablations (w/o MEE, w/o disturbance, both; into train-nomee/,
+    /// train-nodist/, train-nomee-nodist/) and sweep each at the chosen design (sweep-*.csv);
+    /// on by default with `--budget paper`. Each costs another training run.
+    #[arg(long)]
+    pub ablations: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
 }
+
+/// One of the paper's ablations: trained like the main policy but without the MEE term or
+/// without the disturbance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ablation {
+    /// Its folder under the pipeline's (`sweep-<name>.csv` beside it).
+    pub dir: &'static str,
+    /// Trained with `w_E = 0`.
+    pub no_mee: bool,
+    /// Trained with sigma 0.
+    pub no_disturbance: bool,
+}
+
+impl Ablation {
+    /// The sweep CSV of the ablation's float policy at the chosen design.
+    pub fn sweep_csv(&self) -> String {
+        format!("sweep-{}.csv", self.dir.trim_start_matches("train-"))
+    }
+}
+
+/// The paper's ablations, in the order its figure lists them after the full method.
+pub const ABLATIONS: [Ablation; 3] = [
+    Ablation {
+        dir: "train-nomee",
+        no_mee: true,
+        no_disturbance: false,
+    },
+    Ablation {
+        dir: "train-nodist",
+        no_mee: false,
+        no_disturbance: true,
+    },
+    Ablation {
+        dir: "train-nomee-nodist",
+        no_mee: true,
+        no_disturbance: true,
+    },
+];
 
 /// Episodes of the final evaluations (the blob, and the random baseline).
 pub const TEST_EPISODES: usize = 250;
@@ -221,6 +266,44 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
         },
         &mut sink,
     )?;
+
+    if a.ablations || !quick {
+        for ab in ABLATIONS {
+            let dir = a.out.join(ab.dir);
+            let ckpt = dir.join(train::CHECKPOINT);
+            stage(out, a.quiet, &format!("ablation: train {}", dir.display()));
+            train::run(TrainArgs {
+                task,
+                steps: None,
+                seed: a.seed,
+                sigma: ab.no_disturbance.then_some(0.0),
+                no_mee: ab.no_mee,
+                config: a.config.clone(),
+                out: dir.clone(),
+                resume: ckpt.exists(),
+                envs: None,
+                checkpoint_every: None,
+                quiet: a.quiet,
+            })?;
+            stage(out, a.quiet, &format!("ablation: sweep {}", ab.sweep_csv()));
+            sweep::run(
+                SweepArgs {
+                    policy: Some(ckpt),
+                    blob: None,
+                    task,
+                    morphology: Some(best.morphology.clone()),
+                    sigmas: None,
+                    episodes: sweep_episodes,
+                    seed: 12345,
+                    fidelity: "kinematic".into(),
+                    csv: Some(a.out.join(ab.sweep_csv())),
+                    json: false,
+                    shard: None,
+                },
+                &mut sink,
+            )?;
+        }
+    }
 
     let report_path = a.out.join("report.html");
     let summary = Summary {

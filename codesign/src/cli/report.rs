@@ -515,7 +515,13 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         line: true,
         markers: false,
     }];
-    for (k, dir) in a.compare.iter().enumerate() {
+    // The pipeline's own ablations (`pipeline --ablations`), then the runs asked for.
+    let ablations = super::pipeline::ABLATIONS
+        .iter()
+        .map(|ab| a.dir.join(ab.dir))
+        .filter(|d| d.join("metrics.csv").exists());
+    let compare: Vec<PathBuf> = ablations.chain(a.compare.iter().cloned()).collect();
+    for (k, dir) in compare.iter().enumerate() {
         curves.push(Series {
             label: format!("{} ({})", dir.display(), run_label(dir)?),
             points: csv_columns(&dir.join("metrics.csv"), "steps", "success_rate")?,
@@ -555,6 +561,21 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         line: true,
         markers: true,
     }];
+    for (k, ab) in super::pipeline::ABLATIONS.iter().enumerate() {
+        let csv = a.dir.join(ab.sweep_csv());
+        if csv.exists() {
+            series.push(Series {
+                label: format!(
+                    "ours: {}, float, chosen design",
+                    run_label(&a.dir.join(ab.dir))?
+                ),
+                points: csv_columns(&csv, "sigma", "success_rate")?,
+                color: PAPER_COLORS[(k + 1) % 4],
+                line: true,
+                markers: true,
+            });
+        }
+    }
     if let Some(path) = &a.paper {
         let v = super::table::read_paper(path)?;
         let name = super::table::paper_name(task);
