@@ -342,7 +342,12 @@ pub fn run_shard(a: OptimizeArgs, out: &mut impl Write) -> Result<GaShard, Strin
         ));
     }
     let state_path = a.out.join(STATE);
-    let s = setup(&a, a.resume || state_path.exists())?;
+    let resume = a.resume || state_path.exists();
+    let s = match setup(&a, resume) {
+        // Another shard of the first generation made the state in the meantime.
+        Err(_) if !resume && state_path.exists() => setup(&a, true)?,
+        r => r?,
+    };
     if s.run.search.finished() {
         return Err(format!(
             "{}: all {} generations are done; run optimize with --resume and without --shard to re-evaluate the best design",

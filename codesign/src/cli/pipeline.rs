@@ -3,8 +3,10 @@
 //! random policy on the same design) and sweeps the disturbance, then writes `summary.json`,
 //! `report.md` and the plotted `report.html` (`codesign report`). With `--ablations` (the default
 //! of `--budget paper`) it also trains the paper's ablations (w/o MEE, w/o disturbance, both) and
-//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure. Every stage lives in its own file or folder under `--out`; a rerun resumes an
-//! unfinished stage, skips a finished one after checking it, and recomputes the (deterministic)
+//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure.
+//!
+//! Every stage lives in its own file or folder under `--out`; a rerun resumes an unfinished
+//! stage, skips a finished one after checking it, and recomputes the (deterministic)
 //! evaluations, so a pipeline killed anywhere and rerun ends with the same outputs.
 
 use std::io::Write;

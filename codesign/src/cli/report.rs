@@ -555,7 +555,10 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         DisturbanceKind::ForceXY | DisturbanceKind::ForceXYZ => "N per step",
     };
     let mut series = vec![Series {
-        label: "ours: int8 blob, chosen design".into(),
+        label: format!(
+            "ours: {}, int8 blob, chosen design",
+            run_label(&a.dir.join("train"))?
+        ),
         points: sweep,
         color: RED,
         line: true,
