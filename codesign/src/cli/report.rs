@@ -39,7 +39,8 @@ pub struct ReportArgs {
 }
 
 /// A training run's label from its config.json: w/ or w/o MEE, and its disturbance.
-fn run_label(dir: &Path) -> Result<String, String> {
+/// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
+fn run_condition(dir: &Path) -> Result<(bool, f64), String> {
     let path = dir.join("config.json");
     let text = read_text(&path)?;
     let v: serde_json::Value =
@@ -49,16 +50,37 @@ fn run_label(dir: &Path) -> Result<String, String> {
             .as_f64()
             .ok_or_else(|| format!("{}: no number '{name}'", path.display()))
     };
-    let (mee, sigma) = (field("mee_weight")?, field("sigma")?);
+    Ok((field("mee_weight")? > 0.0, field("sigma")?))
+}
+
+fn run_label(dir: &Path) -> Result<String, String> {
+    let (mee, sigma) = run_condition(dir)?;
     Ok(format!(
         "{}, {}",
-        if mee > 0.0 { "w/ MEE" } else { "w/o MEE" },
+        if mee { "w/ MEE" } else { "w/o MEE" },
         if sigma > 0.0 {
             format!("disturbance {sigma}")
         } else {
             "no disturbance".into()
         }
     ))
+}
+
+/// One colour per condition of the paper's figure, the same for our curve and the paper's:
+/// w/ MEE and disturbance, w/o MEE, w/o disturbance, neither.
+fn condition_color(mee: bool, disturbed: bool) -> RGBColor {
+    PAPER_COLORS[match (mee, disturbed) {
+        (true, true) => 0,
+        (false, true) => 1,
+        (true, false) => 2,
+        (false, false) => 3,
+    }]
+}
+
+/// The colour of a run's curves, by what it was trained with.
+fn run_color(dir: &Path) -> Result<RGBColor, String> {
+    let (mee, sigma) = run_condition(dir)?;
+    Ok(condition_color(mee, sigma > 0.0))
 }
 
 /// One (method, reward) row of a `codesign table` folder.
@@ -272,7 +294,9 @@ where
             if v.abs() >= 1000.0 {
                 format!("{v:.0}")
             } else {
-                format!("{v}")
+                // At most three decimals, no trailing zeros (0.30000000000000004 is 0.3).
+                let t = format!("{v:.3}");
+                t.trim_end_matches('0').trim_end_matches('.').to_string()
             }
         })
         .x_desc(&p.x_label)
@@ -283,16 +307,19 @@ where
     for s in &p.series {
         let color = s.color;
         if s.line {
-            chart
+            let series = chart
                 .draw_series(LineSeries::new(
                     s.points.iter().copied(),
                     color.stroke_width(2),
                 ))
                 .map_err(e)?
-                .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .label(&s.label);
+            let with_markers = s.markers;
+            series.legend(move |(x, y)| {
+                let line = PathElement::new(vec![(0, 0), (20, 0)], color.stroke_width(2));
+                let dot = Circle::new((10, 0), if with_markers { 3 } else { 0 }, color.filled());
+                EmptyElement::at((x, y)) + line + dot
+            });
         }
         if s.markers {
             let markers = chart
@@ -511,7 +538,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
     let mut curves = vec![Series {
         label: format!("this run ({})", run_label(&a.dir.join("train"))?),
         points: train,
-        color: PAPER_COLORS[0],
+        color: run_color(&a.dir.join("train"))?,
         line: true,
         markers: false,
     }];
@@ -521,13 +548,16 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         .map(|ab| a.dir.join(ab.dir))
         .filter(|d| d.join("metrics.csv").exists());
     let compare: Vec<PathBuf> = ablations.chain(a.compare.iter().cloned()).collect();
-    for (k, dir) in compare.iter().enumerate() {
+    // Coloured by condition; a run whose colour is taken already gets markers too.
+    for dir in &compare {
+        let color = run_color(dir)?;
+        let taken = curves.iter().any(|c| c.color == color);
         curves.push(Series {
             label: format!("{} ({})", dir.display(), run_label(dir)?),
             points: csv_columns(&dir.join("metrics.csv"), "steps", "success_rate")?,
-            color: PAPER_COLORS[(k + 1) % 4],
+            color,
             line: true,
-            markers: false,
+            markers: taken,
         });
     }
     let training = LinePlot {
@@ -560,11 +590,12 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
             run_label(&a.dir.join("train"))?
         ),
         points: sweep,
-        color: RED,
+        color: run_color(&a.dir.join("train"))?,
         line: true,
         markers: true,
     }];
-    for (k, ab) in super::pipeline::ABLATIONS.iter().enumerate() {
+    // Ours with markers, the paper's without; one colour per condition for both.
+    for ab in &super::pipeline::ABLATIONS {
         let csv = a.dir.join(ab.sweep_csv());
         if csv.exists() {
             series.push(Series {
@@ -573,7 +604,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
                     run_label(&a.dir.join(ab.dir))?
                 ),
                 points: csv_columns(&csv, "sigma", "success_rate")?,
-                color: PAPER_COLORS[(k + 1) % 4],
+                color: run_color(&a.dir.join(ab.dir))?,
                 line: true,
                 markers: true,
             });
@@ -583,7 +614,7 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
         let v = super::table::read_paper(path)?;
         let name = super::table::paper_name(task);
         if let Some(curves) = v["disturbance_sweep_success"][name].as_object() {
-            for (k, (label, c)) in curves.iter().enumerate() {
+            for (label, c) in curves {
                 let xs = c["sigma"].as_array().cloned().unwrap_or_default();
                 let ys = c["success"].as_array().cloned().unwrap_or_default();
                 let points = xs
@@ -594,7 +625,8 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
                 series.push(Series {
                     label: format!("paper: {label}"),
                     points,
-                    color: PAPER_COLORS[k % 4],
+                    // The paper's labels: "w/ MEE, w/ dist.", "w/o MEE, w/o dist.", ...
+                    color: condition_color(label.contains("w/ MEE"), label.contains("w/ dist")),
                     line: true,
                     markers: false,
                 });
