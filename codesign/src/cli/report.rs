@@ -272,6 +272,17 @@ pub(super) struct LinePlot {
     pub series: Vec<Series>,
 }
 
+/// An axis tick: whole numbers from 1000 up, otherwise at most three decimals without trailing
+/// zeros (0.30000000000000004 is 0.3, -0.0 is 0).
+fn tick(v: f64) -> String {
+    if v.abs() >= 1000.0 {
+        return format!("{v:.0}");
+    }
+    let t = format!("{v:.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" { "0".into() } else { t.into() }
+}
+
 pub(super) fn draw_lines<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     p: &LinePlot,
@@ -290,15 +301,8 @@ where
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_label_formatter(&|v| {
-            if v.abs() >= 1000.0 {
-                format!("{v:.0}")
-            } else {
-                // At most three decimals, no trailing zeros (0.30000000000000004 is 0.3).
-                let t = format!("{v:.3}");
-                t.trim_end_matches('0').trim_end_matches('.').to_string()
-            }
-        })
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .x_desc(&p.x_label)
         .y_desc(&p.y_label)
         .label_style(("sans-serif", 14))
@@ -406,6 +410,8 @@ where
         .map_err(e)?;
     chart
         .configure_mesh()
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .x_desc(format!("x in the tool frame ({unit})"))
         .y_desc(format!("y in the tool frame ({unit})"))
         .label_style(("sans-serif", 14))
@@ -740,7 +746,28 @@ mod tests {
     }
 
     #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(0.30000000000000004), "0.3");
+        assert_eq!(tick(0.7999999999999999), "0.8");
+        assert_eq!(tick(-0.0000001), "0");
+        assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-0.25), "-0.25");
+        assert_eq!(tick(2048.0), "2048");
+        assert_eq!(tick(1.0), "1");
+    }
+
+    #[test]
     fn runs_are_labelled_from_their_config_and_bad_configs_are_named() {
+        // Their colours follow the condition, the same for every run trained so.
+        let d = temp("color");
+        std::fs::write(
+            d.join("config.json"),
+            r#"{"mee_weight": 0.25, "sigma": 0.5}"#,
+        )
+        .unwrap();
+        assert_eq!(run_color(&d).unwrap(), condition_color(true, true));
+        assert_ne!(condition_color(true, true), condition_color(false, true));
+        assert_ne!(condition_color(true, false), condition_color(false, false));
         let d = temp("label");
         std::fs::write(
             d.join("config.json"),
