@@ -367,12 +367,10 @@ mod tests {
         assert!(lo.abs() < 1e-15 && (hi - 0.0713).abs() < 1e-3, "{lo} {hi}");
     }
 
-    /// Catch's hand-written tracker: the basket's centre driven under the predicted landing
-    /// point, stopped once the object is below y = 15, from the observation alone (TASKS.md's
-    /// layout: positions / 40 and / 60, velocities / 50, d0 / 10).
-    /// A hand-written Catch controller: drive the basket's centre (plus `offset`) to where the
-    /// object is predicted to land until it is below height `stop`, then stand still or, with
-    /// `follow`, keep the basket under the object.
+    /// A hand-written Catch controller, from the observation alone (TASKS.md's layout: positions
+    /// / 40 and / 60, velocities / 50, d0 / 10): drive the basket's centre (plus `offset`) to
+    /// where the object is predicted to land until it is below height `stop`, then stand still
+    /// or, with `follow`, keep the basket under the object.
     struct CatchTracker {
         stop: f64,
         offset: f64,
@@ -420,10 +418,10 @@ mod tests {
     /// How many of the 250 evaluation episodes (random designs and shapes, sigma 0.5) some
     /// simple controller catches: 50 variants of the tracker (when to stop tracking, where to
     /// aim, whether to follow the object after), an episode counting once any variant succeeds.
-    /// An upper bound of what a policy needs to reach is not this, but it shows how far the
-    /// learnt policies are from what the designs allow (BENCHMARKS.md, "Catch"). About 1 min in
-    /// release: `cargo test --release -p codesign --lib catch_tracker_variants -- --ignored
-    /// --nocapture`.
+    /// Not an upper bound of what a policy can reach, but it shows how far the learnt policies
+    /// are from what the designs allow (BENCHMARKS.md, "Catch with success kept to the
+    /// episode's end"). About 20 s in release: `cargo test --release -p codesign --lib
+    /// catch_tracker_variants -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn catch_tracker_variants_catch_nearly_every_episode() {
