@@ -457,4 +457,52 @@ mod tests {
         eprintln!("best single variant {best:.3}; caught by some variant {any:.3}");
         assert!(any > 0.9, "{any}");
     }
+
+    /// How a trained Catch policy's evaluation episodes end: caught and held (success), caught
+    /// and then lost, never caught, or at the horizon; with the longest run of caged steps
+    /// (MEE > 0) of each failure. The policy comes from `CCO_POLICY` (a `train` checkpoint; tests
+    /// run in `codesign/`, so give an absolute path):
+    /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
+    /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
+    /// episode's end").
+    #[test]
+    #[ignore]
+    fn catch_failures_of_a_trained_policy_by_kind() {
+        let path = std::env::var("CCO_POLICY").expect("CCO_POLICY names a Catch checkpoint");
+        let bytes = std::fs::read(&path).expect("the checkpoint reads");
+        let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
+        let policy = FloatPolicy {
+            agent: &c.state.agent,
+            obs_stats: &c.state.obs_stats,
+        };
+        let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        let mut kinds = std::collections::BTreeMap::new();
+        for i in 0..250u64 {
+            let mut env = TaskEnv::new(cfg.clone());
+            let mut obs = vec![0.0; env.obs_dim()];
+            let mut action = Vec::new();
+            env.reset(derive_seed(12345, 0, i), &mut obs);
+            let (mut run, mut longest) = (0u32, 0u32);
+            let kind = loop {
+                policy.act(&obs, &mut action);
+                let s = env.step(&action, &mut obs);
+                run = if s.mee > 0.0 { run + 1 } else { 0 };
+                longest = longest.max(run);
+                if s.terminated || s.truncated {
+                    break match (s.success, longest > 0, s.truncated) {
+                        (true, _, _) => "success",
+                        (false, _, true) => "at the horizon",
+                        (false, true, false) => "caught, then lost",
+                        (false, false, false) => "never caught",
+                    };
+                }
+            };
+            if kind != "success" {
+                eprintln!("episode {i}: {kind}, longest caged run {longest} steps");
+            }
+            *kinds.entry(kind).or_insert(0) += 1;
+        }
+        eprintln!("{path}: {kinds:?}");
+        assert_eq!(kinds.values().sum::<u32>(), 250);
+    }
 }
