@@ -28,9 +28,9 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// The task's defaults. Chosen for 2 cores: 8 environments, rollouts of 256 steps (2,048 per
     /// update), 32 minibatches of 64, 10 epochs (CleanRL's batch shape), a 2 x 64 tanh network,
-    /// and a step budget that trains Catch and VPush in minutes (Catch: 6,000,000 steps, ~6 min at
-    /// the ~16,000 steps/s of BENCHMARKS.md; at 2,000,000 steps it was still learning: seed 1
-    /// evaluated 0.596 there and 0.760 at 6,000,000).
+    /// and a step budget that trains Catch and VPush in minutes (Catch: 6,000,000 steps; 2,000,000
+    /// took 2 min 12 s on the 2 cores, BENCHMARKS.md; at 2 M steps it was still learning: seed 1
+    /// evaluated 0.596 there and 0.760 at 6 M).
     pub fn defaults(task: TaskId) -> TrainConfig {
         let spec = task.spec();
         let steps = match task {
