@@ -35,15 +35,18 @@ impl Adam {
             1.0 - BETA1.powi(self.t as i32),
             1.0 - BETA2.powi(self.t as i32),
         );
-        for ((p, g), (m, v)) in params
-            .iter_mut()
-            .zip(grad)
-            .zip(self.m.iter_mut().zip(self.v.iter_mut()))
-        {
-            *m = BETA1 * *m + (1.0 - BETA1) * g;
-            *v = BETA2 * *v + (1.0 - BETA2) * g * g;
-            *p -= lr * (*m / c1) / ((*v / c2).sqrt() + EPS);
-        }
+        let (ms, vs) = (&mut self.m, &mut self.v);
+        super::wide::widest(|| {
+            for ((p, g), (m, v)) in params
+                .iter_mut()
+                .zip(grad)
+                .zip(ms.iter_mut().zip(vs.iter_mut()))
+            {
+                *m = BETA1 * *m + (1.0 - BETA1) * g;
+                *v = BETA2 * *v + (1.0 - BETA2) * g * g;
+                *p -= lr * (*m / c1) / ((*v / c2).sqrt() + EPS);
+            }
+        });
     }
 }
 
@@ -52,7 +55,7 @@ pub fn clip_grad_norm(grad: &mut [f64], max_norm: f64) -> f64 {
     let norm = grad.iter().map(|g| g * g).sum::<f64>().sqrt();
     if norm > max_norm {
         let s = max_norm / (norm + 1e-6);
-        grad.iter_mut().for_each(|g| *g *= s);
+        super::wide::widest(|| grad.iter_mut().for_each(|g| *g *= s));
     }
     norm
 }

@@ -105,16 +105,15 @@ impl Agent {
     }
 
     /// Overwrites all parameters from a flat slice laid out as [`Self::params`].
+    ///
+    /// # Panics
+    /// If the slice is not [`Self::len`] long.
     pub fn set_params(&mut self, p: &[f64]) {
-        let mut it = p.iter();
-        for v in self
-            .actor
-            .params_mut()
-            .chain(self.log_std.iter_mut())
-            .chain(self.critic.params_mut())
-        {
-            *v = *it.next().expect("parameter count matches");
-        }
+        assert_eq!(p.len(), self.len(), "parameter count");
+        let (na, nl) = (self.actor.len(), self.log_std.len());
+        self.actor.set_params(&p[..na]);
+        self.log_std.copy_from_slice(&p[na..na + nl]);
+        self.critic.set_params(&p[na + nl..]);
     }
 
     /// Log-density of `a` under `N(mean, exp(log_std)^2)`.
@@ -140,25 +139,42 @@ impl Agent {
     /// The PPO loss of a minibatch and its gradient with respect to every parameter, laid out as
     /// [`Self::params`] (overwritten).
     ///
-    /// The minibatch is split into two fixed halves computed side by side (rayon::join) and added
-    /// in a fixed order, so the result is the same whether one thread or two do the work.
+    /// Computed as the two fixed halves of [`Self::halves`] added in a fixed order
+    /// ([`Self::combine`]), which is how the trainer computes it on two threads: the result is the
+    /// same bits either way.
     pub fn loss_and_grad(
         &self,
         batch: &Batch<'_>,
         cfg: &LossConfig,
         grad: &mut [f64],
     ) -> LossStats {
-        let n = batch.obs.nrows();
-        let inv_n = 1.0 / n as f64;
-        let half = n / 2;
+        let (first, second) = Self::halves(batch.obs.nrows());
         let mut other = vec![0.0; grad.len()];
-        let (a, b) = rayon::join(
-            || self.partial(batch, 0..half, inv_n, cfg, grad),
-            || self.partial(batch, half..n, inv_n, cfg, &mut other),
-        );
-        for (g, o) in grad.iter_mut().zip(&other) {
-            *g += o;
-        }
+        let a = self.partial_loss_and_grad(batch, first, cfg, grad);
+        let b = self.partial_loss_and_grad(batch, second, cfg, &mut other);
+        self.combine(a, b, grad, &other, cfg)
+    }
+
+    /// The two halves of a minibatch of `n` rows.
+    pub fn halves(n: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        (0..n / 2, n / 2..n)
+    }
+
+    /// The loss and gradient of a minibatch from those of its two halves: `grad` (the first
+    /// half's) gets `other` (the second's) added, then the entropy term.
+    pub fn combine(
+        &self,
+        a: LossStats,
+        b: LossStats,
+        grad: &mut [f64],
+        other: &[f64],
+        cfg: &LossConfig,
+    ) -> LossStats {
+        super::wide::widest(|| {
+            for (g, o) in grad.iter_mut().zip(other) {
+                *g += o;
+            }
+        });
         // The entropy bonus does not depend on the state: its gradient is added once.
         let (na, nl) = (self.actor.len(), self.log_std.len());
         for g in &mut grad[na..na + nl] {
@@ -176,16 +192,17 @@ impl Agent {
         stats
     }
 
-    /// The contribution of rows `rows` (each weighted `inv_n`) to the loss terms and their
-    /// gradient (written into `grad`), without the entropy term.
-    fn partial(
+    /// The contribution of the minibatch's rows `rows` (each weighted by one over the
+    /// minibatch's size) to the loss terms and their gradient (written into `grad`), without the
+    /// entropy term.
+    pub fn partial_loss_and_grad(
         &self,
         batch: &Batch<'_>,
         rows: std::ops::Range<usize>,
-        inv_n: f64,
         cfg: &LossConfig,
         grad: &mut [f64],
     ) -> LossStats {
+        let inv_n = 1.0 / batch.obs.nrows() as f64;
         let act = self.log_std.len();
         let (na, nl) = (self.actor.len(), self.log_std.len());
         grad.iter_mut().for_each(|g| *g = 0.0);

@@ -109,6 +109,11 @@ impl Mlp {
 
     /// Forward pass over a batch (`batch x inputs`), keeping the activations.
     pub fn forward(&self, x: DMatrix<f64>) -> Cache {
+        super::wide::widest(|| self.forward_in(x))
+    }
+
+    #[inline(always)]
+    fn forward_in(&self, x: DMatrix<f64>) -> Cache {
         let mut acts = Vec::with_capacity(self.layers.len() + 1);
         acts.push(x);
         let last = self.layers.len() - 1;
@@ -160,6 +165,11 @@ impl Mlp {
     /// Backward pass: given `d_out = dL/d(output)` (`batch x outputs`), accumulates
     /// `dL/d(parameters)` into `grad` (laid out as [`Self::params`]).
     pub fn backward(&self, cache: &Cache, d_out: DMatrix<f64>, grad: &mut [f64]) {
+        super::wide::widest(|| self.backward_in(cache, d_out, grad));
+    }
+
+    #[inline(always)]
+    fn backward_in(&self, cache: &Cache, d_out: DMatrix<f64>, grad: &mut [f64]) {
         let last = self.layers.len() - 1;
         let mut offsets = Vec::with_capacity(self.layers.len());
         let mut o = 0;
@@ -196,10 +206,16 @@ impl Mlp {
         self.layers.iter().flat_map(|l| l.w.iter().chain(&l.b))
     }
 
-    /// The parameters, flattened, mutably.
-    pub fn params_mut(&mut self) -> impl Iterator<Item = &mut f64> {
-        self.layers
-            .iter_mut()
-            .flat_map(|l| l.w.iter_mut().chain(l.b.iter_mut()))
+    /// Overwrites the parameters from a slice laid out as [`Self::params`], [`Self::len`] long.
+    pub fn set_params(&mut self, p: &[f64]) {
+        let mut rest = p;
+        for l in &mut self.layers {
+            let (w, tail) = rest.split_at(l.w.len());
+            let (b, tail) = tail.split_at(l.b.len());
+            l.w.copy_from_slice(w);
+            l.b.copy_from_slice(b);
+            rest = tail;
+        }
+        assert!(rest.is_empty(), "parameter count");
     }
 }

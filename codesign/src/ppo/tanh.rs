@@ -60,8 +60,14 @@ pub fn tanh(x: f64) -> f64 {
     (-e / (2.0 + e)).copysign(x)
 }
 
-/// `tanh` of every entry, in place.
+/// `tanh` of every entry, in place, vectorised as wide as the processor allows
+/// ([`super::wide::widest`]; the same bits as [`tanh`] at every width, tested).
 pub fn tanh_in_place(v: &mut [f64]) {
+    super::wide::widest(|| tanh_slice(v));
+}
+
+#[inline(always)]
+fn tanh_slice(v: &mut [f64]) {
     for x in v {
         *x = tanh(*x);
     }
@@ -119,10 +125,35 @@ mod tests {
     }
 
     #[test]
-    fn the_slice_form_is_the_scalar_form() {
-        let mut v: Vec<f64> = (0..1000).map(|i| (i as f64 - 500.0) * 0.013).collect();
-        let want: Vec<u64> = v.iter().map(|x| tanh(*x).to_bits()).collect();
+    fn every_vector_width_gives_the_scalar_bits() {
+        // Odd lengths leave remainders for the vector loops; the grid crosses every reduction
+        // step and the saturation, with NaN and signed zeros among them.
+        let mut x: Vec<f64> = (0..20_001)
+            .map(|i| (i as f64 - 10_000.0) * 0.0023)
+            .collect();
+        x.extend([f64::NAN, 0.0, -0.0, 1e-300, -1e-300, 50.0, -50.0]);
+        let want: Vec<u64> = x.iter().map(|x| tanh(*x).to_bits()).collect();
+        let bits = |v: Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut v = x.clone();
         tanh_in_place(&mut v);
-        assert_eq!(v.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), want);
+        assert_eq!(bits(v), want, "dispatched");
+        let mut v = x.clone();
+        tanh_slice(&mut v);
+        assert_eq!(bits(v), want, "baseline");
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                let mut v = x.clone();
+                // SAFETY: checked just above.
+                unsafe { super::super::wide::avx2(|| tanh_slice(&mut v)) };
+                assert_eq!(bits(v), want, "AVX2");
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                let mut v = x.clone();
+                // SAFETY: checked just above.
+                unsafe { super::super::wide::avx512(|| tanh_slice(&mut v)) };
+                assert_eq!(bits(v), want, "AVX-512");
+            }
+        }
     }
 }

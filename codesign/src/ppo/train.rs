@@ -10,6 +10,7 @@
 //! bit as if never stopped.
 
 use std::collections::VecDeque;
+use std::sync::{Arc, RwLock};
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -19,6 +20,7 @@ use firmware_sim::SceneRng;
 use super::adam::{Adam, clip_grad_norm};
 use super::agent::{Agent, Batch, LossConfig};
 use super::normalize::{RewardScaler, RunningStats};
+use super::pair::{Pair, Slots};
 use crate::env::{EpisodeRecord, VecEnv};
 
 /// PPO's hyperparameters; the defaults are CleanRL's for continuous control.
@@ -329,57 +331,15 @@ impl Trainer {
         let returns: Vec<f64> = adv.iter().zip(&values).map(|(a, v)| a + v).collect();
 
         // Optimisation.
-        let mb = batch / cfg.minibatches.max(1);
-        let mut idx: Vec<usize> = (0..batch).collect();
-        let mut params = self.state.agent.params();
-        let mut grad = vec![0.0; params.len()];
-        let mut metrics = UpdateMetrics::default();
-        for _ in 0..cfg.epochs {
-            // Fisher-Yates with the run's generator.
-            for k in (1..batch).rev() {
-                let j = (self.rng.next_u64() % (k as u64 + 1)) as usize;
-                idx.swap(k, j);
-            }
-            let mut sums = [0.0; 4];
-            let mut count = 0.0;
-            for chunk in idx.chunks(mb).filter(|c| c.len() == mb) {
-                let o = DMatrix::from_fn(mb, od, |r, c| obs[(chunk[r], c)]);
-                let a = DMatrix::from_fn(mb, ad, |r, c| actions[(chunk[r], c)]);
-                let lp: Vec<f64> = chunk.iter().map(|&j| logp[j]).collect();
-                let mut ad_mb: Vec<f64> = chunk.iter().map(|&j| adv[j]).collect();
-                if cfg.norm_adv {
-                    let m = ad_mb.iter().sum::<f64>() / mb as f64;
-                    // Sample standard deviation, as torch.std.
-                    let s = (ad_mb.iter().map(|x| (x - m).powi(2)).sum::<f64>()
-                        / (mb as f64 - 1.0).max(1.0))
-                    .sqrt();
-                    ad_mb.iter_mut().for_each(|x| *x = (*x - m) / (s + 1e-8));
-                }
-                let ret: Vec<f64> = chunk.iter().map(|&j| returns[j]).collect();
-                let vals: Vec<f64> = chunk.iter().map(|&j| values[j]).collect();
-                let b = Batch {
-                    obs: &o,
-                    actions: &a,
-                    old_logp: &lp,
-                    advantages: &ad_mb,
-                    returns: &ret,
-                    old_values: &vals,
-                };
-                let stats = self.state.agent.loss_and_grad(&b, &cfg.loss, &mut grad);
-                clip_grad_norm(&mut grad, cfg.max_grad_norm);
-                self.state.adam.step(&mut params, &grad, lr);
-                self.state.agent.set_params(&params);
-                sums[0] += stats.policy;
-                sums[1] += stats.value;
-                sums[2] += stats.approx_kl;
-                sums[3] += stats.clip_fraction;
-                count += 1.0;
-            }
-            metrics.policy_loss = sums[0] / count;
-            metrics.value_loss = sums[1] / count;
-            metrics.approx_kl = sums[2] / count;
-            metrics.clip_fraction = sums[3] / count;
-        }
+        let rollout = Rollout {
+            obs,
+            actions,
+            logp,
+            values,
+            advantages: adv,
+            returns,
+        };
+        let mut metrics = self.optimise(&rollout, lr);
         self.state.update += 1;
         let recent = &self.state.recent;
         let k = recent.len().max(1) as f64;
@@ -395,6 +355,131 @@ impl Trainer {
             self.start_segment();
         }
         metrics
+    }
+
+    /// The epochs of minibatch updates over one rollout: returns the loss diagnostics of the last
+    /// epoch. With two or more threads, a helper thread ([`Pair`]) computes the second half of
+    /// every minibatch while this one computes the first.
+    fn optimise(&mut self, rollout: &Rollout, lr: f64) -> UpdateMetrics {
+        let cfg = self.state.config.clone();
+        let batch = rollout.returns.len();
+        let mb = batch / cfg.minibatches.max(1);
+        let agent = RwLock::new(self.state.agent.clone());
+        let slots = Slots::default();
+        let work = |(minibatch, mut grad): (Arc<Minibatch>, Vec<f64>)| {
+            let agent = agent.read().expect("agent lock");
+            let (_, second) = Agent::halves(mb);
+            let stats =
+                agent.partial_loss_and_grad(&minibatch.batch(), second, &cfg.loss, &mut grad);
+            (grad, stats)
+        };
+        let mut idx: Vec<usize> = (0..batch).collect();
+        let mut params = self.state.agent.params();
+        let mut grad = vec![0.0; params.len()];
+        let mut spare = vec![0.0; params.len()];
+        let mut metrics = UpdateMetrics::default();
+        std::thread::scope(|scope| {
+            let mut pair = Pair::new(scope, &slots, &work, rayon::current_num_threads());
+            for _ in 0..cfg.epochs {
+                // Fisher-Yates with the run's generator.
+                for k in (1..batch).rev() {
+                    let j = (self.rng.next_u64() % (k as u64 + 1)) as usize;
+                    idx.swap(k, j);
+                }
+                let mut sums = [0.0; 4];
+                let mut count = 0.0;
+                for chunk in idx.chunks(mb).filter(|c| c.len() == mb) {
+                    let minibatch = Arc::new(Minibatch::gather(rollout, chunk, cfg.norm_adv));
+                    pair.start((Arc::clone(&minibatch), std::mem::take(&mut spare)));
+                    let stats = {
+                        let agent = agent.read().expect("agent lock");
+                        let (first, _) = Agent::halves(mb);
+                        let a = agent.partial_loss_and_grad(
+                            &minibatch.batch(),
+                            first,
+                            &cfg.loss,
+                            &mut grad,
+                        );
+                        let (other, b) = pair.finish();
+                        let stats = agent.combine(a, b, &mut grad, &other, &cfg.loss);
+                        spare = other;
+                        stats
+                    };
+                    clip_grad_norm(&mut grad, cfg.max_grad_norm);
+                    self.state.adam.step(&mut params, &grad, lr);
+                    agent.write().expect("agent lock").set_params(&params);
+                    sums[0] += stats.policy;
+                    sums[1] += stats.value;
+                    sums[2] += stats.approx_kl;
+                    sums[3] += stats.clip_fraction;
+                    count += 1.0;
+                }
+                metrics.policy_loss = sums[0] / count;
+                metrics.value_loss = sums[1] / count;
+                metrics.approx_kl = sums[2] / count;
+                metrics.clip_fraction = sums[3] / count;
+            }
+        });
+        self.state.agent = agent.into_inner().expect("agent lock");
+        metrics
+    }
+}
+
+/// One rollout, row `t * n + i` being step t of environment i: what the optimisation epochs
+/// read.
+struct Rollout {
+    obs: DMatrix<f64>,
+    actions: DMatrix<f64>,
+    logp: Vec<f64>,
+    values: Vec<f64>,
+    advantages: Vec<f64>,
+    returns: Vec<f64>,
+}
+
+/// The rows of one minibatch gathered from a rollout, advantages normalised if asked.
+struct Minibatch {
+    obs: DMatrix<f64>,
+    actions: DMatrix<f64>,
+    old_logp: Vec<f64>,
+    advantages: Vec<f64>,
+    returns: Vec<f64>,
+    old_values: Vec<f64>,
+}
+
+impl Minibatch {
+    fn gather(r: &Rollout, chunk: &[usize], norm_adv: bool) -> Minibatch {
+        let mb = chunk.len();
+        let pick = |v: &[f64]| chunk.iter().map(|&j| v[j]).collect::<Vec<f64>>();
+        let mut advantages = pick(&r.advantages);
+        if norm_adv {
+            let m = advantages.iter().sum::<f64>() / mb as f64;
+            // Sample standard deviation, as torch.std.
+            let s = (advantages.iter().map(|x| (x - m).powi(2)).sum::<f64>()
+                / (mb as f64 - 1.0).max(1.0))
+            .sqrt();
+            advantages
+                .iter_mut()
+                .for_each(|x| *x = (*x - m) / (s + 1e-8));
+        }
+        Minibatch {
+            obs: DMatrix::from_fn(mb, r.obs.ncols(), |i, c| r.obs[(chunk[i], c)]),
+            actions: DMatrix::from_fn(mb, r.actions.ncols(), |i, c| r.actions[(chunk[i], c)]),
+            old_logp: pick(&r.logp),
+            advantages,
+            returns: pick(&r.returns),
+            old_values: pick(&r.values),
+        }
+    }
+
+    fn batch(&self) -> Batch<'_> {
+        Batch {
+            obs: &self.obs,
+            actions: &self.actions,
+            old_logp: &self.old_logp,
+            advantages: &self.advantages,
+            returns: &self.returns,
+            old_values: &self.old_values,
+        }
     }
 }
 
