@@ -230,10 +230,10 @@ impl Trainer {
 
     /// One update: a rollout and the optimisation epochs.
     ///
-    /// Runs on a thread of rayon's pool: the many small parallel calls inside (every
-    /// environment step, every minibatch's two halves) then queue work to the other thread
-    /// instead of each handing its work into the pool from outside and waiting (that cost 15 %
-    /// of a Catch run in the kernel's scheduler).
+    /// Runs on a thread of rayon's pool: the many small parallel calls of the rollout (every
+    /// environment step) then queue work to the other thread instead of each handing its work
+    /// into the pool from outside and waiting (that cost 15 % of a Catch run in the kernel's
+    /// scheduler). The minibatch epochs use their own helper thread ([`Self::optimise`]).
     pub fn update(&mut self) -> UpdateMetrics {
         rayon::scope(|_| self.update_in_pool())
     }
