@@ -233,7 +233,7 @@ impl Trainer {
     /// Runs on a thread of rayon's pool: the many small parallel calls of the rollout (every
     /// environment step) then queue work to the other thread instead of each handing its work
     /// into the pool from outside and waiting (that cost 15 % of a Catch run in the kernel's
-    /// scheduler). The minibatch epochs use their own helper thread ([`Self::optimise`]).
+    /// scheduler). The minibatch epochs use their own helper thread (`optimise`).
     pub fn update(&mut self) -> UpdateMetrics {
         rayon::scope(|_| self.update_in_pool())
     }
