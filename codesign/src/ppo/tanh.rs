@@ -145,13 +145,13 @@ mod tests {
             if std::is_x86_feature_detected!("avx2") {
                 let mut v = x.clone();
                 // SAFETY: checked just above.
-                unsafe { super::super::wide::avx2(|| tanh_slice(&mut v)) };
+                unsafe { crate::ppo::wide::avx2(|| tanh_slice(&mut v)) };
                 assert_eq!(bits(v), want, "AVX2");
             }
             if std::is_x86_feature_detected!("avx512f") {
                 let mut v = x.clone();
                 // SAFETY: checked just above.
-                unsafe { super::super::wide::avx512(|| tanh_slice(&mut v)) };
+                unsafe { crate::ppo::wide::avx512(|| tanh_slice(&mut v)) };
                 assert_eq!(bits(v), want, "AVX-512");
             }
         }
