@@ -19,6 +19,10 @@ pub struct Gripper {
     acc: [f64; DOF],
     /// The lowest allowed z, m: set by the scene so the tips stay above the table.
     pub z_floor: f64,
+    /// Set by the scene when the fingers squeeze the object with the gripper's force limit:
+    /// the fingers then do not close further and the tips do not flex further inward (the
+    /// motors stall), though both may open.
+    pub stalled: bool,
 }
 
 fn specs() -> (&'static [JointSpec], &'static [ActionSpec]) {
@@ -35,6 +39,7 @@ impl Gripper {
             vel: [0.0; DOF],
             acc: [0.0; DOF],
             z_floor: joints[0].lower,
+            stalled: false,
         }
     }
 
@@ -65,6 +70,12 @@ impl Gripper {
             } else {
                 joints[i].lower
             };
+            if self.stalled && is_closing(i, v) {
+                // The motor stalls against the object.
+                self.vel[i] = 0.0;
+                self.acc[i] = 0.0;
+                continue;
+            }
             let next = self.pos[i] + v * dt;
             if next < lower || next > joints[i].upper {
                 // The joint runs into its end stop and rests there.
@@ -88,6 +99,16 @@ impl Gripper {
     }
 }
 
+/// Whether velocity `v` of joint `i` closes the gripper on the object: the opening shrinking or
+/// the tips flexing inward.
+fn is_closing(i: usize, v: f64) -> bool {
+    match i {
+        2 => v < 0.0,
+        3 => v > 0.0,
+        _ => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,5 +127,26 @@ mod tests {
         let mut g = Gripper::new([0.1, 0.0, 0.05, 0.0]);
         g.step(1e-3, [0.1, 0.0, 0.0, 0.0], false);
         assert!((g.pos[0] - 0.1001).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_stalled_gripper_does_not_close_but_opens_and_lifts() {
+        for rate_limited in [false, true] {
+            let mut g = Gripper::new([0.1, 0.0, 0.05, 0.2]);
+            g.stalled = true;
+            for _ in 0..100 {
+                g.step(1e-3, [0.1, 0.0, -0.1, 1.0], rate_limited);
+            }
+            assert_eq!((g.pos[2], g.pos[3]), (0.05, 0.2), "{rate_limited}");
+            assert!(g.pos[0] > 0.1, "{rate_limited}: lift stalled too");
+            for _ in 0..100 {
+                g.step(1e-3, [0.0, 0.0, 0.1, -1.0], rate_limited);
+            }
+            assert!(
+                g.pos[2] > 0.05 && g.pos[3] < 0.2,
+                "{rate_limited}: {:?}",
+                g.pos
+            );
+        }
     }
 }

@@ -1,6 +1,8 @@
 //! Scoop: a scoop gripper lifts a small cube off a table (3-D, gravity). The gripper's frame is
 //! at the middle between the fingers' lower ends; the fingers are plates above it, the tips arcs
-//! below it (`shared::task::geometry::ScoopTip`), flexing about the fingers' lower ends.
+//! below it (`shared::task::geometry::ScoopTip`), flexing about the fingers' lower ends. The
+//! parts are kinematic, moved by the gripper's joints; closing and inward flex stall once they
+//! squeeze the cube with [`GRIP_FORCE_LIMIT`], as a force-limited gripper's motors do.
 
 use rapier3d::prelude::*;
 use shared::task::ShapeKind;
@@ -25,11 +27,24 @@ const TABLE_CLEARANCE: f64 = 0.001;
 const START_GAP: f64 = 0.003;
 /// Sigma of the cube's start offset across the fingers, m.
 const START_OFFSET_SIGMA: f64 = 0.003;
+/// The squeeze at which the gripper's closing and flex motors stall, N. Our choice (TASKS.md
+/// gives no figure): the order of a small servo gripper's grip, and about ten times what holding
+/// the 0.1 kg cube by friction 0.8 takes (m g / (2 mu) = 0.6 N), so pinching still works but the
+/// fingers stop at the cube instead of passing into it, as kinematic fingers without a limit do.
+pub const GRIP_FORCE_LIMIT: f64 = 10.0;
+/// Natural frequency (Hz) and damping ratio of the contacts between the gripper and the cube,
+/// stiffer than rapier's defaults (30 Hz, 10): those let a 0.1 kg cube squeezed with 10 N
+/// overlap the fingers by 6 mm; these by 0.1 mm (test
+/// `the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube`).
+const CONTACT_FREQUENCY: f32 = 300.0;
+const CONTACT_DAMPING: f32 = 1.0;
 
 #[derive(Debug)]
 pub struct Scoop {
     /// Right finger, left finger, right tip, left tip.
     parts: [RigidBodyHandle; 4],
+    /// Their colliders, in the same order.
+    pub(crate) part_colliders: [ColliderHandle; 4],
     /// The right finger and the right tip's compound stand for the tool.
     pub bodies: Bodies,
     tip: ScoopTip,
@@ -141,6 +156,8 @@ pub(crate) fn part_poses([z, pitch, opening, flex]: [f64; 4]) -> [Pose; 4] {
 impl Scoop {
     pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Scoop {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
+        world.integration_parameters.contact_softness =
+            SpringCoefficients::new(CONTACT_FREQUENCY, CONTACT_DAMPING);
         world.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
             ColliderBuilder::cuboid(0.5, 0.5, 0.05).friction(TABLE_FRICTION),
@@ -161,13 +178,13 @@ impl Scoop {
                 .position(pose)
                 .friction(FINGER_FRICTION)
         };
-        let (rf, _) = world.insert(body(), finger());
-        let (lf, _) = world.insert(body(), finger());
+        let (rf, rfc) = world.insert(body(), finger());
+        let (lf, lfc) = world.insert(body(), finger());
         let (rt, tool_collider) = world.insert(
             body(),
             ColliderBuilder::compound(right_tip).friction(FINGER_FRICTION),
         );
-        let (lt, _) = world.insert(
+        let (lt, ltc) = world.insert(
             body(),
             ColliderBuilder::compound(left_tip).friction(FINGER_FRICTION),
         );
@@ -181,6 +198,7 @@ impl Scoop {
         );
         let scoop = Scoop {
             parts: [rf, lf, rt, lt],
+            part_colliders: [rfc, lfc, tool_collider, ltc],
             bodies: Bodies {
                 tool: rf,
                 tool_collider,
@@ -219,6 +237,7 @@ impl Scoop {
         rng: &mut SceneRng,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
+        self.gripper.stalled = self.squeeze(world, dt) >= GRIP_FORCE_LIMIT;
         self.gripper.z_floor = -tip_bottom(&self.tip, self.gripper.pos[3]) + TABLE_CLEARANCE;
         let cmd = [command[0], command[1], -command[2], command[3]];
         let flags = self.gripper.step(dt, cmd, self.rate_limited);
@@ -232,6 +251,26 @@ impl Scoop {
         object.reset_forces(false);
         object.add_force(Vector::new(f[0] as f32, f[1] as f32, f[2] as f32), true);
         flags
+    }
+
+    /// The force with which the fingers and tips squeeze the cube across the gripper, N: the
+    /// smaller of the two sides' inward pushes along the gripper's x in the last step.
+    pub fn squeeze(&self, world: &PhysicsWorld, dt: f64) -> f64 {
+        let object = self.bodies.object_collider;
+        let pitch = self.gripper.pos[1];
+        // The gripper's x in the world (see `part_poses`).
+        let across = Vector::new(libm::cos(pitch) as f32, 0.0, -libm::sin(pitch) as f32);
+        // The impulse on the cube from one part (the pair's impulse acts on its second collider).
+        let on_object = |part: ColliderHandle| {
+            world.contact_pair(part, object).map_or(Vector::ZERO, |p| {
+                let i = p.total_impulse();
+                if p.collider2 == object { i } else { -i }
+            })
+        };
+        let [rf, lf, rt, lt] = self.part_colliders;
+        let right = -(on_object(rf) + on_object(rt)).dot(across);
+        let left = (on_object(lf) + on_object(lt)).dot(across);
+        (right.min(left).max(0.0) as f64) / dt
     }
 
     /// Stops the gripper at once.

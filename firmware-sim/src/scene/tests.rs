@@ -58,7 +58,7 @@ fn run(config: SceneConfig, steps: u32) -> RobotState {
 
 #[test]
 fn same_config_and_commands_give_bit_identical_states() {
-    for task in [TaskId::Catch, TaskId::VPush] {
+    for task in [TaskId::Catch, TaskId::VPush, TaskId::Scoop] {
         for seed in 0..3 {
             let mut rng = SceneRng::new(seed);
             let config = SceneConfig::new(
@@ -393,4 +393,69 @@ fn a_scripted_scoop_lifts_the_cube() {
         "cube rose only {} m (from {before})",
         after - before
     );
+}
+
+/// The deepest overlap between a Scoop gripper's parts and the cube, m (0 when apart).
+fn scoop_overlap(scene: &Scene) -> f64 {
+    let Task::Scoop(scoop) = &scene.task else {
+        panic!("not a Scoop scene")
+    };
+    let w = &scene.world;
+    let cube = &w.colliders[scoop.bodies.object_collider];
+    let depth = |pose: &Pose, shape: &dyn rapier3d::parry::shape::Shape| {
+        rapier3d::parry::query::contact(pose, shape, cube.position(), cube.shape(), 0.0)
+            .unwrap()
+            .map_or(0.0, |c| -c.dist as f64)
+    };
+    scoop
+        .part_colliders
+        .iter()
+        .flat_map(|&h| {
+            let part = &w.colliders[h];
+            let at = *part.position();
+            match part.shape().as_compound() {
+                Some(c) => c
+                    .shapes()
+                    .iter()
+                    .map(|(p, s)| depth(&(at * *p), s.as_ref()))
+                    .collect(),
+                None => std::vec![depth(&at, part.shape())],
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube() {
+    // The least curved tips round the smallest and the largest cube, closed at full speed for
+    // 1 s.
+    let m = Morphology::new(TaskId::Scoop, &[0.03, 10.0]).unwrap();
+    for shape in [0u8, 10] {
+        let mut scene =
+            Scene::new(SceneConfig::new(m.clone(), ShapeId(shape), 3).sigma(0.0)).unwrap();
+        let close = TaskId::Scoop.spec().actions[2].limits.velocity;
+        scene.set_command(&[0.0, 0.0, close, 0.0]);
+        let (mut deepest, mut stalled) = (0.0f64, 0);
+        for _ in 0..1000 {
+            scene.step();
+            deepest = deepest.max(scoop_overlap(&scene));
+            let Task::Scoop(s) = &scene.task else {
+                unreachable!()
+            };
+            stalled += s.gripper.stalled as u32;
+        }
+        let Task::Scoop(s) = &scene.task else {
+            unreachable!()
+        };
+        let squeeze = s.squeeze(&scene.world, scene.dt());
+        assert!(
+            stalled > 100,
+            "shape {shape}: stalled in {stalled} of 1000 steps"
+        );
+        assert!(deepest < 1e-3, "shape {shape}: overlap {deepest} m");
+        assert!(
+            squeeze > 0.0,
+            "shape {shape}: the stalled fingers must still hold the cube"
+        );
+    }
 }
