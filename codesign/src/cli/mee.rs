@@ -367,7 +367,9 @@ pub struct ValidateArgs {
     pub method: MeeMethod,
     #[command(flatten)]
     pub solver: SolverArgs,
-    /// Folder for states.csv, summary.json and scatter.{svg,png}.
+    /// Folder for states.csv (per state: design, shape, the tool's joints, the object in the
+    /// tool frame, contact tolerance, fast and reference MEE), summary.json and
+    /// scatter.{svg,png}.
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -552,9 +554,12 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         elapsed * 1e3 * threads / results.len().max(1) as f64,
     );
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-    let mut csv = String::from("state,design,shape,u,v,angle,tolerance,fast_j,reference_j\n");
-    for (k, ((m, shape, _), (start, r))) in states.iter().zip(&results).enumerate() {
+    let mut csv =
+        String::from("state,design,shape,joints,u,v,angle,tolerance,fast_j,reference_j\n");
+    let joints = a.task.spec().joints.len();
+    for (k, ((m, shape, s), (start, r))) in states.iter().zip(&results).enumerate() {
         let design: Vec<String> = m.values().iter().map(|v| format!("{v}")).collect();
+        let joints: Vec<String> = s.joints[..joints].iter().map(|v| format!("{v}")).collect();
         let q = start.map_or([const { String::new() }; 4], |(q, tol)| {
             [q[0], q[1], q[2], tol].map(|x| format!("{x}"))
         });
@@ -563,9 +568,10 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
             None => (String::new(), String::new()),
         };
         csv.push_str(&format!(
-            "{k},{},{},{},{f},{r}\n",
+            "{k},{},{},{},{},{f},{r}\n",
             design.join(" "),
             shape.0,
+            joints.join(" "),
             q.join(",")
         ));
     }
