@@ -316,9 +316,12 @@ static SCOOP: TaskSpec = TaskSpec {
         horizon_actions: 100,
         period_cycles: 10,
     },
-    // MEE here is m g h with m = 0.1 kg and h about 0.01 m, so 0.01 J: a weight of 100 makes
-    // the caging term about 1 per step, the size of the other terms.
-    mee_reward_weight: 100.0,
+    // MEE here is m g h with m = 0.1 kg and h about 0.01 m, so about 0.01 J: a weight of 10
+    // makes the caging term about 0.1 per step, 10 over an episode, below the lift's 60 and the
+    // success's 100. At 100 (about 3 per step, 300 over an episode, with the force-limited
+    // gripper) one seed in three learnt to cradle the cube on the table and never lift it
+    // (BENCHMARKS.md, "Scoop with a force-limited gripper").
+    mee_reward_weight: 10.0,
     success_reward: 100.0,
     score_success_weight: 1.0 - 1.0 / 2000.0,
     design_iterations: 30,
