@@ -35,7 +35,8 @@ pub const GRIP_FORCE_LIMIT: f64 = 10.0;
 /// Natural frequency (Hz) and damping ratio of the contacts between the gripper and the cube,
 /// stiffer than rapier's defaults (30 Hz, 10): those let a 0.1 kg cube squeezed with 10 N
 /// overlap the fingers by 6 mm; these by 0.1 mm (test
-/// `the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube`).
+/// `the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube`, which
+/// prints the figures with `--nocapture`).
 const CONTACT_FREQUENCY: f32 = 300.0;
 const CONTACT_DAMPING: f32 = 1.0;
 
@@ -45,6 +46,8 @@ pub struct Scoop {
     parts: [RigidBodyHandle; 4],
     /// Their colliders, in the same order.
     pub(crate) part_colliders: [ColliderHandle; 4],
+    /// The squeeze at which closing stalls, N ([`GRIP_FORCE_LIMIT`]).
+    pub(crate) grip_force_limit: f64,
     /// The right finger and the right tip's compound stand for the tool.
     pub bodies: Bodies,
     tip: ScoopTip,
@@ -199,6 +202,7 @@ impl Scoop {
         let scoop = Scoop {
             parts: [rf, lf, rt, lt],
             part_colliders: [rfc, lfc, tool_collider, ltc],
+            grip_force_limit: GRIP_FORCE_LIMIT,
             bodies: Bodies {
                 tool: rf,
                 tool_collider,
@@ -237,7 +241,7 @@ impl Scoop {
         rng: &mut SceneRng,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
-        self.gripper.stalled = self.squeeze(world, dt) >= GRIP_FORCE_LIMIT;
+        self.gripper.stalled = self.squeeze(world, dt) >= self.grip_force_limit;
         self.gripper.z_floor = -tip_bottom(&self.tip, self.gripper.pos[3]) + TABLE_CLEARANCE;
         let cmd = [command[0], command[1], -command[2], command[3]];
         let flags = self.gripper.step(dt, cmd, self.rate_limited);

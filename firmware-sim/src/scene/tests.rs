@@ -425,29 +425,53 @@ fn scoop_overlap(scene: &Scene) -> f64 {
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube() {
-    // The least curved tips round the smallest and the largest cube, closed at full speed for
-    // 1 s.
-    let m = Morphology::new(TaskId::Scoop, &[0.03, 10.0]).unwrap();
-    for shape in [0u8, 10] {
-        let mut scene =
-            Scene::new(SceneConfig::new(m.clone(), ShapeId(shape), 3).sigma(0.0)).unwrap();
-        let close = TaskId::Scoop.spec().actions[2].limits.velocity;
-        scene.set_command(&[0.0, 0.0, close, 0.0]);
-        let (mut deepest, mut stalled) = (0.0f64, 0);
-        for _ in 0..1000 {
-            scene.step();
-            deepest = deepest.max(scoop_overlap(&scene));
-            let Task::Scoop(s) = &scene.task else {
-                unreachable!()
-            };
-            stalled += s.gripper.stalled as u32;
-        }
+/// Closes the gripper of `scene` at full speed for 1 s: the deepest overlap with the cube, the
+/// steps the gripper spent stalled and the squeeze at the end.
+fn close_on_the_cube(mut scene: Scene) -> (f64, u32, f64) {
+    let close = TaskId::Scoop.spec().actions[2].limits.velocity;
+    scene.set_command(&[0.0, 0.0, close, 0.0]);
+    let (mut deepest, mut stalled) = (0.0f64, 0);
+    for _ in 0..1000 {
+        scene.step();
+        deepest = deepest.max(scoop_overlap(&scene));
         let Task::Scoop(s) = &scene.task else {
             unreachable!()
         };
-        let squeeze = s.squeeze(&scene.world, scene.dt());
+        stalled += s.gripper.stalled as u32;
+    }
+    let Task::Scoop(s) = &scene.task else {
+        unreachable!()
+    };
+    (deepest, stalled, s.squeeze(&scene.world, scene.dt()))
+}
+
+/// `-- --nocapture` prints the overlaps of the Scoop world as built, with rapier's default
+/// contact softness, and without the force limit (the figures of `scene::scoop`'s docs).
+#[test]
+fn the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_cube() {
+    // The least curved tips round the smallest and the largest cube.
+    let m = Morphology::new(TaskId::Scoop, &[0.03, 10.0]).unwrap();
+    for shape in [0u8, 10] {
+        let build =
+            || Scene::new(SceneConfig::new(m.clone(), ShapeId(shape), 3).sigma(0.0)).unwrap();
+        let (deepest, stalled, squeeze) = close_on_the_cube(build());
+        let mut soft = build();
+        soft.world.integration_parameters.contact_softness =
+            rapier3d::prelude::SpringCoefficients::contact_defaults();
+        let (soft_deepest, ..) = close_on_the_cube(soft);
+        let mut unlimited = build();
+        let Task::Scoop(s) = &mut unlimited.task else {
+            unreachable!()
+        };
+        s.grip_force_limit = f64::INFINITY;
+        let (unlimited_deepest, ..) = close_on_the_cube(unlimited);
+        eprintln!(
+            "shape {shape}: overlap {:.2} mm as built, {:.2} mm with rapier's default contacts, \
+             {:.2} mm without the force limit",
+            deepest * 1e3,
+            soft_deepest * 1e3,
+            unlimited_deepest * 1e3
+        );
         assert!(
             stalled > 100,
             "shape {shape}: stalled in {stalled} of 1000 steps"
@@ -456,6 +480,12 @@ fn the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_c
         assert!(
             squeeze > 0.0,
             "shape {shape}: the stalled fingers must still hold the cube"
+        );
+        // Both measures are needed: either alone lets the fingers into the cube.
+        assert!(soft_deepest > 2e-3, "shape {shape}: {soft_deepest} m");
+        assert!(
+            unlimited_deepest > 5e-3,
+            "shape {shape}: {unlimited_deepest} m"
         );
     }
 }
