@@ -15,7 +15,7 @@ use crate::env::Env;
 use crate::env::task::{Judge, TaskEnv, TaskEnvConfig, episode_scene};
 use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
-use crate::ppo::train::derive_seed;
+use shared::rng::derive_seed;
 
 /// A deterministic policy: raw observation in, action out.
 pub trait Policy: Sync {
@@ -367,7 +367,7 @@ mod tests {
         assert!(lo.abs() < 1e-15 && (hi - 0.0713).abs() < 1e-3, "{lo} {hi}");
     }
 
-    /// A hand-written Catch controller, from the observation alone (TASKS.md's layout: positions
+    /// A hand-written Catch controller, from the observation alone (docs/tasks.md's layout: positions
     /// / 40 and / 60, velocities / 50, d0 / 10): drive the basket's centre (plus `offset`) to
     /// where the object is predicted to land until it is below height `stop`, then stand still
     /// or, with `follow`, keep the basket under the object.

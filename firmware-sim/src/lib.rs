@@ -13,15 +13,13 @@
 //!   and the scoop gripper's joints;
 //! - [`serve`]: the robot over iceoryx2, lock-step or free-run, with the communication reflex and
 //!   fault injection;
-//! - [`rng`]: the seeded generator everything random is drawn from.
+//! - everything random comes from `shared::rng`.
 //!
 //! Nothing here runs in parallel: a scene is one thread's work, and parallel training runs one
 //! scene per environment, so results cannot depend on a thread count.
 
 pub mod arm;
-pub mod rng;
 pub mod scene;
 pub mod serve;
 
-pub use rng::SceneRng;
 pub use scene::{Fidelity, Scene, SceneConfig, SceneError};

@@ -26,18 +26,10 @@ enum ModeArg {
     Free,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum FidelityArg {
-    /// The tool as a velocity-driven kinematic body (the training world).
-    Kinematic,
-    /// The tool on the simulated robot, under its limits (the hardware-in-the-loop world).
-    Arm,
-}
-
 #[derive(Debug, clap::Args)]
 struct SceneArgs {
     /// The task (catch, vpush, panda-upush, scoop).
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     task: TaskId,
     /// Morphology values in schema order, comma-separated (`codesign tasks` lists them);
     /// the middle of every bound by default.
@@ -53,8 +45,8 @@ struct SceneArgs {
     #[arg(long, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Tool fidelity.
-    #[arg(long, value_enum, default_value_t = FidelityArg::Arm)]
-    fidelity: FidelityArg,
+    #[arg(long, value_enum, default_value_t = Fidelity::Arm)]
+    fidelity: Fidelity,
 }
 
 #[derive(Debug, Subcommand)]
@@ -117,7 +109,7 @@ enum Command {
     /// Measure raw scene stepping on one core: simulated seconds per wall-clock second.
     Bench {
         /// Tasks to measure (catch, vpush, panda-upush, scoop); all by default.
-        #[arg(long, value_parser = parse_task)]
+        #[arg(long, value_parser = str::parse::<TaskId>)]
         task: Vec<TaskId>,
         /// Simulated seconds per run.
         #[arg(long, default_value_t = 60.0)]
@@ -126,10 +118,6 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeats: u32,
     },
-}
-
-fn parse_task(s: &str) -> Result<TaskId, String> {
-    s.parse::<TaskId>().map_err(|e| e.to_string())
 }
 
 fn probability(name: &str, p: f64) -> Result<f64, String> {
@@ -169,10 +157,7 @@ impl SceneArgs {
             }
             config = config.sigma(sigma);
         }
-        config.fidelity = match self.fidelity {
-            FidelityArg::Kinematic => Fidelity::Kinematic,
-            FidelityArg::Arm => Fidelity::Arm,
-        };
+        config.fidelity = self.fidelity;
         Ok(config)
     }
 }

@@ -4,13 +4,12 @@
 //!
 //! The loop allocates nothing after setup: the blob's bytes, the controller and the histograms
 //! are created before the first cycle, and iceoryx2 0.9.3's `send_copy`/`receive` were measured
-//! allocation-free (REALTIME.md); the binary counts allocations during the loop and reports them.
+//! allocation-free (`docs/realtime.md`); the binary counts allocations during the loop and reports them.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod histogram;
 pub mod os;
-pub mod ports;
 
 use std::time::{Duration, Instant};
 
@@ -20,7 +19,7 @@ use shared::task::CONTROL_PERIOD_NS;
 use shared::wire::{RobotState, Telemetry};
 
 use histogram::Histogram;
-use ports::{IpcError, RuntimePorts};
+use shared::ports::{PortError, RuntimePorts};
 
 /// How cycles are paced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,7 +85,7 @@ pub struct RunSummary {
 pub enum RunError {
     /// iceoryx2 failed.
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Ipc(#[from] PortError),
     /// The robot serves another task than the blob's.
     #[error(
         "the robot on '{service}' serves task code {robot} but the blob is for {blob}: refusing to run"
@@ -282,6 +281,9 @@ fn cycles(
         ports.publish(&cmd)?;
         let compute = cycle_start.elapsed();
         summary.compute.record(compute.as_nanos() as u64);
+        if compute >= period {
+            controller.record_deadline_miss();
+        }
         window.push(compute < period && state.is_some());
         summary.cycles += 1;
         if summary.cycles.is_multiple_of(config.telemetry_every) {

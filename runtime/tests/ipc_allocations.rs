@@ -1,4 +1,4 @@
-//! Which iceoryx2 calls of the real-time path allocate (REALTIME.md: 0.9.3's send_copy and
+//! Which iceoryx2 calls of the real-time path allocate (docs/realtime.md: 0.9.3's send_copy and
 //! receive were measured allocation-free; this test keeps checking, and covers the idle paths).
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -6,7 +6,7 @@ use std::cell::Cell;
 use std::time::Duration;
 
 use iceoryx2::prelude::*;
-use runtime::ports::RuntimePorts;
+use shared::ports::RuntimePorts;
 use shared::wire::{Command, RobotState, service};
 
 struct Counting;

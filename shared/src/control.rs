@@ -1,5 +1,5 @@
 //! The 1 ms control step as pure computation: what the runtime does every cycle between taking
-//! the newest robot state and publishing a command (REALTIME.md), with no I/O, no clock and no
+//! the newest robot state and publishing a command (docs/realtime.md), with no I/O, no clock and no
 //! allocation, so that `runtime` drives it over iceoryx2 and `codesign` runs the very same code
 //! in-process.
 //!
@@ -70,7 +70,7 @@ pub struct ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// The REALTIME.md defaults for a shape.
+    /// The defaults of `docs/realtime.md` for a shape.
     pub fn new(shape: ShapeId) -> Self {
         ControllerConfig {
             shape,
@@ -194,6 +194,13 @@ impl<'b> Controller<'b> {
         self.v
     }
 
+    /// Records that the driver's cycle overran its period (its compute took longer than the
+    /// control period): raises [`telemetry_events::DEADLINE_MISS`]. The controller has no
+    /// clock, so the driver measures and tells it.
+    pub fn record_deadline_miss(&mut self) {
+        self.events |= telemetry_events::DEADLINE_MISS;
+    }
+
     /// Takes the [`telemetry_events`] raised since the last call.
     pub fn take_events(&mut self) -> u32 {
         core::mem::take(&mut self.events)
@@ -230,6 +237,7 @@ impl<'b> Controller<'b> {
     pub fn step(&mut self, state: Option<&RobotState>, now_ns: u64) -> Command {
         self.counters.cycles += 1;
         let task = self.blob.task();
+        let inferences = self.counters.inferences;
         let fresh = match state {
             Some(s) if !s.is_finite() => {
                 self.events |= telemetry_events::NON_FINITE_STATE;
@@ -294,6 +302,8 @@ impl<'b> Controller<'b> {
         let mut flags = 0;
         if self.mode == Mode::SafeStop {
             flags |= command_flags::SAFE_STOP;
+        } else if self.mode == Mode::Running && self.counters.inferences == inferences {
+            flags |= command_flags::HELD;
         }
         let mut velocity = [0.0; MAX_ACTION];
         velocity.copy_from_slice(&self.v);
@@ -388,16 +398,39 @@ mod tests {
             let p = policy(task);
             let blob = p.blob();
             let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+            let mut held = 0;
             for seq in 1..=1000 {
+                let before = c.counters().inferences;
                 let cmd = c.step(Some(&state(task, seq)), now(seq));
                 assert_eq!(cmd.seq, seq);
                 assert!(cmd.velocity.iter().all(|v| v.is_finite()));
                 assert_eq!(cmd.flags & command_flags::SAFE_STOP, 0);
+                // HELD exactly on the cycles whose action is the last one, not a new inference.
+                let inferred = c.counters().inferences > before;
+                assert_eq!(
+                    cmd.flags & command_flags::HELD != 0,
+                    !inferred,
+                    "{task} {seq}"
+                );
+                held += u64::from(!inferred);
             }
             assert_eq!(c.mode(), Mode::Running);
             let period = blob.period_cycles as u64;
             assert_eq!(c.counters().inferences, 1 + 1000 / period, "{task}");
+            assert_eq!(held, 1000 - c.counters().inferences, "{task}");
         }
+    }
+
+    #[test]
+    fn a_deadline_miss_is_raised_once_per_telemetry_window() {
+        let p = policy(TaskId::VPush);
+        let blob = p.blob();
+        let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+        c.step(Some(&state(TaskId::VPush, 1)), now(1));
+        assert_eq!(c.take_events() & telemetry_events::DEADLINE_MISS, 0);
+        c.record_deadline_miss();
+        assert_ne!(c.take_events() & telemetry_events::DEADLINE_MISS, 0);
+        assert_eq!(c.take_events() & telemetry_events::DEADLINE_MISS, 0);
     }
 
     #[test]

@@ -10,6 +10,8 @@
 //! - [`blob`]: the checksummed policy blob that `codesign export` writes and `runtime` loads.
 //! - [`policy`]: integer-only int8 MLP inference into caller-owned buffers.
 //! - [`mee`]: the fast, closed-form Minimum Escape Energy of each task, in joules.
+//! - `ports` (feature `ipc`): both ends of the iceoryx2 protocol, with one typed error.
+//! - [`rng`]: the seeded generator and seed derivation everything random is drawn from.
 //!
 //! Invariants: nothing here allocates, nothing here panics on input from outside (every decoder
 //! returns an error value), and the same inputs give the same output bits on every platform
@@ -25,6 +27,9 @@ pub mod blob;
 pub mod control;
 pub mod mee;
 pub mod policy;
+#[cfg(feature = "ipc")]
+pub mod ports;
+pub mod rng;
 pub mod task;
 pub mod wire;
 

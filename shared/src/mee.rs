@@ -3,7 +3,7 @@
 //!
 //! `MEE > 0` means the object is caged (it must gain that much energy, against gravity or as
 //! friction work, to escape the tool); `MEE = 0` means it is free to leave. These are the
-//! approximations of `TASKS.md`; `codesign`'s reference planner measures how good they are.
+//! approximations of `docs/tasks.md`; `codesign`'s reference planner measures how good they are.
 //! Every function returns a finite value `>= 0` for finite inputs.
 
 use libm::fabs;

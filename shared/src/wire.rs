@@ -40,11 +40,9 @@ pub mod state_flags {
     pub const CARTESIAN_LIMIT_CLIPPED: u32 = 1 << 2;
     /// The tool touches the object.
     pub const CONTACT: u32 = 1 << 3;
-    /// The object pose is not currently tracked (motion capture lost it); its fields hold the
-    /// last known value.
+    /// The object pose is not currently tracked (motion capture lost it, or the simulator's
+    /// `--nan-at` fault hides it): its fields are NaN.
     pub const OBJECT_LOST: u32 = 1 << 4;
-    /// The episode has ended on the robot side (sim: success or truncation).
-    pub const EPISODE_DONE: u32 = 1 << 5;
 }
 
 /// Bits of [`Command::flags`].
@@ -63,7 +61,8 @@ pub mod telemetry_events {
     pub const STALE_STATE: u32 = 1 << 1;
     /// A non-finite value was seen in the state since the last telemetry message.
     pub const NON_FINITE_STATE: u32 = 1 << 2;
-    /// A cycle overran its deadline since the last telemetry message.
+    /// A cycle's compute took longer than the control period since the last telemetry message
+    /// (the driver measures it: `Controller::record_deadline_miss`).
     pub const DEADLINE_MISS: u32 = 1 << 3;
 }
 

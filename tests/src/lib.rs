@@ -11,9 +11,10 @@ use codesign::export::quantise;
 use codesign::ppo::agent::Agent;
 use codesign::ppo::normalize::RunningStats;
 use firmware_sim::serve::Robot;
-use firmware_sim::{Fidelity, SceneConfig, SceneRng};
+use firmware_sim::{Fidelity, SceneConfig};
 use shared::blob::{Provenance, decode};
 use shared::control::{Controller, ControllerConfig};
+use shared::rng::Rng;
 use shared::task::{Morphology, ShapeId, TaskId};
 use shared::wire::RobotState;
 
@@ -70,7 +71,7 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 pub fn blob_bytes(task: TaskId, seed: u64) -> Vec<u8> {
     let spec = task.spec();
     let (obs, act) = (spec.observation.len(), spec.actions.len());
-    let mut rng = SceneRng::new(seed);
+    let mut rng = Rng::new(seed);
     let mut agent = Agent::new(obs, act, &[64, 64], &mut rng);
     // Output weights of a trained size (the 0.01 initial gain barely moves the tool).
     for w in &mut agent.actor.layers[2].w {

@@ -19,34 +19,46 @@ use shared::task::{Morphology, TaskId};
 
 /// (task, checkpoint.bin, config.json, policy.blob, MTBO history.csv, HIL final state).
 const GOLDEN: [(&str, [&str; 5]); 4] = [
-    ("catch", [
-        "9487ec3dc5aeb83531a62ea4a455d3cb3e4f3fb000462fce491e07d388105609",
-        "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
-        "00e1df26c963758869a6e04a82af78b820ced5b535523d32a188801305c742f6",
-        "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-        "ebe8f2202594ec18503956337698cb900b1aff3987aa90719b79c45af63b3ed3",
-    ]),
-    ("vpush", [
-        "d146201692bd80443c3f869e49dbcad04f87e69238cc00d2177519d7ba5bb095",
-        "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
-        "c812e63c76f6234e07b56983f0ad3f0719f531a960de51f4322682fd38fd07f3",
-        "901b6fdc16ffa1f99cc1f804a686bd62f62a8c29f9f762202138b6a74907842a",
-        "2b302459f29ec8fda6df925068d2e428f95073368b586bff3bb1f4871a89e97d",
-    ]),
-    ("panda-upush", [
-        "9674e33176696da929423acb5072e0b86553d00c3956532c36a9a984cd49544e",
-        "566809f2f2eb88e5303c9a5a22a3b6a9c299823184077f59f6b296d0c880e7ea",
-        "e47d9504123e7a94f9f4c7d2e9b9d629e71cd3f5bcaefcd45c78ab318ae08776",
-        "89d02d318ea4f977a767da926291768420e4adcff5709bd1b54da222df0d4045",
-        "95d23e1a63cec33c5b37020b4b79ecd5885400bae57f8197218dde445a940ac9",
-    ]),
-    ("scoop", [
-        "757c4a21156c2009ee3a5a80a47edae4f4a9d6ad381db6c79bc51d4803cb84d6",
-        "4e139f8c1ed4f7cdf97a679dec5c56edb15a1ece7d65f32eb2a4bc207993d6fe",
-        "3874d1c272f891f1127ad11507f3223a810e86d3c1c2a00617444dfdcc2ba27e",
-        "abec5551f90487cbdddda968d48694d05a443fa7ffa4de57dd1a8c2fe094e15d",
-        "80de8aefc946685253292df996157e1c188c89bb1f1666814ffbf683020d3bc9",
-    ]),
+    (
+        "catch",
+        [
+            "9487ec3dc5aeb83531a62ea4a455d3cb3e4f3fb000462fce491e07d388105609",
+            "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
+            "00e1df26c963758869a6e04a82af78b820ced5b535523d32a188801305c742f6",
+            "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
+            "ebe8f2202594ec18503956337698cb900b1aff3987aa90719b79c45af63b3ed3",
+        ],
+    ),
+    (
+        "vpush",
+        [
+            "d146201692bd80443c3f869e49dbcad04f87e69238cc00d2177519d7ba5bb095",
+            "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
+            "c812e63c76f6234e07b56983f0ad3f0719f531a960de51f4322682fd38fd07f3",
+            "901b6fdc16ffa1f99cc1f804a686bd62f62a8c29f9f762202138b6a74907842a",
+            "2b302459f29ec8fda6df925068d2e428f95073368b586bff3bb1f4871a89e97d",
+        ],
+    ),
+    (
+        "panda-upush",
+        [
+            "9674e33176696da929423acb5072e0b86553d00c3956532c36a9a984cd49544e",
+            "566809f2f2eb88e5303c9a5a22a3b6a9c299823184077f59f6b296d0c880e7ea",
+            "e47d9504123e7a94f9f4c7d2e9b9d629e71cd3f5bcaefcd45c78ab318ae08776",
+            "89d02d318ea4f977a767da926291768420e4adcff5709bd1b54da222df0d4045",
+            "95d23e1a63cec33c5b37020b4b79ecd5885400bae57f8197218dde445a940ac9",
+        ],
+    ),
+    (
+        "scoop",
+        [
+            "757c4a21156c2009ee3a5a80a47edae4f4a9d6ad381db6c79bc51d4803cb84d6",
+            "4e139f8c1ed4f7cdf97a679dec5c56edb15a1ece7d65f32eb2a4bc207993d6fe",
+            "3874d1c272f891f1127ad11507f3223a810e86d3c1c2a00617444dfdcc2ba27e",
+            "abec5551f90487cbdddda968d48694d05a443fa7ffa4de57dd1a8c2fe094e15d",
+            "80de8aefc946685253292df996157e1c188c89bb1f1666814ffbf683020d3bc9",
+        ],
+    ),
 ];
 
 const FILES: [&str; 5] = [
@@ -127,11 +139,7 @@ fn stage_hashes(task: TaskId, dir: &Path) -> [String; 5] {
     ]);
     let service = unique_service(&format!("golden-{name}"));
     let cycles = "1500";
-    let sim = spawn_sim(
-        task,
-        &service,
-        &["--cycles", cycles, "--final-state", &fin],
-    );
+    let sim = spawn_sim(task, &service, &["--cycles", cycles, "--final-state", &fin]);
     let rt = spawn_runtime(Path::new(&blob), &service, &["--cycles", cycles]);
     let (ok, err) = finish(rt);
     assert!(ok, "{name}: runtime failed: {err}");

@@ -40,14 +40,14 @@ mod tests;
 use std::fmt;
 use std::str::FromStr;
 
-use firmware_sim::rng::SceneRng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use shared::rng::Rng;
 
 use crate::gp::{Gp, GpConfig, Hyper};
-use crate::ppo::train::derive_seed;
 pub use search::SearchConfig;
 use search::{maximise, random_point};
+use shared::rng::derive_seed;
 
 /// RMS distance per unit-cube coordinate below which MTBO and BO do not query a design again
 /// (on the same shape, for MTBO).
@@ -153,7 +153,7 @@ pub struct OptConfig {
 }
 
 impl OptConfig {
-    /// The paper's settings for `method` (TASKS.md): one initial random point, UCB lambda 1,
+    /// The paper's settings for `method` (docs/tasks.md): one initial random point, UCB lambda 1,
     /// ICM rank 1; GA population 4, mutation rate 0.1.
     pub fn new(method: Method, iterations: usize, seed: u64) -> OptConfig {
         OptConfig {
@@ -264,7 +264,7 @@ impl OptState {
                 "an objective of {dims} dimensions and {shapes} shapes"
             ));
         }
-        let mut rng = SceneRng::new(derive_seed(config.seed, 0, 0));
+        let mut rng = Rng::new(derive_seed(config.seed, 0, 0));
         let pending = initial_queries(&config, dims, shapes, &mut rng);
         Ok(OptState {
             config,
@@ -383,7 +383,7 @@ impl OptState {
         }
         let rollouts_total =
             self.rollouts() + queries.iter().map(|q| q.outcome.rollouts).sum::<u64>();
-        let mut rng = SceneRng::new(derive_seed(self.config.seed, 1 + index as u64, u64::MAX));
+        let mut rng = Rng::new(derive_seed(self.config.seed, 1 + index as u64, u64::MAX));
         let mut iteration = Iteration {
             index,
             queries,
@@ -425,7 +425,7 @@ impl OptState {
         &mut self,
         current: &Iteration,
         objective: &dyn Objective,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> Result<(Recommendation, Vec<Pending>), String> {
         let all: Vec<&Query> = self.queries().chain(&current.queries).collect();
         let observed = all.len();
@@ -475,7 +475,7 @@ impl OptState {
             self.dims,
             &x,
             search,
-            &mut SceneRng::new(rng.next_u64()),
+            &mut Rng::new(rng.next_u64()),
         );
         // The next query: the pair of largest UCB.
         // The next query: the pair of largest UCB, never (almost) a pair already observed: a
@@ -505,7 +505,7 @@ impl OptState {
                     let (m, v) = gp.predict_with(d, h, &mut Vec::new());
                     m + lambda * v.sqrt()
                 };
-                let mut shape_rng = SceneRng::new(derive_seed(base, 0, h as u64));
+                let mut shape_rng = Rng::new(derive_seed(base, 0, h as u64));
                 maximise(ucb, self.dims, &x, search, &mut shape_rng)
             })
             .collect();
@@ -520,7 +520,7 @@ impl OptState {
     }
 
     /// GA: the next generation from everything evaluated in the current one.
-    fn next_generation(&self, current: &Iteration, rng: &mut SceneRng) -> Vec<Pending> {
+    fn next_generation(&self, current: &Iteration, rng: &mut Rng) -> Vec<Pending> {
         let pop = &current.queries;
         let fitness: Vec<f64> = pop.iter().map(|q| q.outcome.score).collect();
         let elite = (0..pop.len()).fold(0, |b, i| if fitness[i] > fitness[b] { i } else { b });
@@ -530,7 +530,7 @@ impl OptState {
         let floor = 1e-3 * (hi - lo).max(1e-9);
         let weights: Vec<f64> = fitness.iter().map(|f| f - lo + floor).collect();
         let total: f64 = weights.iter().sum();
-        let select = |rng: &mut SceneRng| {
+        let select = |rng: &mut Rng| {
             let mut r = rng.unit() * total;
             for (i, w) in weights.iter().enumerate() {
                 if r < *w {
@@ -565,12 +565,7 @@ impl OptState {
 }
 
 /// The queries of the first iteration.
-fn initial_queries(
-    config: &OptConfig,
-    dims: usize,
-    shapes: usize,
-    rng: &mut SceneRng,
-) -> Vec<Pending> {
+fn initial_queries(config: &OptConfig, dims: usize, shapes: usize, rng: &mut Rng) -> Vec<Pending> {
     match config.method {
         Method::Mtbo => vec![(
             random_point(dims, rng),

@@ -8,10 +8,11 @@ use super::{Objective, Outcome};
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{Policy, evaluate};
 
-/// Episodes per query when not told otherwise (TASKS.md: 10 to 20).
+/// Episodes per query when not told otherwise; the authors roll 20 (`docs/tasks.md`), and this
+/// default is half that for speed.
 pub const EPISODES_PER_QUERY: usize = 10;
 
-/// Episodes of the final re-evaluation of the best design (TASKS.md).
+/// Episodes of the final re-evaluation of the best design (docs/tasks.md).
 pub const REEVALUATION_EPISODES: usize = 25;
 
 /// The design in physical units of a point `u` of the unit cube (clamped into the bounds, so

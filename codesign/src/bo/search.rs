@@ -2,8 +2,8 @@
 //! seeded random candidates plus given points, then compass search from the best few.
 //! Deterministic given the generator's state.
 
-use firmware_sim::rng::SceneRng;
 use serde::{Deserialize, Serialize};
+use shared::rng::Rng;
 
 /// How hard [`maximise`] looks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,7 +28,7 @@ impl Default for SearchConfig {
 }
 
 /// A uniform point of the `dims`-cube.
-pub fn random_point(dims: usize, rng: &mut SceneRng) -> Vec<f64> {
+pub fn random_point(dims: usize, rng: &mut Rng) -> Vec<f64> {
     (0..dims).map(|_| rng.unit()).collect()
 }
 
@@ -80,7 +80,7 @@ pub fn maximise(
     dims: usize,
     include: &[Vec<f64>],
     config: &SearchConfig,
-    rng: &mut SceneRng,
+    rng: &mut Rng,
 ) -> (Vec<f64>, f64) {
     let value = |x: &[f64]| {
         let v = f(x);
@@ -117,7 +117,7 @@ mod tests {
     #[test]
     fn finds_the_peak_of_a_smooth_function_and_is_deterministic() {
         let f = |x: &[f64]| -((x[0] - 0.3).powi(2) + 4.0 * (x[1] - 0.8).powi(2));
-        let run = || maximise(f, 2, &[], &SearchConfig::default(), &mut SceneRng::new(4));
+        let run = || maximise(f, 2, &[], &SearchConfig::default(), &mut Rng::new(4));
         let (x, v) = run();
         assert!(
             (x[0] - 0.3).abs() < 2e-3 && (x[1] - 0.8).abs() < 2e-3,
@@ -125,13 +125,7 @@ mod tests {
         );
         assert_eq!(run(), (x, v));
         // A peak on the boundary.
-        let (x, _) = maximise(
-            |x| x[0],
-            1,
-            &[],
-            &SearchConfig::default(),
-            &mut SceneRng::new(1),
-        );
+        let (x, _) = maximise(|x| x[0], 1, &[], &SearchConfig::default(), &mut Rng::new(1));
         assert_eq!(x, vec![1.0]);
     }
 }

@@ -6,7 +6,7 @@
 use std::io::Write;
 use std::time::Instant;
 
-use firmware_sim::rng::SceneRng;
+use shared::rng::Rng;
 
 use crate::bo::{Iteration, Method, Objective, OptConfig, OptState, Outcome, Query};
 use crate::gp::Gp;
@@ -73,7 +73,7 @@ pub fn run(
         config.gp.restarts, config.gp.restart_every
     );
     for &n in observations {
-        let mut rng = SceneRng::new(n as u64);
+        let mut rng = Rng::new(n as u64);
         let iterations: Vec<Iteration> = (0..n)
             .map(|i| {
                 let design: Vec<f64> = (0..dims).map(|_| rng.unit()).collect();

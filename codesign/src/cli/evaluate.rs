@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use firmware_sim::Fidelity;
 use shared::task::TaskId;
 
-use super::parse_task;
 use super::train::load_checkpoint;
 use crate::env::task::TaskEnvConfig;
 use serde::{Deserialize, Serialize};
@@ -31,7 +30,7 @@ pub struct EvaluateArgs {
     #[arg(long)]
     pub blob: Option<PathBuf>,
     /// The task the policy is for.
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// Pin the design (values in schema order, comma-separated); random per episode otherwise
     /// (a blob runs with its own design).
@@ -51,8 +50,8 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
     /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
-    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
-    pub fidelity: String,
+    #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
+    pub fidelity: Fidelity,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -142,7 +141,7 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
     if a.episodes == 0 {
         return Err("--episodes must be at least 1".into());
     }
-    let arm = a.fidelity == "arm";
+    let arm = a.fidelity == Fidelity::Arm;
     let mut cfg = TaskEnvConfig::new(a.task);
     cfg.shape = super::args::shape(a.task, a.shape.as_deref())?;
     if arm {
@@ -215,7 +214,7 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
         "policy": path_of,
         "int8": a.blob.is_some(),
         "sigma": cfg.sigma,
-        "fidelity": a.fidelity,
+        "fidelity": a.fidelity.name(),
         "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
         "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
         "seed": a.seed,

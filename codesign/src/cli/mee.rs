@@ -12,8 +12,6 @@ use serde::Serialize;
 use shared::task::{Morphology, ShapeId, ShapeKind, TaskId};
 use shared::wire::RobotState;
 
-use super::parse_task;
-use super::report::{LinePlot, Series, both, draw_lines, range, register_font};
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{FloatPolicy, Policy, RandomPolicy, scene_states};
 use crate::io::write_atomically;
@@ -21,6 +19,8 @@ use crate::mee::{
     GridConfig, Problem, SamplingConfig, Solution, UCAGE_ANALYTIC, from_state, solve_grid,
     solve_sampling, u_cage_benchmark,
 };
+use crate::plot::{LinePlot, Series, both, draw_lines, range, register_font};
+use crate::stats::{quantile, spearman};
 
 /// Which solver a query uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -85,7 +85,7 @@ impl SolverArgs {
 #[derive(Clone, Debug, clap::Args)]
 pub struct MeeArgs {
     /// The task (catch, vpush, panda-upush, scoop).
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// The design (values in schema order, comma-separated).
     #[arg(
@@ -348,7 +348,7 @@ fn draw_escape(
 #[derive(Clone, Debug, clap::Args)]
 pub struct ValidateArgs {
     /// The task (catch, vpush, panda-upush, scoop).
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// States to compare.
     #[arg(long, default_value_t = 200)]
@@ -404,50 +404,6 @@ pub struct Validation {
     pub off_by_10_percent: f64,
     /// Time per reference query, ms: wall time x worker threads / queries.
     pub ms_per_query: f64,
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
-
-/// Average ranks (ties share their mean rank).
-fn ranks(v: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..v.len()).collect();
-    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]).then(a.cmp(&b)));
-    let mut r = vec![0.0; v.len()];
-    let mut i = 0;
-    while i < idx.len() {
-        let mut j = i;
-        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
-            j += 1;
-        }
-        for &k in &idx[i..=j] {
-            r[k] = (i + j) as f64 / 2.0;
-        }
-        i = j + 1;
-    }
-    r
-}
-
-/// Spearman's rank correlation (0 when either side is constant).
-pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
-    let (ra, rb) = (ranks(a), ranks(b));
-    let n = a.len() as f64;
-    let (ma, mb) = (ra.iter().sum::<f64>() / n, rb.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in ra.iter().zip(&rb) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    if saa == 0.0 || sbb == 0.0 {
-        0.0
-    } else {
-        sab / (saa * sbb).sqrt()
-    }
 }
 
 /// The statistics of pairs `(fast, reference)`.

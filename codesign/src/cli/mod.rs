@@ -22,8 +22,6 @@ use std::io::Write;
 use clap::{Parser, Subcommand};
 use shared::task::TaskId;
 
-use crate::bo::Method;
-
 /// Caging-guided co-design of a manipulator's tool shape and its control policy (CageCoOpt).
 #[derive(Debug, Parser)]
 #[command(name = "codesign", version, about, long_about = None)]
@@ -37,7 +35,7 @@ enum Command {
     /// Print the tasks: morphology schemas, shape sets, observation and action layouts, timing.
     Tasks {
         /// Only this task (catch, vpush, panda-upush, scoop).
-        #[arg(long, value_parser = parse_task)]
+        #[arg(long, value_parser = str::parse::<TaskId>)]
         task: Option<TaskId>,
         /// Print JSON instead of text.
         #[arg(long)]
@@ -46,7 +44,7 @@ enum Command {
     /// Train one universal (morphology- and shape-conditioned) policy for a task with PPO.
     Train {
         /// The task (catch, vpush, panda-upush, scoop).
-        #[arg(long, value_parser = parse_task)]
+        #[arg(long, value_parser = str::parse::<TaskId>)]
         task: TaskId,
         /// Environment steps (default: the task's, see `--config`).
         #[arg(long)]
@@ -162,16 +160,6 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-}
-
-/// Parses a task name for clap.
-pub fn parse_task(s: &str) -> Result<TaskId, String> {
-    s.parse::<TaskId>().map_err(|e| e.to_string())
-}
-
-/// Parses a search method for clap.
-pub fn parse_method(s: &str) -> Result<Method, String> {
-    s.parse::<Method>()
 }
 
 /// What a subcommand can fail with.

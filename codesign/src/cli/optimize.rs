@@ -10,13 +10,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use shared::task::{Morphology, TaskId};
 
-use super::{parse_method, parse_task};
 use crate::bo::rollouts::{RolloutObjective, design_values};
 use crate::bo::{Method, OptConfig, OptState};
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{EvalResult, FloatPolicy, evaluate};
 use crate::io::{create_dir, read_bounded, write_atomically};
-use crate::ppo::train::derive_seed;
+use shared::rng::derive_seed;
 
 /// The files of an optimisation folder.
 pub const STATE: &str = "state.json";
@@ -29,14 +28,14 @@ pub const BEST: &str = "best.json";
 #[derive(Clone, Debug, clap::Args)]
 pub struct OptimizeArgs {
     /// The task (catch, vpush, panda-upush, scoop).
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// Checkpoint of a `train` run.
     #[arg(long)]
     pub policy: PathBuf,
     /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),
     /// ga (a population of 4 designs, every shape).
-    #[arg(long, default_value = "mtbo", value_parser = parse_method)]
+    #[arg(long, default_value = "mtbo", value_parser = str::parse::<Method>)]
     pub method: Method,
     /// Iterations (GA: generations); default the task's (50, Scoop 30).
     #[arg(long)]

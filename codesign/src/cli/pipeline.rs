@@ -16,27 +16,47 @@ use serde::Serialize;
 use shared::blob::{MAX_BLOB_LEN, decode};
 use shared::task::{Morphology, TaskId};
 
+use super::evaluate;
 use super::export::{self, ExportArgs};
 use super::optimize::{self, OptimizeArgs};
 use super::sweep::{self, SweepArgs, SweepPoint};
 use super::train::{self, TrainArgs};
-use super::{evaluate, parse_task};
+
 use crate::bo::Method;
 use crate::bo::rollouts::EPISODES_PER_QUERY;
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{EvalResult, RandomPolicy, evaluate as evaluate_policy};
 use crate::io::{read_bounded, write_atomically};
+use firmware_sim::Fidelity;
+
+/// How much search and evaluation a pipeline run spends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Budget {
+    /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
+    Quick,
+    /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations.
+    Paper,
+}
+
+impl Budget {
+    /// The command-line name, as `summary.json` records it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Budget::Quick => "quick",
+            Budget::Paper => "paper",
+        }
+    }
+}
 
 /// What `pipeline` was asked.
 #[derive(Clone, Debug, clap::Args)]
 pub struct PipelineArgs {
     /// The task.
-    #[arg(long, default_value = "vpush", value_parser = parse_task)]
+    #[arg(long, default_value = "vpush", value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
-    /// quick: the task's training defaults, 30 MTBO iterations, 100 episodes per sweep point;
-    /// paper: the task's search length (50, Scoop 30) and 250 episodes per sweep point.
-    #[arg(long, default_value = "quick", value_parser = ["quick", "paper"])]
-    pub budget: String,
+    /// How much search and evaluation the run spends.
+    #[arg(long, value_enum, default_value_t = Budget::Quick)]
+    pub budget: Budget,
     /// JSON file overriding the task's training defaults (as `codesign train --config`).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -44,7 +64,8 @@ pub struct PipelineArgs {
     /// report.html and figures/.
     #[arg(long, default_value = "runs/pipeline")]
     pub out: PathBuf,
-    /// The paper's figures (paper_results.json), drawn beside ours in the report.
+    /// The paper's figures, drawn beside ours in the report (default: the ones shipped with
+    /// codesign, `codesign/data/paper_results.json`).
     #[arg(long)]
     pub paper: Option<PathBuf>,
     /// Seed of training and search.
@@ -145,7 +166,7 @@ fn blob_is(path: &Path, task: TaskId, design: &[f64]) -> bool {
 /// Runs (or continues) the pipeline and prints its summary.
 pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
     let task = a.task;
-    let quick = a.budget == "quick";
+    let quick = a.budget == Budget::Quick;
     let (iterations, sweep_episodes) = if quick {
         (30, 100)
     } else {
@@ -231,7 +252,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             episodes: TEST_EPISODES,
             sigma: None,
             seed: 12345,
-            fidelity: "kinematic".into(),
+            fidelity: Fidelity::Kinematic,
             json: false,
             shard: None,
         },
@@ -261,7 +282,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
             sigmas: None,
             episodes: sweep_episodes,
             seed: 12345,
-            fidelity: "kinematic".into(),
+            fidelity: Fidelity::Kinematic,
             csv: Some(sweep_csv),
             json: false,
             shard: None,
@@ -297,7 +318,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
                     sigmas: None,
                     episodes: sweep_episodes,
                     seed: 12345,
-                    fidelity: "kinematic".into(),
+                    fidelity: Fidelity::Kinematic,
                     csv: Some(a.out.join(ab.sweep_csv())),
                     json: false,
                     shard: None,
@@ -310,7 +331,7 @@ pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
     let report_path = a.out.join("report.html");
     let summary = Summary {
         task: task.name().to_string(),
-        budget: a.budget.clone(),
+        budget: a.budget.name().to_string(),
         names: best.names.clone(),
         morphology: best.morphology.clone(),
         blob,

@@ -12,19 +12,23 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use shared::task::geometry::{Basket, ScoopTip, UTool, VTool};
 use shared::task::{DisturbanceKind, TaskId};
 
 use super::optimize;
 use crate::bo::rollouts::design_values;
 use crate::io::{read_bounded, write_atomically};
+use crate::plot::{
+    LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, draw_lines, range,
+    register_font,
+};
 
 /// What `report` was asked.
 #[derive(Clone, Debug, clap::Args)]
 pub struct ReportArgs {
     /// A `codesign pipeline` folder (train/metrics.csv, mtbo/, sweep.csv, summary.json).
     pub dir: PathBuf,
-    /// The paper's figures (paper_results.json), drawn beside ours.
+    /// The paper's figures, drawn beside ours (default: the ones shipped with codesign,
+    /// `codesign/data/paper_results.json`; a file of the same form replaces them).
     #[arg(long)]
     pub paper: Option<PathBuf>,
     /// A `codesign table` folder: its table.md goes into the page and its Q beside the paper's
@@ -64,17 +68,6 @@ fn run_label(dir: &Path) -> Result<String, String> {
             "no disturbance".into()
         }
     ))
-}
-
-/// One colour per condition of the paper's figure, the same for our curve and the paper's:
-/// w/ MEE and disturbance, w/o MEE, w/o disturbance, neither.
-fn condition_color(mee: bool, disturbed: bool) -> RGBColor {
-    PAPER_COLORS[match (mee, disturbed) {
-        (true, true) => 0,
-        (false, true) => 1,
-        (true, false) => 2,
-        (false, false) => 3,
-    }]
 }
 
 /// The colour of a run's curves, by what it was trained with.
@@ -221,256 +214,6 @@ fn table_rows(dir: &Path) -> Result<Vec<TableRow>, String> {
         .collect()
 }
 
-const FONT_CANDIDATES: [&str; 2] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-];
-
-/// Registers a font for text in bitmaps; returns why not if none is found.
-pub(super) fn register_font() -> Result<(), String> {
-    let candidates: Vec<PathBuf> = std::env::var_os("CAGECOOPT_FONT")
-        .map(PathBuf::from)
-        .into_iter()
-        .chain(FONT_CANDIDATES.iter().map(PathBuf::from))
-        .collect();
-    for path in &candidates {
-        if let Ok(bytes) = std::fs::read(path) {
-            // The font lives as long as the process: plotters keeps a reference to it.
-            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-                .map_err(|_| format!("{}: not a TrueType font", path.display()));
-        }
-    }
-    Err(format!(
-        "no TrueType font found (tried {}; set CAGECOOPT_FONT)",
-        candidates
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    ))
-}
-
-/// One curve of a plot.
-pub(super) struct Series {
-    pub label: String,
-    pub points: Vec<(f64, f64)>,
-    pub color: RGBColor,
-    /// Join the points with a line.
-    pub line: bool,
-    /// Draw markers at the points.
-    pub markers: bool,
-}
-
-/// A line plot: title, axis labels with units, ranges, curves with a legend.
-pub(super) struct LinePlot {
-    pub title: String,
-    pub x_label: String,
-    pub y_label: String,
-    pub x: (f64, f64),
-    pub y: (f64, f64),
-    pub series: Vec<Series>,
-}
-
-/// An axis tick: whole numbers from 1000 up, otherwise at most three decimals without trailing
-/// zeros (0.30000000000000004 is 0.3, -0.0 is 0).
-fn tick(v: f64) -> String {
-    if v.abs() >= 1000.0 {
-        return format!("{v:.0}");
-    }
-    let t = format!("{v:.3}");
-    let t = t.trim_end_matches('0').trim_end_matches('.');
-    if t == "-0" { "0".into() } else { t.into() }
-}
-
-pub(super) fn draw_lines<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    p: &LinePlot,
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&p.title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(p.x.0..p.x.1, p.y.0..p.y.1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .x_desc(&p.x_label)
-        .y_desc(&p.y_label)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
-    for s in &p.series {
-        let color = s.color;
-        if s.line {
-            let series = chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(2),
-                ))
-                .map_err(e)?
-                .label(&s.label);
-            let with_markers = s.markers;
-            series.legend(move |(x, y)| {
-                let line = PathElement::new(vec![(0, 0), (20, 0)], color.stroke_width(2));
-                let dot = Circle::new((10, 0), if with_markers { 3 } else { 0 }, color.filled());
-                EmptyElement::at((x, y)) + line + dot
-            });
-        }
-        if s.markers {
-            let markers = chart
-                .draw_series(
-                    s.points
-                        .iter()
-                        .map(|&(x, y)| Circle::new((x, y), 3, color.filled())),
-                )
-                .map_err(e)?;
-            if !s.line {
-                markers
-                    .label(&s.label)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
-            }
-        }
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)
-}
-
-/// Outlines (polylines, tool frame) of a design, m or the task's units.
-pub(super) fn tool_outline(task: TaskId, values: &[f64]) -> Vec<Vec<(f64, f64)>> {
-    let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
-    match task {
-        TaskId::Catch => vec![pts(&Basket::from_values(values).polygon())],
-        TaskId::VPush => {
-            // The two fingers: upper tip, apex, lower tip (the triangle's open side is the mouth).
-            let [apex, upper, lower] = VTool::from_values(values).triangle();
-            vec![pts(&[upper, apex, lower])]
-        }
-        TaskId::PandaUPush => {
-            let upper = UTool::from_values(values).upper_polyline();
-            let lower: Vec<[f64; 2]> = upper.iter().map(|p| [p[0], -p[1]]).collect();
-            vec![pts(&upper), pts(&lower)]
-        }
-        TaskId::Scoop => {
-            let tip = ScoopTip::from_values(values).polyline(0.0, 0.0);
-            let mirror: Vec<[f64; 2]> = tip.iter().map(|p| [-p[0], p[1]]).collect();
-            vec![pts(&tip), pts(&mirror)]
-        }
-    }
-}
-
-/// The design of every MTBO iteration drawn as the tool, light to dark, the last one red.
-fn draw_designs<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    task: TaskId,
-    designs: &[Vec<f64>],
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let outlines: Vec<Vec<Vec<(f64, f64)>>> =
-        designs.iter().map(|d| tool_outline(task, d)).collect();
-    let all = outlines.iter().flatten().flatten();
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in all {
-        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-    }
-    let pad = 0.08 * (x1 - x0).max(y1 - y0).max(1e-6);
-    root.fill(&WHITE).map_err(e)?;
-    let unit = if task == TaskId::Catch {
-        "world units"
-    } else {
-        "m"
-    };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{task}: recommended design per MTBO iteration (light: early, red: final)"),
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad))
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .x_desc(format!("x in the tool frame ({unit})"))
-        .y_desc(format!("y in the tool frame ({unit})"))
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
-    let n = outlines.len().max(1);
-    for (k, outline) in outlines.iter().enumerate() {
-        let last = k + 1 == n;
-        let shade = (200.0 * (1.0 - k as f64 / n as f64)) as u8;
-        let color = if last {
-            RED
-        } else {
-            RGBColor(shade, shade, 255)
-        };
-        for (j, line) in outline.iter().enumerate() {
-            let series = chart
-                .draw_series(LineSeries::new(
-                    line.iter().copied(),
-                    color.stroke_width(if last { 3 } else { 1 }),
-                ))
-                .map_err(e)?;
-            if last && j == 0 {
-                series.label("final recommendation").legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3))
-                });
-            }
-        }
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)
-}
-
-/// Writes `<stem>.svg` and, with a font, `<stem>.png`.
-pub(super) fn both(
-    stem: &Path,
-    png: bool,
-    draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
-    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
-) -> Result<(), String> {
-    let svg = stem.with_extension("svg");
-    let tmp = stem.with_extension("svg.tmp");
-    draw_svg(SVGBackend::new(&tmp, (900, 560)).into_drawing_area())?;
-    std::fs::rename(&tmp, &svg).map_err(|e| format!("{}: {e}", svg.display()))?;
-    if png {
-        let path = stem.with_extension("png");
-        // plotters picks the image format from the extension: the temporary name ends in .png.
-        let tmp = stem.with_extension("tmp.png");
-        draw_png(BitMapBackend::new(&tmp, (900, 560)).into_drawing_area())?;
-        std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
-    }
-    Ok(())
-}
-
 fn read_text(path: &Path) -> Result<String, String> {
     let bytes = read_bounded(path, 64 << 20, "report input").map_err(|e| e.to_string())?;
     String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))
@@ -501,28 +244,6 @@ fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String>
         })
         .collect()
 }
-
-pub(super) fn range(points: impl Iterator<Item = f64>, floor: Option<f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    for v in points {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if let Some(f) = floor {
-        lo = lo.min(f);
-    }
-    if lo >= hi {
-        hi = lo + 1.0;
-    }
-    (lo, hi)
-}
-
-const PAPER_COLORS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-];
 
 /// Runs `report` and prints where the page is.
 pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
@@ -616,28 +337,21 @@ pub fn run(a: ReportArgs, out: &mut impl Write) -> Result<PathBuf, String> {
             });
         }
     }
-    if let Some(path) = &a.paper {
-        let v = super::table::read_paper(path)?;
-        let name = super::table::paper_name(task);
-        if let Some(curves) = v["disturbance_sweep_success"][name].as_object() {
-            for (label, c) in curves {
-                let xs = c["sigma"].as_array().cloned().unwrap_or_default();
-                let ys = c["success"].as_array().cloned().unwrap_or_default();
-                let points = xs
-                    .iter()
-                    .zip(&ys)
-                    .filter_map(|(x, y)| Some((x.as_f64()?, y.as_f64()?)))
-                    .collect();
-                series.push(Series {
-                    label: format!("paper: {label}"),
-                    points,
-                    // The paper's labels: "w/ MEE, w/ dist.", "w/o MEE, w/o dist.", ...
-                    color: condition_color(label.contains("w/ MEE"), label.contains("w/ dist")),
-                    line: true,
-                    markers: false,
-                });
-            }
-        }
+    let paper = crate::paper::PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
+    for (label, c) in paper.sweeps(task) {
+        series.push(Series {
+            label: format!("paper: {label}"),
+            points: c
+                .sigma
+                .iter()
+                .copied()
+                .zip(c.success.iter().copied())
+                .collect(),
+            // The paper's labels: "w/ MEE, w/ dist.", "w/o MEE, w/o dist.", ...
+            color: condition_color(label.contains("w/ MEE"), label.contains("w/ dist")),
+            line: true,
+            markers: false,
+        });
     }
     let sweep_plot = LinePlot {
         title: format!("{task}: success against disturbance"),
@@ -743,17 +457,6 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
-    }
-
-    #[test]
-    fn ticks_are_short() {
-        assert_eq!(tick(0.30000000000000004), "0.3");
-        assert_eq!(tick(0.7999999999999999), "0.8");
-        assert_eq!(tick(-0.0000001), "0");
-        assert_eq!(tick(0.0), "0");
-        assert_eq!(tick(-0.25), "-0.25");
-        assert_eq!(tick(2048.0), "2048");
-        assert_eq!(tick(1.0), "1");
     }
 
     #[test]

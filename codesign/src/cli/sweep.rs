@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 use shared::task::TaskId;
 
 use super::evaluate::{self, EvaluateArgs};
-use super::parse_task;
 use crate::eval::EvalResult;
 use crate::io::write_atomically;
+use firmware_sim::Fidelity;
 
 /// What `sweep` was asked.
 #[derive(Clone, Debug, clap::Args)]
@@ -22,7 +22,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub blob: Option<PathBuf>,
     /// The task.
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// Pin the design (values in schema order); random per episode otherwise (a blob: its own).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
@@ -38,8 +38,8 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
     /// World fidelity: kinematic (training world) or arm (with --blob: the HIL control path).
-    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "arm"])]
-    pub fidelity: String,
+    #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
+    pub fidelity: Fidelity,
     /// Also write the sweep to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -96,7 +96,7 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
             episodes: a.episodes,
             sigma: Some(sigma),
             seed: a.seed,
-            fidelity: a.fidelity.clone(),
+            fidelity: a.fidelity,
             json: false,
             shard: a.shard,
         };

@@ -15,13 +15,14 @@ use serde::{Deserialize, Serialize};
 use shared::task::{Morphology, TaskId};
 
 use super::optimize::{self, OptimizeArgs};
-use super::{parse_method, parse_task};
 use crate::bo::Method;
 use crate::bo::rollouts::design_values;
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{FloatPolicy, evaluate};
 use crate::io::{read_bounded, write_atomically};
-use crate::ppo::train::derive_seed;
+use crate::paper::PaperFigures;
+use crate::stats::mean_std;
+use shared::rng::derive_seed;
 
 /// Iterations whose recommendations Q averages.
 pub const LAST_ITERATIONS: usize = 5;
@@ -30,7 +31,7 @@ pub const LAST_ITERATIONS: usize = 5;
 #[derive(Clone, Debug, clap::Args)]
 pub struct TableArgs {
     /// The task.
-    #[arg(long, value_parser = parse_task)]
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// Checkpoints of policies trained with MEE, one per seed (comma-separated).
     #[arg(long, value_delimiter = ',')]
@@ -39,7 +40,7 @@ pub struct TableArgs {
     #[arg(long, value_delimiter = ',')]
     pub no_mee_policies: Vec<PathBuf>,
     /// Methods to compare.
-    #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = parse_method)]
+    #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = str::parse::<Method>)]
     pub methods: Vec<Method>,
     /// Iterations per search (default: the task's).
     #[arg(long)]
@@ -59,7 +60,8 @@ pub struct TableArgs {
     /// Folder of the searches (one `optimize` folder each, resumed when present).
     #[arg(long)]
     pub out: PathBuf,
-    /// The paper's figures (paper_results.json), printed beside ours.
+    /// The paper's figures, printed beside ours (default: the ones shipped with codesign,
+    /// `codesign/data/paper_results.json`; a file of the same form replaces them).
     #[arg(long)]
     pub paper: Option<PathBuf>,
     /// No progress bars.
@@ -129,42 +131,6 @@ pub struct Table {
     pub test_episodes: usize,
 }
 
-/// The task's name in the paper's figures.
-pub fn paper_name(task: TaskId) -> &'static str {
-    match task {
-        TaskId::Catch => "Catch",
-        TaskId::VPush => "VPush",
-        TaskId::PandaUPush => "Panda-UPush",
-        TaskId::Scoop => "Scoop",
-    }
-}
-
-/// Reads the paper's figures (`paper_results.json`), naming the file in errors.
-pub fn read_paper(path: &Path) -> Result<serde_json::Value, String> {
-    let bytes = read_bounded(path, 16 << 20, "paper results").map_err(|e| e.to_string())?;
-    let v: serde_json::Value =
-        serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    if !v["table_Q_mean_std"].is_object() {
-        return Err(format!("{}: no field table_Q_mean_std", path.display()));
-    }
-    Ok(v)
-}
-
-fn paper_q(
-    v: &serde_json::Value,
-    task: TaskId,
-    method: Method,
-    with_mee: bool,
-) -> Option<(f64, f64)> {
-    let cell = &v["table_Q_mean_std"][method.name().to_uppercase()]
-        [if with_mee { "w/ MEE" } else { "w/o MEE" }][paper_name(task)];
-    Some((cell[0].as_f64()?, cell[1].as_f64()?))
-}
-
-fn paper_n_roll(v: &serde_json::Value, method: Method) -> Option<f64> {
-    v["table_Q_mean_std"][method.name().to_uppercase()]["N_roll"].as_f64()
-}
-
 /// Q of the search in `dir` (cached in `dir/q.json`).
 fn search_q(
     dir: &Path,
@@ -218,15 +184,6 @@ fn search_q(
     Ok(q)
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt(),
-    )
-}
-
 /// Runs (or resumes) every search of the table, prints it, and writes `table.json` and
 /// `table.md` into `--out`.
 pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
@@ -236,7 +193,7 @@ pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
     if a.methods.is_empty() {
         return Err("--methods must name at least one method".into());
     }
-    let paper = a.paper.as_deref().map(read_paper).transpose()?;
+    let paper = PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
     crate::io::create_dir(&a.out).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for &method in &a.methods {
@@ -285,9 +242,7 @@ pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
                 q_mean,
                 q_std,
                 searches,
-                paper: paper
-                    .as_ref()
-                    .and_then(|p| paper_q(p, a.task, method, with_mee)),
+                paper: paper.q(a.task, method, with_mee),
             });
         }
     }
@@ -306,7 +261,7 @@ pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
             NRoll {
                 method: m,
                 ours: mean(|s| s.rollouts_to_convergence),
-                paper: paper.as_ref().and_then(|p| paper_n_roll(p, m)),
+                paper: paper.n_roll(m),
                 total: mean(|s| s.rollouts),
             }
         })

@@ -1,7 +1,7 @@
 //! A 1-D point mass to drive to a goal: the smallest continuous-control task, for checking in
 //! seconds that PPO learns at all.
 
-use firmware_sim::SceneRng;
+use shared::rng::Rng;
 
 use super::{Env, Step};
 
@@ -26,7 +26,7 @@ impl Env for PointMass {
         1
     }
     fn reset(&mut self, seed: u64, obs: &mut [f64]) {
-        let mut rng = SceneRng::new(seed);
+        let mut rng = Rng::new(seed);
         self.x = rng.uniform(-1.0, 1.0);
         self.goal = rng.uniform(-1.0, 1.0);
         self.t = 0;

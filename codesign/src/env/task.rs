@@ -1,6 +1,6 @@
 //! The four tasks as RL environments over the `firmware-sim` worlds: observation and action
 //! layouts from `shared::task`, the reward `r = w_int r_int + w_suc r_suc + w_E MEE` with MEE from
-//! `shared::mee`, and the success and truncation rules of TASKS.md.
+//! `shared::mee`, and the success and truncation rules of docs/tasks.md.
 //!
 //! Every episode draws a design uniformly from the morphology bounds (valid designs only) and a
 //! shape from the task's set (unless the environment is pinned to one design and shape, as for
@@ -8,8 +8,9 @@
 
 use std::f64::consts::PI;
 
-use firmware_sim::{Fidelity, Scene, SceneConfig, SceneRng};
+use firmware_sim::{Fidelity, Scene, SceneConfig};
 use shared::mee::{min_escape_energy, point_in_polygon};
+use shared::rng::Rng;
 use shared::task::action::scale_action;
 use shared::task::geometry::Basket;
 use shared::task::observation::observe;
@@ -220,7 +221,7 @@ impl TaskEnv {
     }
 }
 
-/// The success, termination and truncation rules of a task (TASKS.md), applied to the state
+/// The success, termination and truncation rules of a task (docs/tasks.md), applied to the state
 /// after every policy action; shared by the environment and the controller's episodes.
 #[derive(Clone, Debug)]
 pub struct Judge {
@@ -316,7 +317,7 @@ fn firmware_sim_table_top() -> f64 {
 /// bounds (valid ones only) and the shape from the set, unless `config` pins them. Both draws
 /// happen whether or not they are pinned, so pinning one does not change the other's sequence.
 pub fn episode_scene(config: &TaskEnvConfig, seed: u64) -> (Morphology, ShapeId, SceneConfig) {
-    let mut rng = SceneRng::new(seed);
+    let mut rng = Rng::new(seed);
     let task = config.task;
     let spec = task.spec();
     let drawn = loop {

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use firmware_sim::SceneRng;
+use shared::rng::Rng;
 
 use super::{Env, Step};
 
@@ -22,7 +22,7 @@ pub struct EpisodeRecord {
 
 struct Slot {
     env: Box<dyn Env>,
-    seeds: SceneRng,
+    seeds: Rng,
     obs: Vec<f64>,
     ret: f64,
     len: u32,
@@ -49,7 +49,7 @@ impl VecEnv {
     /// Wraps `envs`; environment `i` draws its episode seeds from a stream derived from `seed`
     /// and `i`. Every environment is reset.
     pub fn new(envs: Vec<Box<dyn Env>>, seed: u64) -> VecEnv {
-        let mut root = SceneRng::new(seed);
+        let mut root = Rng::new(seed);
         let slots = envs
             .into_iter()
             .map(|env| {
@@ -98,7 +98,7 @@ impl VecEnv {
     /// environment (episodes in progress are abandoned).
     pub fn reseed(&mut self, seed_of: impl Fn(usize) -> u64) {
         for (i, s) in self.slots.iter_mut().enumerate() {
-            s.seeds = SceneRng::new(seed_of(i));
+            s.seeds = Rng::new(seed_of(i));
         }
         self.reset_all();
     }

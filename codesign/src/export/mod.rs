@@ -225,12 +225,12 @@ pub fn action_error(float: &dyn Policy, int8: &dyn Policy, states: &[Vec<f64>]) 
 mod tests {
     use super::*;
     use crate::eval::FloatPolicy;
-    use firmware_sim::SceneRng;
+    use shared::rng::Rng;
     use shared::task::TaskId;
 
     #[test]
     fn quantised_actions_follow_the_float_policy_and_survive_the_blob() {
-        let mut rng = SceneRng::new(4);
+        let mut rng = Rng::new(4);
         let task = TaskId::VPush;
         let (obs, act) = (task.spec().observation.len(), task.spec().actions.len());
         let mut agent = Agent::new(obs, act, &[64, 64], &mut rng);

@@ -16,7 +16,9 @@ mod tests;
 
 use faer::Mat;
 use faer::linalg::solvers::{DenseSolveCore, Solve};
-use firmware_sim::rng::SceneRng;
+use shared::rng::Rng;
+
+use crate::stats::mean_std;
 use rayon::prelude::*;
 
 pub use kernel::Hyper;
@@ -92,7 +94,7 @@ fn bounds(dims: usize, tasks: usize, rank: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// A random starting point of the likelihood maximisation.
-fn random_start(dims: usize, tasks: usize, rank: usize, rng: &mut SceneRng) -> Hyper {
+fn random_start(dims: usize, tasks: usize, rank: usize, rng: &mut Rng) -> Hyper {
     Hyper {
         log_lengths: (0..dims)
             .map(|_| rng.uniform(0.05f64.ln(), 2f64.ln()))
@@ -113,13 +115,6 @@ pub const MIN_TASK_OBSERVATIONS: usize = 5;
 struct Standardise {
     mean: Vec<f64>,
     std: Vec<f64>,
-}
-
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / n;
-    (mean, var.sqrt())
 }
 
 impl Standardise {
@@ -415,7 +410,7 @@ impl Gp {
         let warm = warm.filter(|w| w.dims() == dims && w.tasks() == tasks && w.rank() == rank);
         let mut starts: Vec<Hyper> = warm.into_iter().cloned().collect();
         starts.push(Hyper::initial(dims, tasks, rank));
-        let mut rng = SceneRng::new(seed);
+        let mut rng = Rng::new(seed);
         starts.extend((0..config.restarts).map(|_| random_start(dims, tasks, rank, &mut rng)));
         let pairs = Pairs::new(x);
         // The starts run in parallel; the best is chosen in start order, so the answer does not

@@ -68,7 +68,7 @@ fn posterior_equals_the_closed_form_on_tiny_data() {
 
 #[test]
 fn likelihood_gradient_matches_central_differences() {
-    let mut rng = SceneRng::new(3);
+    let mut rng = Rng::new(3);
     let x: Vec<Vec<f64>> = (0..14).map(|_| vec![rng.unit(), rng.unit()]).collect();
     let task: Vec<usize> = (0..14).map(|i| i % 3).collect();
     let y: Vec<f64> = x
@@ -104,7 +104,7 @@ fn likelihood_gradient_matches_central_differences() {
 
 /// Observations of two tasks at different inputs (each task sees its own 12 points).
 fn two_task_data(second: impl Fn(f64) -> f64) -> (Vec<Vec<f64>>, Vec<usize>, Vec<f64>) {
-    let mut rng = SceneRng::new(11);
+    let mut rng = Rng::new(11);
     let (mut x, mut task, mut y) = (Vec::new(), Vec::new(), Vec::new());
     for t in 0..2 {
         for _ in 0..12 {

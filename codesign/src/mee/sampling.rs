@@ -11,7 +11,7 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use firmware_sim::SceneRng;
+use shared::rng::Rng;
 
 use super::{Energy, Key, Problem, Solution};
 
@@ -178,7 +178,7 @@ pub fn solve_sampling(problem: &Problem, config: &SamplingConfig) -> Solution {
             map.add(q, c);
         }
     }
-    let mut rng = SceneRng::new(config.seed);
+    let mut rng = Rng::new(config.seed);
     let [bu, bv] = problem.bounds;
     let u0 = problem.potential(problem.start);
     let mut best: Option<(f64, Vec<[f64; 3]>)> = None;

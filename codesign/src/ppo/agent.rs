@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use firmware_sim::SceneRng;
+use shared::rng::Rng;
 
 use super::mlp::Mlp;
 
@@ -70,7 +70,7 @@ pub struct LossStats {
 
 impl Agent {
     /// A new agent for `obs` inputs and `act` actions with the given hidden widths.
-    pub fn new(obs: usize, act: usize, hidden: &[usize], rng: &mut SceneRng) -> Agent {
+    pub fn new(obs: usize, act: usize, hidden: &[usize], rng: &mut Rng) -> Agent {
         let widths = |out: usize| {
             let mut w = vec![obs];
             w.extend_from_slice(hidden);
@@ -280,7 +280,7 @@ impl Agent {
 
     /// Samples an action for one (normalised) observation: mean plus `std * N(0, 1)`. Writes the
     /// action and returns its log-probability and the state's value.
-    pub fn act(&self, obs: &[f64], rng: &mut SceneRng, action: &mut Vec<f64>) -> (f64, f64) {
+    pub fn act(&self, obs: &[f64], rng: &mut Rng, action: &mut Vec<f64>) -> (f64, f64) {
         let mut mean = Vec::new();
         self.actor.forward_one(obs, &mut mean);
         action.clear();
@@ -320,7 +320,7 @@ mod tests {
 
     #[test]
     fn analytic_gradient_matches_central_differences_for_every_parameter() {
-        let mut rng = SceneRng::new(1);
+        let mut rng = Rng::new(1);
         let (obs, act, n) = (5, 2, 16);
         let mut agent = Agent::new(obs, act, &[8, 6], &mut rng);
         // Move off the initial values so that no term is trivially zero.

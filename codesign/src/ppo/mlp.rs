@@ -6,7 +6,7 @@
 use nalgebra::{DMatrix, DMatrixView};
 use serde::{Deserialize, Serialize};
 
-use firmware_sim::SceneRng;
+use shared::rng::Rng;
 
 use super::tanh::{tanh, tanh_in_place};
 
@@ -47,7 +47,7 @@ pub struct Cache {
 
 /// An orthogonal `rows x cols` matrix scaled by `gain` (Saxe et al.; CleanRL's `layer_init`):
 /// the Q of a QR factorisation of a Gaussian matrix, signs fixed by R's diagonal.
-fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut SceneRng) -> Vec<f64> {
+fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut Rng) -> Vec<f64> {
     let (n, m) = (rows.max(cols), rows.min(cols));
     let g = DMatrix::from_fn(n, m, |_, _| rng.standard_normal());
     let qr = g.qr();
@@ -71,7 +71,7 @@ fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut SceneRng) -> Vec<f6
 impl Mlp {
     /// An MLP of the given widths, orthogonally initialised: gain `sqrt(2)` on hidden layers and
     /// `output_gain` on the last, biases 0 (CleanRL's `ppo_continuous_action.py`).
-    pub fn new(widths: &[usize], output_gain: f64, rng: &mut SceneRng) -> Mlp {
+    pub fn new(widths: &[usize], output_gain: f64, rng: &mut Rng) -> Mlp {
         let n = widths.len() - 1;
         let layers = (0..n)
             .map(|l| {

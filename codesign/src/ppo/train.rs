@@ -15,7 +15,7 @@ use std::sync::{Arc, RwLock};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use firmware_sim::SceneRng;
+use shared::rng::{Rng, derive_seed};
 
 use super::adam::{Adam, clip_grad_norm};
 use super::agent::{Agent, Batch, LossConfig};
@@ -153,28 +153,18 @@ pub struct TrainState {
     pub recent: VecDeque<EpisodeRecord>,
 }
 
-/// Mixes a seed with an update index and a stream index into a new seed (SplitMix64 finaliser).
-pub fn derive_seed(seed: u64, update: u64, stream: u64) -> u64 {
-    let mut z = seed
-        ^ update.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// A PPO run over a set of environments.
 pub struct Trainer {
     /// The state a checkpoint holds.
     pub state: TrainState,
     envs: VecEnv,
-    rng: SceneRng,
+    rng: Rng,
 }
 
 impl Trainer {
     /// A new run: fresh parameters from `seed`.
     pub fn new(config: PpoConfig, seed: u64, envs: VecEnv) -> Trainer {
-        let mut init = SceneRng::new(derive_seed(seed, 0, u64::MAX - 1));
+        let mut init = Rng::new(derive_seed(seed, 0, u64::MAX - 1));
         let agent = Agent::new(envs.obs_dim(), envs.act_dim(), &config.hidden, &mut init);
         let n = agent.len();
         let state = TrainState {
@@ -195,7 +185,7 @@ impl Trainer {
     /// Continues from a checkpoint taken at a segment boundary.
     pub fn resume(state: TrainState, envs: VecEnv) -> Trainer {
         let mut t = Trainer {
-            rng: SceneRng::new(0),
+            rng: Rng::new(0),
             state,
             envs,
         };
@@ -217,7 +207,7 @@ impl Trainer {
 
     fn start_segment(&mut self) {
         let (seed, update) = (self.state.seed, self.state.update);
-        self.rng = SceneRng::new(derive_seed(seed, update, u64::MAX));
+        self.rng = Rng::new(derive_seed(seed, update, u64::MAX));
         self.envs.reseed(|i| derive_seed(seed, update, i as u64));
         self.state.rewards.returns.iter_mut().for_each(|g| *g = 0.0);
     }

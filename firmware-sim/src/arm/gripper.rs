@@ -1,5 +1,6 @@
-//! The scoop gripper's actuated degrees of freedom (TASKS.md, Scoop): lift height z, wrist pitch,
-//! finger opening and tip flex, integrated from commanded velocities inside their joint limits.
+//! The scoop gripper's actuated degrees of freedom (`docs/tasks.md`, Scoop): lift height z, wrist
+//! pitch, finger opening and tip flex, integrated from commanded velocities inside their joint
+//! limits.
 
 use shared::task::TaskId;
 use shared::task::action::ActionSpec;

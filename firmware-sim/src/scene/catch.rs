@@ -1,5 +1,5 @@
 //! Catch: a basket on a table catches an object falling in the vertical (x, y) plane.
-//! Numbers *(ref)* from TASKS.md: gravity -y, table 80 wide and 0.5 thick with its top at 4.5,
+//! Numbers *(ref)* from docs/tasks.md: gravity -y, table 80 wide and 0.5 thick with its top at 4.5,
 //! basket frame starting at (25, 5), object from (-30, 50) with vx ~ N(10, 3).
 
 use rapier3d::prelude::*;
@@ -8,7 +8,7 @@ use shared::task::geometry::{BASKET_PLATE_THICKNESS, BASKET_START, Basket};
 use shared::wire::{RobotState, state_flags};
 
 use super::{Bodies, SceneConfig};
-use crate::rng::SceneRng;
+use shared::rng::Rng;
 
 /// Depth of every body across the plane (z), world units: only contacts in the plane matter.
 const DEPTH_HALF: f32 = 2.0;
@@ -75,7 +75,7 @@ pub(crate) fn object_shape(kind: ShapeKind) -> SharedShape {
 }
 
 impl Catch {
-    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Catch {
+    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut Rng) -> Catch {
         world.gravity = Vector::new(0.0, -shared::task::GRAVITY as f32, 0.0);
         let b = Basket::from_values(config.morphology.values());
         // Table: 80 wide, 0.5 thick, top at 4.5.
@@ -132,7 +132,7 @@ impl Catch {
         world: &mut PhysicsWorld,
         command: &[f64],
         sigma: f64,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> u32 {
         let mut flags = 0;
         let dt = world.integration_parameters.dt as f64;

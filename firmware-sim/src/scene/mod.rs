@@ -1,6 +1,6 @@
 //! A scene: one task's world (table, tool, object, goal), its disturbance, and its readout.
 //!
-//! Invariants: everything random is drawn from the scene's [`SceneRng`], seeded by
+//! Invariants: everything random is drawn from the scene's [`Rng`], seeded by
 //! [`SceneConfig::seed`]; the physics runs with rapier's `enhanced-determinism`; so two scenes
 //! built from the same config and driven by the same commands end in bit-identical states.
 
@@ -17,7 +17,7 @@ use rapier3d::prelude::*;
 use shared::task::{Morphology, MorphologyError, ShapeId, TaskId};
 use shared::wire::RobotState;
 
-use crate::rng::SceneRng;
+use shared::rng::Rng;
 
 /// An object shape standing on the table (vertical prism of half-height `h`) or lying in the
 /// plane (planar tasks pass their half-depth): the shape and its pose in the object's frame.
@@ -62,14 +62,30 @@ fn physics_dt(config: &SceneConfig) -> f64 {
     }
 }
 
-/// How the tool is driven.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How the tool is driven. On the command line: `kinematic` or `arm`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Fidelity {
     /// The tool is a velocity-driven kinematic body: fast, for training.
     Kinematic,
     /// The tool rides on the simulated robot (Panda joints, scoop gripper joints), with its
     /// limits: for hardware-in-the-loop runs.
     Arm,
+}
+
+impl Fidelity {
+    /// The command-line name, as results files record it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fidelity::Kinematic => "kinematic",
+            Fidelity::Arm => "arm",
+        }
+    }
+}
+
+impl std::fmt::Display for Fidelity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// What a scene is built from.
@@ -209,7 +225,7 @@ pub struct Scene {
     config: SceneConfig,
     world: PhysicsWorld,
     task: Task,
-    rng: SceneRng,
+    rng: Rng,
     /// Commanded velocities in the task's action layout, SI.
     command: [f64; shared::task::MAX_ACTION],
     /// Rate limits of a tool without an arm model, at the arm fidelity.
@@ -235,7 +251,7 @@ impl Scene {
         if !(config.sigma.is_finite() && config.sigma >= 0.0) {
             return Err(SceneError::BadSigma(config.sigma));
         }
-        let mut rng = SceneRng::new(config.seed);
+        let mut rng = Rng::new(config.seed);
         let mut world = PhysicsWorld::new();
         world.integration_parameters.dt = physics_dt(&config) as f32;
         let task = match task_id {

@@ -13,7 +13,7 @@ use shared::wire::RobotState;
 
 use super::{Bodies, Fidelity, SceneConfig};
 use crate::arm::gripper::Gripper;
-use crate::rng::SceneRng;
+use shared::rng::Rng;
 
 /// Table friction.
 const TABLE_FRICTION: f32 = 0.8;
@@ -27,8 +27,8 @@ const TABLE_CLEARANCE: f64 = 0.001;
 const START_GAP: f64 = 0.003;
 /// Sigma of the cube's start offset across the fingers, m.
 const START_OFFSET_SIGMA: f64 = 0.003;
-/// The squeeze at which the gripper's closing and flex motors stall, N. Our choice (TASKS.md
-/// gives no figure): the order of a small servo gripper's grip, and about ten times what holding
+/// The squeeze at which the gripper's closing and flex motors stall, N. Our choice (neither the
+/// paper nor the authors' code gives a figure; `docs/tasks.md`): the order of a small servo gripper's grip, and about ten times what holding
 /// the 0.1 kg cube by friction 0.8 takes (m g / (2 mu) = 0.6 N), so pinching still works but the
 /// fingers stop at the cube instead of passing into it, as kinematic fingers without a limit do.
 pub const GRIP_FORCE_LIMIT: f64 = 10.0;
@@ -157,7 +157,7 @@ pub(crate) fn part_poses([z, pitch, opening, flex]: [f64; 4]) -> [Pose; 4] {
 }
 
 impl Scoop {
-    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> Scoop {
+    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut Rng) -> Scoop {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
         world.integration_parameters.contact_softness =
             SpringCoefficients::new(CONTACT_FREQUENCY, CONTACT_DAMPING);
@@ -238,7 +238,7 @@ impl Scoop {
         world: &mut PhysicsWorld,
         command: &[f64],
         sigma: f64,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
         self.gripper.stalled = self.squeeze(world, dt) >= self.grip_force_limit;

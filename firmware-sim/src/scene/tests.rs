@@ -1,10 +1,10 @@
-//! Scene behaviour: determinism, geometry against the formulas of TASKS.md, physics sanity.
+//! Scene behaviour: determinism, geometry against the formulas of docs/tasks.md, physics sanity.
 
 use super::*;
 use shared::task::geometry::{Basket, VTool};
 use shared::wire::state_flags;
 
-fn random_morphology(task: TaskId, rng: &mut SceneRng) -> Morphology {
+fn random_morphology(task: TaskId, rng: &mut Rng) -> Morphology {
     loop {
         let v: Vec<f64> = task
             .spec()
@@ -60,7 +60,7 @@ fn run(config: SceneConfig, steps: u32) -> RobotState {
 fn same_config_and_commands_give_bit_identical_states() {
     for task in [TaskId::Catch, TaskId::VPush, TaskId::Scoop] {
         for seed in 0..3 {
-            let mut rng = SceneRng::new(seed);
+            let mut rng = Rng::new(seed);
             let config = SceneConfig::new(
                 random_morphology(task, &mut rng),
                 ShapeId(seed as u8 % 2),
@@ -105,7 +105,7 @@ fn close(a: [f64; 2], b: [f64; 2]) -> bool {
 
 #[test]
 fn tool_plates_follow_the_formulas_for_sampled_morphologies() {
-    let mut rng = SceneRng::new(42);
+    let mut rng = Rng::new(42);
     for _ in 0..20 {
         let m = random_morphology(TaskId::Catch, &mut rng);
         let b = Basket::from_values(m.values());
@@ -261,7 +261,7 @@ fn bad_configs_are_errors() {
 #[test]
 fn u_tool_plates_follow_the_formulas_for_sampled_morphologies() {
     use shared::task::geometry::UTool;
-    let mut rng = SceneRng::new(8);
+    let mut rng = Rng::new(8);
     for _ in 0..20 {
         let m = random_morphology(TaskId::PandaUPush, &mut rng);
         let u = UTool::from_values(m.values());
@@ -290,7 +290,7 @@ fn u_tool_plates_follow_the_formulas_for_sampled_morphologies() {
 #[test]
 fn scoop_tip_segments_follow_the_arc() {
     use shared::task::geometry::ScoopTip;
-    let mut rng = SceneRng::new(9);
+    let mut rng = Rng::new(9);
     for _ in 0..10 {
         let m = random_morphology(TaskId::Scoop, &mut rng);
         let tip = ScoopTip::from_values(m.values());

@@ -10,7 +10,7 @@ use shared::wire::RobotState;
 
 use super::{Bodies, Fidelity, SceneConfig, SceneError};
 use crate::arm::panda::{self, Panda};
-use crate::rng::SceneRng;
+use shared::rng::Rng;
 
 /// Table friction *(ref)*.
 pub const TABLE_FRICTION: f32 = 40.0 / 77.0;
@@ -78,7 +78,7 @@ impl UPush {
     pub fn build(
         world: &mut PhysicsWorld,
         config: &SceneConfig,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> Result<UPush, SceneError> {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
         world.insert(
@@ -152,7 +152,7 @@ impl UPush {
         world: &mut PhysicsWorld,
         command: &[f64],
         sigma: f64,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
         let mut flags = 0;

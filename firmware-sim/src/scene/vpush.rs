@@ -1,5 +1,5 @@
 //! VPush: a V-shaped tool pushes an object across a plane into a goal (seen from above, gravity
-//! -z, friction with the plane). Numbers *(ref)* from TASKS.md.
+//! -z, friction with the plane). Numbers *(ref)* from docs/tasks.md.
 
 use std::f64::consts::PI;
 
@@ -8,7 +8,7 @@ use shared::task::geometry::{V_FINGER_LENGTH, V_FINGER_THICKNESS, V_HEIGHT, VToo
 use shared::wire::RobotState;
 
 use super::{Bodies, SceneConfig};
-use crate::rng::SceneRng;
+use shared::rng::Rng;
 
 /// Friction of the plane *(ref)*.
 pub const PLANE_FRICTION: f32 = 40.0 / 77.0;
@@ -56,7 +56,7 @@ pub(crate) fn fingers(v: &VTool) -> Vec<(Pose, SharedShape)> {
 }
 
 impl VPush {
-    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut SceneRng) -> VPush {
+    pub fn build(world: &mut PhysicsWorld, config: &SceneConfig, rng: &mut Rng) -> VPush {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
         let half = (WORKSPACE / 2.0) as f32;
         // The plane: a slab whose top is z = 0, larger than the workspace.
@@ -118,7 +118,7 @@ impl VPush {
         world: &mut PhysicsWorld,
         command: &[f64],
         sigma: f64,
-        rng: &mut SceneRng,
+        rng: &mut Rng,
     ) -> u32 {
         let tool = &mut world.bodies[self.bodies.tool];
         tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);

@@ -1,5 +1,5 @@
 //! `firmware-sim serve`: one scene served over iceoryx2 as a robot would serve itself to a lab
-//! PC (REALTIME.md): a state every 1 ms cycle, the newest command applied, a missing command
+//! PC (docs/realtime.md): a state every 1 ms cycle, the newest command applied, a missing command
 //! extrapolated from the last one, and after [`REFLEX_MISSED_COMMANDS`] missing commands in a row
 //! a reflex stop reported in the state flags, cleared when commands return.
 //!
@@ -8,9 +8,7 @@
 //! (1 kHz on the wall clock). Fault injection draws from its own seeded generator, so a faulty run
 //! is as repeatable as a clean one in lock-step.
 
-mod ipc;
-
-pub use ipc::{IpcError, RobotPorts, service_name};
+pub use shared::ports::{PortError, RobotPorts};
 
 use std::time::{Duration, Instant};
 
@@ -18,8 +16,8 @@ use shared::task::CONTROL_PERIOD_NS;
 use shared::task::franka::REFLEX_MISSED_COMMANDS;
 use shared::wire::{Command, RobotState, state_flags};
 
-use crate::rng::SceneRng;
 use crate::scene::{Scene, SceneConfig, SceneError};
+use shared::rng::Rng;
 
 /// How cycles are paced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,7 +123,7 @@ pub enum ServeError {
     Scene(#[from] SceneError),
     /// iceoryx2 failed.
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Ipc(#[from] PortError),
 }
 
 /// The robot side of the 1 ms cycle, independent of transport and pacing: which command
@@ -229,7 +227,7 @@ impl Robot {
 /// Faults between the robot and the wire.
 struct Injector {
     faults: Faults,
-    rng: SceneRng,
+    rng: Rng,
     held: std::collections::VecDeque<(u64, RobotState)>,
 }
 
@@ -248,6 +246,7 @@ impl Injector {
             .is_some_and(|at| cycle >= at && cycle < at + f.nan_cycles)
         {
             state.object_pose = [f64::NAN; 6];
+            state.flags |= state_flags::OBJECT_LOST;
             summary.nan_states += 1;
         }
         if f.noise > 0.0 {
@@ -277,7 +276,7 @@ pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
     let mut robot = Robot::new(config.scene.clone())?;
     let ports = RobotPorts::open(&config.service)?;
     let mut injector = Injector {
-        rng: SceneRng::new(config.faults.seed),
+        rng: Rng::new(config.faults.seed),
         faults: config.faults.clone(),
         held: Default::default(),
     };
@@ -378,5 +377,39 @@ fn sleep_until(deadline: Instant) {
     }
     while Instant::now() < deadline {
         std::hint::spin_loop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hidden_object_is_flagged_lost_exactly_while_it_is_hidden() {
+        let mut injector = Injector {
+            faults: Faults {
+                nan_at: Some(3),
+                nan_cycles: 2,
+                ..Faults::default()
+            },
+            rng: Rng::new(1),
+            held: std::collections::VecDeque::new(),
+        };
+        let mut summary = ServeSummary::default();
+        for cycle in 0..8 {
+            let mut out = Vec::new();
+            injector.outgoing(cycle, RobotState::ZERO, &mut summary, &mut out);
+            let [s] = out[..] else {
+                panic!("cycle {cycle}: {} states", out.len())
+            };
+            let hidden = (3..5).contains(&cycle);
+            assert_eq!(
+                s.flags & state_flags::OBJECT_LOST != 0,
+                hidden,
+                "cycle {cycle}"
+            );
+            assert_eq!(s.object_pose[0].is_nan(), hidden, "cycle {cycle}");
+        }
+        assert_eq!(summary.nan_states, 2);
     }
 }

@@ -47,7 +47,8 @@ pub(super) const VPUSH: [ActionSpec; 3] = [
     act("omega", "rad/s", 0.4, quick(0.4)),
 ];
 
-/// Panda-UPush: end-effector planar twist up to (0.2 m/s, 0.2 m/s, 1 rad/s) (TASKS.md), under
+/// Panda-UPush: end-effector planar twist up to (0.2 m/s, 0.2 m/s, 1 rad/s) (ours,
+/// `docs/tasks.md`), under
 /// Franka's Cartesian acceleration and jerk limits.
 pub(super) const PANDA_UPUSH: [ActionSpec; 3] = [
     act("vx", "m/s", 0.2, TRANSLATION_LIMITS),

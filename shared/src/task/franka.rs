@@ -1,4 +1,4 @@
-//! The Franka Panda, from Franka's published documentation (see `TASKS.md`): the modified
+//! The Franka Panda, from Franka's published documentation (see `docs/tasks.md`): the modified
 //! (Craig) DH table, joint and Cartesian limits, the ready pose and the communication reflex.
 //! `firmware-sim` simulates an arm with these numbers; `runtime` limits its commands to them.
 

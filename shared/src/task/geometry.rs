@@ -1,4 +1,4 @@
-//! Tool geometry from morphology values: the formulas of `TASKS.md`, in one place, for the
+//! Tool geometry from morphology values: the formulas of `docs/tasks.md`, in one place, for the
 //! physics (`firmware-sim`), the fast MEE ([`crate::mee`]) and the reference MEE (`codesign`).
 //!
 //! All tools are described in their own frame; planar tools in the (x, y) plane, the scoop in

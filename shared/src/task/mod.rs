@@ -4,8 +4,9 @@
 //! ([`morphology`]), its object shape set ([`shape`]), how an observation is built from a
 //! [`crate::wire::RobotState`] ([`observation`]), how an action becomes a command ([`action`]),
 //! the limits of the thing being driven ([`franka`] for the arm) and its timing and disturbance
-//! defaults. The numbers are those of `TASKS.md` (the paper authors' reference implementation,
-//! marked *(ref)* there); where this project chose differently the doc comment says why.
+//! defaults. The numbers and their sources are listed in `docs/tasks.md` (the paper, or the
+//! authors' reference implementation, marked *(ref)* in doc comments here); where this project
+//! chose differently the doc comment says why.
 
 pub mod action;
 pub mod franka;
@@ -95,6 +96,8 @@ impl fmt::Display for UnknownTask {
         f.write_str("unknown task (expected one of: catch, vpush, panda-upush, scoop)")
     }
 }
+
+impl core::error::Error for UnknownTask {}
 
 impl FromStr for TaskId {
     type Err = UnknownTask;
@@ -252,7 +255,7 @@ static VPUSH: TaskSpec = TaskSpec {
         sweep_max_sigma: 0.9,
         sweep_points: 10,
     },
-    // The reference truncates at 10,000 steps; TASKS.md recommends 1,000 for training speed.
+    // The reference truncates at 10,000 steps; we train on 1,000 for speed (`docs/tasks.md`).
     timing: Timing {
         physics_dt: 1.0 / 240.0,
         steps_per_action: 5,
@@ -280,7 +283,7 @@ static PANDA_UPUSH: TaskSpec = TaskSpec {
         sweep_max_sigma: 3.6,
         sweep_points: 10,
     },
-    // Policy at 20 Hz (TASKS.md); the training world steps physics at 200 Hz, 10 steps per action
+    // Policy at 20 Hz (ours, `docs/tasks.md`); the training world steps physics at 200 Hz, 10 per action
     // (the reference's PyBullet world runs 240 Hz); the arm fidelity steps at 1 kHz.
     timing: Timing {
         physics_dt: 1.0 / 200.0,
@@ -365,7 +368,7 @@ mod tests {
 
     #[test]
     fn score_weights_are_those_of_the_reference() {
-        // TASKS.md gives the weight of the MEE term: 0.1 Catch, 1.0 VPush, 0.15 Panda, 1/2000 Scoop.
+        // The authors' weights of the MEE term: 0.1 Catch, 1.0 VPush, 0.15 Panda, 1/2000 Scoop.
         let mee_weight = |t: TaskId| 1.0 - t.spec().score_success_weight;
         assert!((mee_weight(TaskId::Catch) - 0.1).abs() < 1e-12);
         assert!((mee_weight(TaskId::VPush) - 1.0).abs() < 1e-12);

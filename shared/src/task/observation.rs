@@ -1,7 +1,7 @@
 //! Observation layouts: how the policy's input vector is built from a [`RobotState`], the
 //! design (morphology) and the object's shape. The layouts of Catch and VPush are the reference's
-//! entry for entry; Panda-UPush adds the object and goal relative to the tool (TASKS.md); Scoop's
-//! is this project's (the reference has none for it).
+//! entry for entry; Panda-UPush adds the object and goal relative to the tool (`docs/tasks.md`);
+//! Scoop's is this project's (the reference has none for it).
 //!
 //! The policy is universal: every observation carries the morphology and the shape.
 

@@ -1,18 +1,21 @@
-//! The scene's seeded random numbers: SplitMix64 for bits, Box-Muller (with `libm`, so the same
-//! bits on every platform) for normal draws. Everything random in a scene comes from here.
+//! The project's seeded random numbers: SplitMix64 for bits, Box-Muller (with `libm`, so the same
+//! bits on every platform) for normal draws, and [`derive_seed`] to give every sub-stream (an
+//! update, an episode, a query) a seed of its own. Everything random anywhere (a scene's resets
+//! and disturbances, network initialisation, minibatches, the GP's restarts, the GA) is drawn
+//! from here, so one seed fixes a whole run on every platform.
 
 /// A seeded generator; the same seed gives the same sequence everywhere.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SceneRng {
+pub struct Rng {
     state: u64,
     /// A second normal draw kept from the last Box-Muller pair.
     spare: Option<u64>,
 }
 
-impl SceneRng {
+impl Rng {
     /// A generator for `seed`.
     pub fn new(seed: u64) -> Self {
-        SceneRng {
+        Rng {
             state: seed,
             spare: None,
         }
@@ -55,18 +58,31 @@ impl SceneRng {
     }
 
     /// An independent generator for a sub-stream (e.g. one per episode), derived from this one.
-    pub fn fork(&mut self) -> SceneRng {
-        SceneRng::new(self.next_u64())
+    pub fn fork(&mut self) -> Rng {
+        Rng::new(self.next_u64())
     }
+}
+
+/// Mixes a seed with an update index and a stream index into a new seed (the SplitMix64
+/// finaliser): independent streams from one run seed, without drawing from a shared generator.
+pub fn derive_seed(seed: u64, update: u64, stream: u64) -> u64 {
+    let mut z = seed
+        ^ update.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 #[cfg(test)]
 mod tests {
+    use std::vec::Vec;
+
     use super::*;
 
     #[test]
     fn normal_draws_have_the_right_moments() {
-        let mut r = SceneRng::new(3);
+        let mut r = Rng::new(3);
         let n = 200_000;
         let xs: Vec<f64> = (0..n).map(|_| r.normal(1.0, 2.0)).collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
@@ -77,10 +93,19 @@ mod tests {
 
     #[test]
     fn same_seed_same_sequence() {
-        let (mut a, mut b) = (SceneRng::new(9), SceneRng::new(9));
+        let (mut a, mut b) = (Rng::new(9), Rng::new(9));
         for _ in 0..100 {
             assert_eq!(a.normal(0.0, 1.0).to_bits(), b.normal(0.0, 1.0).to_bits());
         }
-        assert_ne!(SceneRng::new(1).next_u64(), SceneRng::new(2).next_u64());
+        assert_ne!(Rng::new(1).next_u64(), Rng::new(2).next_u64());
+    }
+
+    #[test]
+    fn derived_seeds_are_pinned_and_differ_by_stream() {
+        // Pinned: every run's bits depend on these values.
+        assert_eq!(derive_seed(0, 0, 0), 0);
+        assert_eq!(derive_seed(7, 1, 2), derive_seed(7, 1, 2));
+        assert_ne!(derive_seed(7, 1, 2), derive_seed(7, 2, 1));
+        assert_ne!(derive_seed(7, 1, 2), derive_seed(8, 1, 2));
     }
 }

@@ -2,7 +2,7 @@
 //! `Controller::step` per task, and the iceoryx2 round trip of our protocol (a `Command` out,
 //! the robot's `RobotState` answering it back) between two threads of one process.
 //!
-//! `cargo bench -p runtime --bench kernel`. The blobs are untrained networks of the trained size
+//! `cargo bench -p hil-tests --bench kernel`. The blobs are untrained networks of the trained size
 //! (2 x 64, as `codesign export` writes them: the cost does not depend on the weights); the
 //! states come from the simulated robot after 200 cycles of that policy at arm fidelity.
 
@@ -54,7 +54,7 @@ fn round_trip(c: &mut Criterion) {
     let robot = {
         let (service, stop, ready) = (service.clone(), stop.clone(), ready.clone());
         std::thread::spawn(move || {
-            let ports = firmware_sim::serve::RobotPorts::open(&service).expect("robot ports");
+            let ports = shared::ports::RobotPorts::open(&service).expect("robot ports");
             ready.store(true, Ordering::Release);
             let mut state = RobotState::ZERO;
             while !stop.load(Ordering::Acquire) {
@@ -71,7 +71,7 @@ fn round_trip(c: &mut Criterion) {
     while !ready.load(Ordering::Acquire) {
         std::thread::yield_now();
     }
-    let ports = runtime::ports::RuntimePorts::open(&service).expect("runtime ports");
+    let ports = shared::ports::RuntimePorts::open(&service).expect("runtime ports");
     // Until both sides see each other, a command may go unanswered: resend until one comes back.
     let mut seq = 0u64;
     let send = |seq: u64| {

@@ -1,0 +1,301 @@
+//! Both ends of the iceoryx2 protocol (feature `ipc`): the robot publishes [`RobotState`] and
+//! reads [`Command`]; the runtime reads states and publishes commands and [`Telemetry`]. The
+//! services are `<prefix>/<suffix>` with the settings of [`crate::wire::service`], defined here
+//! once for `runtime` and `firmware-sim` (and a bridge to a real robot) alike.
+//!
+//! Setup (`open`, `update_connections`) may allocate inside iceoryx2; sending and receiving do
+//! not (iceoryx2 0.9.3, checked by `runtime/tests/ipc_allocations.rs`). Errors are values that
+//! hold no heap memory: the step that failed and iceoryx2's own words, truncated to a fixed
+//! length.
+
+use core::fmt::{self, Write};
+
+use heapless::String;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::wire::{Command, RobotState, Telemetry, service};
+
+/// The longest service name, bytes (iceoryx2's own limit is larger).
+pub const MAX_SERVICE_NAME: usize = 200;
+/// How much of a refused name or of iceoryx2's error text a [`PortError`] keeps, bytes: enough
+/// to recognise either, small enough that a `Result` stays cheap to return.
+pub const MAX_DETAIL: usize = 96;
+
+/// What failed while setting up or using the ports.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PortError {
+    /// `<prefix>/<suffix>` is not a valid iceoryx2 service name (or longer than
+    /// [`MAX_SERVICE_NAME`]).
+    BadName {
+        /// The name (truncated to [`MAX_DETAIL`] bytes).
+        name: String<MAX_DETAIL>,
+    },
+    /// iceoryx2 refused a step.
+    Ipc {
+        /// What was being done, e.g. `"open state service"`.
+        step: &'static str,
+        /// iceoryx2's error, as its `Debug` prints it (truncated to [`MAX_DETAIL`] bytes).
+        detail: String<MAX_DETAIL>,
+    },
+}
+
+impl fmt::Display for PortError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PortError::BadName { name } => {
+                write!(f, "'{name}' is not a valid iceoryx2 service name")
+            }
+            PortError::Ipc { step, detail } => write!(f, "iceoryx2: {step}: {detail}"),
+        }
+    }
+}
+
+impl core::error::Error for PortError {}
+
+/// Writes as much of `args` as fits (a full buffer truncates instead of failing).
+fn bounded<const N: usize>(args: fmt::Arguments<'_>) -> String<N> {
+    struct Truncating<'a, const N: usize>(&'a mut String<N>);
+    impl<const N: usize> Write for Truncating<'_, N> {
+        fn write_str(&mut self, s: &str) -> fmt::Result {
+            for c in s.chars() {
+                if self.0.push(c).is_err() {
+                    break;
+                }
+            }
+            Ok(())
+        }
+    }
+    let mut s = String::new();
+    let _ = Truncating(&mut s).write_fmt(args);
+    s
+}
+
+fn failed<E: fmt::Debug>(step: &'static str) -> impl Fn(E) -> PortError {
+    move |e| PortError::Ipc {
+        step,
+        detail: bounded(format_args!("{e:?}")),
+    }
+}
+
+/// `<prefix>/<suffix>` as a service name.
+pub fn service_name(prefix: &str, suffix: &str) -> Result<ServiceName, PortError> {
+    let full: String<MAX_SERVICE_NAME> = bounded(format_args!("{prefix}/{suffix}"));
+    let refused = || PortError::BadName {
+        name: bounded(format_args!("{prefix}/{suffix}")),
+    };
+    if full.len() < prefix.len() + 1 + suffix.len() {
+        return Err(refused());
+    }
+    ServiceName::new(&full).map_err(|_| refused())
+}
+
+/// A node for one process's ports, after removing what processes that died without cleaning up
+/// (`kill -9`) left behind.
+fn node() -> Result<Node<ipc::Service>, PortError> {
+    // iceoryx2 warns on stderr when it finds a dead node another process is already cleaning
+    // up; errors still show. `IOX2_LOG_LEVEL` overrides.
+    set_log_level_from_env_or(LogLevel::Error);
+    let _ = Node::<ipc::Service>::try_cleanup_dead_nodes(Config::global_config());
+    NodeBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(failed("create node"))
+}
+
+/// The publish-subscribe service `<prefix>/<suffix>` of `T`, opened or created.
+fn open_service<T: core::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    suffix: &str,
+    step: &'static str,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
+    PortError,
+> {
+    node.service_builder(&service_name(prefix, suffix)?)
+        .publish_subscribe::<T>()
+        .history_size(service::HISTORY)
+        .subscriber_max_buffer_size(service::SUBSCRIBER_BUFFER)
+        .open_or_create()
+        .map_err(failed(step))
+}
+
+fn publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    suffix: &str,
+    what: (&'static str, &'static str),
+) -> Result<Publisher<ipc::Service, T, ()>, PortError> {
+    open_service::<T>(node, prefix, suffix, what.0)?
+        .publisher_builder()
+        .create()
+        .map_err(failed(what.1))
+}
+
+fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    suffix: &str,
+    what: (&'static str, &'static str),
+) -> Result<Subscriber<ipc::Service, T, ()>, PortError> {
+    open_service::<T>(node, prefix, suffix, what.0)?
+        .subscriber_builder()
+        .create()
+        .map_err(failed(what.1))
+}
+
+/// The robot's ports: states out, commands in.
+pub struct RobotPorts {
+    /// The node (kept alive while the ports are).
+    pub node: Node<ipc::Service>,
+    states: Publisher<ipc::Service, RobotState, ()>,
+    commands: Subscriber<ipc::Service, Command, ()>,
+}
+
+impl RobotPorts {
+    /// Opens (or creates) the state and command services of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<RobotPorts, PortError> {
+        let node = node()?;
+        let states = publisher(
+            &node,
+            prefix,
+            service::STATE_SUFFIX,
+            ("open state service", "create state publisher"),
+        )?;
+        let commands = subscriber(
+            &node,
+            prefix,
+            service::COMMAND_SUFFIX,
+            ("open command service", "create command subscriber"),
+        )?;
+        Ok(RobotPorts {
+            node,
+            states,
+            commands,
+        })
+    }
+
+    /// Publishes a state.
+    pub fn publish(&self, state: &RobotState) -> Result<(), PortError> {
+        self.states
+            .send_copy(*state)
+            .map(|_| ())
+            .map_err(failed("publish state"))
+    }
+
+    /// Drains the command buffer, calling `f` for every command in arrival order.
+    pub fn drain_commands(&self, mut f: impl FnMut(&Command)) -> Result<(), PortError> {
+        while let Some(sample) = self.commands.receive().map_err(failed("receive command"))? {
+            f(&sample);
+        }
+        Ok(())
+    }
+}
+
+/// The runtime's ports: states in, commands and telemetry out.
+pub struct RuntimePorts {
+    /// The node (kept alive while the ports are).
+    pub node: Node<ipc::Service>,
+    states: Subscriber<ipc::Service, RobotState, ()>,
+    commands: Publisher<ipc::Service, Command, ()>,
+    telemetry: Publisher<ipc::Service, Telemetry, ()>,
+}
+
+impl RuntimePorts {
+    /// Opens (or creates) the state, command and telemetry services of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<RuntimePorts, PortError> {
+        let node = node()?;
+        let states = subscriber(
+            &node,
+            prefix,
+            service::STATE_SUFFIX,
+            ("open state service", "create state subscriber"),
+        )?;
+        let commands = publisher(
+            &node,
+            prefix,
+            service::COMMAND_SUFFIX,
+            ("open command service", "create command publisher"),
+        )?;
+        let telemetry = publisher(
+            &node,
+            prefix,
+            service::TELEMETRY_SUFFIX,
+            ("open telemetry service", "create telemetry publisher"),
+        )?;
+        Ok(RuntimePorts {
+            node,
+            states,
+            commands,
+            telemetry,
+        })
+    }
+
+    /// Connects every port to the peers that exist now (iceoryx2 otherwise does it lazily, and
+    /// allocates, on the first send or receive after a peer appears). Part of setup.
+    pub fn update_connections(&self) -> Result<(), PortError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.states
+            .update_connections()
+            .map_err(failed("connect state subscriber"))?;
+        self.commands
+            .update_connections()
+            .map_err(failed("connect command publisher"))?;
+        self.telemetry
+            .update_connections()
+            .map_err(failed("connect telemetry publisher"))
+    }
+
+    /// Drains the state buffer and returns the newest state (by sequence number) in it.
+    pub fn newest_state(&self) -> Result<Option<RobotState>, PortError> {
+        let mut newest: Option<RobotState> = None;
+        while let Some(s) = self.states.receive().map_err(failed("receive state"))? {
+            if newest.is_none_or(|n| s.seq > n.seq) {
+                newest = Some(*s);
+            }
+        }
+        Ok(newest)
+    }
+
+    /// Publishes a command.
+    pub fn publish(&self, c: &Command) -> Result<(), PortError> {
+        self.commands
+            .send_copy(*c)
+            .map(|_| ())
+            .map_err(failed("publish command"))
+    }
+
+    /// Publishes telemetry.
+    pub fn publish_telemetry(&self, t: &Telemetry) -> Result<(), PortError> {
+        self.telemetry
+            .send_copy(*t)
+            .map(|_| ())
+            .map_err(failed("publish telemetry"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_or_overlong_service_name_is_refused_with_the_name() {
+        // iceoryx2 refuses names with its own URL prefix.
+        let e = service_name("iox2://robot", "x").err();
+        assert!(matches!(e, Some(PortError::BadName { .. })), "{e:?}");
+        let long = [b'a'; MAX_SERVICE_NAME];
+        let long = core::str::from_utf8(&long).unwrap();
+        match service_name(long, "robot_state") {
+            Err(PortError::BadName { name }) => assert_eq!(name.len(), MAX_DETAIL),
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        assert!(service_name("cagecoopt/robot", service::STATE_SUFFIX).is_ok());
+    }
+
+    #[test]
+    fn error_details_are_truncated_not_lost() {
+        let s: String<8> = bounded(format_args!("{}", "0123456789"));
+        assert_eq!(s.as_str(), "01234567");
+    }
+}
