@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use shared::task::TaskId;
 use shared::task::geometry::{Basket, ScoopTip, UTool, VTool};
+use shared::task::{ShapeId, ShapeKind, TaskId};
 
 /// Where a TrueType font is looked for when `CAGECOOPT_FONT` names none.
 const FONT_CANDIDATES: [&str; 2] = [
@@ -307,6 +307,112 @@ pub fn condition_color(mee: bool, disturbed: bool) -> RGBColor {
         (true, false) => 2,
         (false, false) => 3,
     }]
+}
+
+/// What an escape picture shows besides the path: the tool's outlines, the object's start
+/// (u, v, angle) and the search box, in the escape problem's plane and units.
+#[derive(Clone, Debug)]
+pub struct EscapeScene {
+    /// The tool's outlines (polylines).
+    pub tool_outlines: Vec<Vec<[f64; 2]>>,
+    /// The object's start pose.
+    pub start: [f64; 3],
+    /// The search box: [u range, v range].
+    pub bounds: [[f64; 2]; 2],
+}
+
+/// The object's outline at `q` in the (u, v) plane.
+fn object_outline(kind: ShapeKind, q: [f64; 3]) -> Vec<(f64, f64)> {
+    let (c, s) = (q[2].cos(), q[2].sin());
+    let at = |p: [f64; 2]| (q[0] + c * p[0] - s * p[1], q[1] + s * p[0] + c * p[1]);
+    let pts: Vec<[f64; 2]> = match kind {
+        ShapeKind::Disk { radius } => (0..=48)
+            .map(|k| {
+                let a = k as f64 / 48.0 * std::f64::consts::TAU;
+                [radius * a.cos(), radius * a.sin()]
+            })
+            .collect(),
+        ShapeKind::Polygon { vertices } => vertices.iter().chain(&vertices[..1]).copied().collect(),
+        ShapeKind::Cube { half } => vec![
+            [-half, -half],
+            [half, -half],
+            [half, half],
+            [-half, half],
+            [-half, -half],
+        ],
+    };
+    pts.into_iter().map(at).collect()
+}
+
+/// Draws tool, object at start (and at the path's end) and the escape path into `file` (SVG,
+/// and PNG with a font).
+pub fn draw_escape(
+    problem: &EscapeScene,
+    path: &[[f64; 3]],
+    task: TaskId,
+    shape: ShapeId,
+    file: &Path,
+) -> Result<(), String> {
+    let kind = task.spec().shapes[shape.0 as usize].kind;
+    let mut series: Vec<Series> = problem
+        .tool_outlines
+        .iter()
+        .cloned()
+        .enumerate()
+        .map(|(k, o)| Series {
+            label: if k == 0 { "tool".into() } else { String::new() },
+            points: o.into_iter().map(|p| (p[0], p[1])).collect(),
+            color: BLACK,
+            line: true,
+            markers: false,
+        })
+        .collect();
+    series.push(Series {
+        label: "object at the start".into(),
+        points: object_outline(kind, problem.start),
+        color: RGBColor(31, 119, 180),
+        line: true,
+        markers: false,
+    });
+    if let Some(end) = path.last() {
+        series.push(Series {
+            label: "escape path (object centre)".into(),
+            points: path.iter().map(|q| (q[0], q[1])).collect(),
+            color: RGBColor(214, 39, 40),
+            line: true,
+            markers: false,
+        });
+        series.push(Series {
+            label: "object at the goal".into(),
+            points: object_outline(kind, *end),
+            color: RGBColor(255, 127, 14),
+            line: true,
+            markers: false,
+        });
+    }
+    let [bu, bv] = problem.bounds;
+    let unit = if task == TaskId::Catch { "units" } else { "m" };
+    let (u_name, v_name) = if task == TaskId::Scoop {
+        ("x across the gripper", "z")
+    } else {
+        ("x (tool frame)", "y (tool frame)")
+    };
+    let plot = LinePlot {
+        title: format!("{task}: escape path"),
+        x_label: format!("{u_name}, {unit}"),
+        y_label: format!("{v_name}, {unit}"),
+        x: (bu[0], bu[1]),
+        y: (bv[0], bv[1]),
+        series,
+    };
+    let png = register_font().is_ok();
+    let stem = file.with_extension("");
+    both(
+        &stem,
+        png,
+        |root| draw_lines(root, &plot),
+        |root| draw_lines(root, &plot),
+    )
 }
 
 #[cfg(test)]

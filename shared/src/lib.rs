@@ -4,6 +4,7 @@
 //! the 1 kHz runtime (`runtime`) must agree on lives here exactly once, so that what `codesign`
 //! evaluated is, bit for bit, what `runtime` runs:
 //!
+//! - [`limits`]: the sizes and clocks everything builds on (a leaf: it imports nothing).
 //! - [`task`]: the four tasks of the paper (Catch, VPush, Panda-UPush, Scoop): morphology schemas,
 //!   shape sets, observation and action layouts, limits, disturbance and timing defaults.
 //! - [`wire`]: the fixed-size `#[repr(C)]` messages exchanged with the robot.
@@ -25,6 +26,7 @@ extern crate std;
 
 pub mod blob;
 pub mod control;
+pub mod limits;
 pub mod mee;
 pub mod policy;
 #[cfg(feature = "ipc")]

@@ -27,7 +27,7 @@
 
 use core::fmt;
 
-use crate::task::MAX_OBSERVATION;
+use crate::limits::MAX_OBSERVATION;
 
 /// Most layers of a network (hidden layers plus the output layer).
 pub const MAX_LAYERS: usize = 4;

@@ -10,7 +10,7 @@ use iceoryx2_bb_derive_macros::ZeroCopySend;
 #[cfg(feature = "ipc")]
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
-use crate::task::MAX_ACTION;
+use crate::limits::MAX_ACTION;
 
 /// How the two iceoryx2 publish-subscribe services of one robot are named and sized. Both sides
 /// build them from these numbers, so `open_or_create` always finds what it expects.

@@ -1,5 +1,5 @@
-//! `codesign evaluate`: success rate (with its 95 % interval) and mean MEE of a trained policy,
-//! on random designs and shapes or pinned ones, under a chosen disturbance.
+//! `codesign evaluate`: success rate (with its 95 % interval) and mean MEE of a trained policy
+//! or a blob (`codesign::workflow::evaluate`), printed as text, JSON or a shard's line.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -7,16 +7,9 @@ use std::path::PathBuf;
 use firmware_sim::Fidelity;
 use shared::task::TaskId;
 
-use super::train::load_checkpoint;
-use crate::env::task::TaskEnvConfig;
-use serde::{Deserialize, Serialize};
-
-use crate::eval::{
-    EpisodeOutcome, EvalResult, FloatPolicy, controller_episodes, episodes, summarise,
-};
-use crate::export::Int8Policy;
-use crate::io::read_bounded;
-use shared::blob::{self, MAX_BLOB_LEN};
+use crate::eval::EvalResult;
+use crate::shard::parse_shard;
+use crate::workflow::evaluate::Evaluation;
 
 /// What `evaluate` was asked.
 #[derive(Clone, Debug, clap::Args)]
@@ -61,179 +54,38 @@ pub struct EvaluateArgs {
     pub shard: Option<(usize, usize)>,
 }
 
-/// Parses `I/N` with `I < N`.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4");
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
-    if i < n { Ok((i, n)) } else { Err(bad()) }
-}
-
-/// The episode indices of a shard (all of them without one).
-fn shard_indices(episodes: usize, shard: Option<(usize, usize)>) -> Result<Vec<u64>, String> {
-    let (i, n) = shard.unwrap_or((0, 1));
-    if n > episodes {
-        return Err(format!(
-            "--shard {i}/{n}: more shards than the {episodes} episodes"
-        ));
-    }
-    Ok((i..episodes).step_by(n).map(|k| k as u64).collect())
-}
-
-/// One episode in a shard file (the return as `null` where none is computed).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ShardOutcome {
-    /// Episode index.
-    pub index: u64,
-    /// Success.
-    pub success: bool,
-    /// Mean MEE, J.
-    pub mee: f64,
-    /// Return, if computed.
-    pub ret: Option<f64>,
-}
-
-impl From<&EpisodeOutcome> for ShardOutcome {
-    fn from(o: &EpisodeOutcome) -> Self {
-        ShardOutcome {
-            index: o.index,
-            success: o.success,
-            mee: o.mee,
-            ret: o.ret.is_finite().then_some(o.ret),
+impl EvaluateArgs {
+    /// The evaluation these arguments ask for.
+    pub fn evaluation(&self) -> Evaluation {
+        Evaluation {
+            policy: self.policy.clone(),
+            blob: self.blob.clone(),
+            task: self.task,
+            morphology: self.morphology.clone(),
+            shape: self.shape.clone(),
+            episodes: self.episodes,
+            sigma: self.sigma,
+            seed: self.seed,
+            fidelity: self.fidelity,
+            shard: self.shard,
         }
     }
-}
-
-impl From<&ShardOutcome> for EpisodeOutcome {
-    fn from(o: &ShardOutcome) -> Self {
-        EpisodeOutcome {
-            index: o.index,
-            success: o.success,
-            mee: o.mee,
-            ret: o.ret.unwrap_or(f64::NAN),
-        }
-    }
-}
-
-/// What `evaluate --shard` prints: what was evaluated, and the shard's episodes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Shard {
-    /// Task, policy, sigma, fidelity, design, shape and seed, as `evaluate --json` prints them.
-    pub header: serde_json::Value,
-    /// Episodes of the whole evaluation.
-    pub episodes: usize,
-    /// (I, N).
-    pub shard: (usize, usize),
-    /// The shard's episodes.
-    pub outcomes: Vec<ShardOutcome>,
-}
-
-/// `header` with the result added: what `evaluate --json` prints.
-pub fn with_result(header: serde_json::Value, r: &EvalResult) -> serde_json::Value {
-    let mut v = header;
-    v["result"] = serde_json::to_value(r).unwrap_or(serde_json::Value::Null);
-    v
 }
 
 /// Runs `evaluate` and prints the result.
 pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> {
-    if a.episodes == 0 {
-        return Err("--episodes must be at least 1".into());
-    }
     let arm = a.fidelity == Fidelity::Arm;
-    let mut cfg = TaskEnvConfig::new(a.task);
-    cfg.shape = super::args::shape(a.task, a.shape.as_deref())?;
-    if arm {
-        cfg.fidelity = Fidelity::Arm;
-    }
-    let indices = shard_indices(a.episodes, a.shard)?;
-    let (outcomes, source) = match (&a.policy, &a.blob) {
-        (Some(path), None) => {
-            let c = load_checkpoint(path)?;
-            let task = c.task().map_err(|e| e.to_string())?;
-            if task != a.task {
-                return Err(format!(
-                    "{}: the policy is for {task}, not {}",
-                    path.display(),
-                    a.task
-                ));
-            }
-            cfg.mee_weight = c.env.mee_weight;
-            cfg.horizon = c.env.horizon;
-            cfg.sigma = match a.sigma {
-                Some(s) => super::args::sigma(s)?,
-                None => c.env.sigma,
-            };
-            cfg.morphology = super::args::morphology(task, a.morphology.as_deref())?;
-            let policy = FloatPolicy {
-                agent: &c.state.agent,
-                obs_stats: &c.state.obs_stats,
-            };
-            (episodes(&policy, &cfg, &indices, a.seed), path)
-        }
-        (None, Some(path)) => {
-            let bytes =
-                read_bounded(path, MAX_BLOB_LEN, "policy blob").map_err(|e| e.to_string())?;
-            let blob = blob::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-            if blob.task() != a.task {
-                return Err(format!(
-                    "{}: the blob is for {}, not {}",
-                    path.display(),
-                    blob.task(),
-                    a.task
-                ));
-            }
-            if let Some(m) = super::args::morphology(a.task, a.morphology.as_deref())?
-                && m != blob.morphology
-            {
-                return Err(format!(
-                    "{}: the blob runs with the design {:?}; --morphology cannot change it",
-                    path.display(),
-                    blob.morphology.values()
-                ));
-            }
-            cfg.sigma = match a.sigma {
-                Some(s) => super::args::sigma(s)?,
-                None => cfg.sigma,
-            };
-            cfg.morphology = Some(blob.morphology.clone());
-            let r = if arm {
-                controller_episodes(&blob, &cfg, &indices, a.seed)?
-            } else {
-                episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed)
-            };
-            (r, path)
-        }
-        _ => return Err("give --policy CHECKPOINT or --blob FILE".into()),
-    };
-    let task = a.task;
-    let path_of = source.display().to_string();
-    let header = serde_json::json!({
-        "task": task.name(),
-        "policy": path_of,
-        "int8": a.blob.is_some(),
-        "sigma": cfg.sigma,
-        "fidelity": a.fidelity.name(),
-        "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
-        "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
-        "seed": a.seed,
-    });
-    if let Some((i, n)) = a.shard {
-        let shard = Shard {
-            header,
-            episodes: a.episodes,
-            shard: (i, n),
-            outcomes: outcomes.iter().map(ShardOutcome::from).collect(),
-        };
-        let json = serde_json::to_string(&shard).map_err(|e| e.to_string())?;
+    let done = crate::workflow::evaluate::run(&a.evaluation())?;
+    if let Some(shard) = a.shard {
+        let json =
+            serde_json::to_string(&done.shard(a.episodes, shard)).map_err(|e| e.to_string())?;
         let _ = writeln!(out, "{json}");
-        return Ok(summarise(&outcomes));
+        return Ok(done.result);
     }
-    let r = summarise(&outcomes);
+    let (task, r) = (a.task, done.result);
     // Writing to stdout can only fail when the reader went away: nothing to report.
     let _ = if a.json {
-        writeln!(out, "{}", with_result(header, &r))
+        writeln!(out, "{}", done.json())
     } else {
         let path = if a.blob.is_some() {
             if arm {

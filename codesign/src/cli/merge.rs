@@ -7,11 +7,12 @@ use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::evaluate::{Shard, with_result};
-use super::optimize::{self, GaShard};
-use super::sweep::{self, SweepPoint};
+use super::sweep;
 use crate::eval::{EpisodeOutcome, summarise};
 use crate::io::read_bounded;
+use crate::runs::optimize::GaShard;
+use crate::runs::sweep::SweepPoint;
+use crate::shard::{Shard, all_shards, with_result};
 
 /// What `merge` was asked.
 #[derive(Clone, Debug, clap::Args)]
@@ -38,18 +39,6 @@ fn without_sigma(s: &Shard) -> serde_json::Value {
     let mut h = s.header.clone();
     h["sigma"] = serde_json::Value::Null;
     serde_json::json!({"header": h, "episodes": s.episodes, "n": s.shard.1})
-}
-
-/// Checks that shards `seen` are all of `0..n`, naming the missing ones.
-pub fn all_shards(seen: &BTreeSet<usize>, n: usize) -> Result<(), String> {
-    if seen.len() == n {
-        return Ok(());
-    }
-    let missing: Vec<String> = (0..n)
-        .filter(|i| !seen.contains(i))
-        .map(|i| format!("{i}/{n}"))
-        .collect();
-    Err(format!("shards missing: {}", missing.join(", ")))
 }
 
 /// Checks that `shards` are the whole of one evaluation and merges them.
@@ -117,7 +106,9 @@ pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, Stri
         if a.csv.is_some() {
             return Err("--csv is for the shards of a sweep, not of a GA generation".into());
         }
-        return optimize::merge_generation(dir, &ga, a.json, out);
+        let summary = crate::workflow::optimize::merge_generation(dir, &ga)?;
+        print_generation(&summary, a.json, out);
+        return Ok(summary);
     }
     if shards.is_empty() {
         return Err("no shards in the files given".into());
@@ -174,4 +165,33 @@ pub fn run(a: MergeArgs, out: &mut impl Write) -> Result<serde_json::Value, Stri
     let episodes = first.episodes;
     let merged = sweep::print(&task, episodes, &points, a.json, a.csv.as_deref(), out)?;
     Ok(merged)
+}
+
+/// Prints what `merge --optimize` did: the summary as JSON, or a line for a person.
+fn print_generation(summary: &serde_json::Value, json: bool, out: &mut impl Write) {
+    if json {
+        let _ = writeln!(out, "{summary}");
+        return;
+    }
+    let s = summary;
+    let finished = s["finished"].as_bool().unwrap_or(false);
+    let _ = writeln!(
+        out,
+        "{} ga: generation {} of {} merged from {} shards; best value {:.4} at {:?}; {} rollouts{}",
+        s["task"].as_str().unwrap_or_default(),
+        s["generation"].as_u64().unwrap_or_default() + 1,
+        s["generations"],
+        s["shards"],
+        s["best_value"].as_f64().unwrap_or(f64::NAN),
+        s["best_design"]
+            .as_array()
+            .map(|v| v.iter().filter_map(|x| x.as_f64()).collect::<Vec<f64>>())
+            .unwrap_or_default(),
+        s["rollouts_total"],
+        if finished {
+            "; all generations done: optimize --resume re-evaluates the best design"
+        } else {
+            ""
+        }
+    );
 }

@@ -1,28 +1,17 @@
-//! `codesign optimize`: the upper level. Searches the morphology for a trained universal policy
-//! with MTBO, BO, GA or random search; saves `state.json` (everything needed to resume) and
-//! `history.csv` (every query) atomically after every iteration; at the end re-evaluates the
-//! recommended design and writes `best.json`, which `codesign export --from-optimize` reads.
+//! `codesign optimize`: the upper level (`codesign::optimize`) from the command line. Searches
+//! the morphology for a trained universal policy with MTBO, BO, GA or random search; saves
+//! `state.json` (everything needed to resume) and `history.csv` (every query) atomically after
+//! every iteration; at the end re-evaluates the recommended design and writes `best.json`,
+//! which `codesign export --from-optimize` reads.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
-use shared::task::{Morphology, TaskId};
+use shared::task::TaskId;
 
-use crate::bo::rollouts::{RolloutObjective, design_values};
-use crate::bo::{Method, OptConfig, OptState};
-use crate::env::task::TaskEnvConfig;
-use crate::eval::{EvalResult, FloatPolicy, evaluate};
-use crate::io::{create_dir, read_bounded, write_atomically};
-use shared::rng::derive_seed;
-
-/// The files of an optimisation folder.
-pub const STATE: &str = "state.json";
-/// Every query, one row each.
-pub const HISTORY: &str = "history.csv";
-/// The final recommendation and its re-evaluation.
-pub const BEST: &str = "best.json";
+use crate::bo::Method;
+use crate::runs::optimize::{Best, GaShard};
+use crate::workflow::optimize::Search;
 
 /// What `optimize` was asked.
 #[derive(Clone, Debug, clap::Args)]
@@ -71,506 +60,43 @@ pub struct OptimizeArgs {
     /// Creates `--out`'s state.json when absent (every shard of the first generation writes
     /// the same bytes) and continues it when present (as --resume). docs/slurm-optimize-ga.sh
     /// runs the whole loop.
-    #[arg(long, value_parser = super::evaluate::parse_shard)]
+    #[arg(long, value_parser = crate::shard::parse_shard)]
     pub shard: Option<(usize, usize)>,
 }
 
-/// The saved state of an optimisation: what it runs on and the search itself.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizeRun {
-    /// Task name.
-    pub task: String,
-    /// The policy checkpoint, as given.
-    pub policy: String,
-    /// CRC-32 of the checkpoint file, so a resume cannot silently switch policies.
-    pub policy_crc32: u32,
-    /// Disturbance sigma of the rollouts.
-    pub sigma: f64,
-    /// Episodes per (design, shape) evaluation.
-    pub episodes: usize,
-    /// Whether the score includes the MEE term.
-    pub with_mee: bool,
-    /// The search.
-    pub search: OptState,
-}
-
-/// The recommendation at the end of a search, re-evaluated.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Best {
-    /// Task name.
-    pub task: String,
-    /// Method name.
-    pub method: Method,
-    /// Parameter names, schema order.
-    pub names: Vec<String>,
-    /// The design, physical units.
-    pub morphology: Vec<f64>,
-    /// The surrogate's (or observed) value of the design.
-    pub value: f64,
-    /// Rollouts the search used.
-    pub rollouts: u64,
-    /// Rollouts to convergence (see `codesign::bo`).
-    pub rollouts_to_convergence: u64,
-    /// Re-evaluation on random shapes under the search's disturbance.
-    pub test: EvalResult,
-    /// Its sigma.
-    pub sigma: f64,
-}
-
-fn state_error(path: &Path) -> impl Fn(String) -> String + '_ {
-    move |e| format!("{}: {e}", path.display())
-}
-
-/// Reads an optimisation's `state.json`.
-pub fn load_run(dir: &Path) -> Result<OptimizeRun, String> {
-    let path = dir.join(STATE);
-    let bytes = read_bounded(&path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
-    serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))
-}
-
-/// Reads an optimisation's `best.json`.
-pub fn load_best(dir: &Path) -> Result<Best, String> {
-    let path = dir.join(BEST);
-    let bytes = read_bounded(&path, 1 << 20, "optimisation result").map_err(|e| e.to_string())?;
-    let best: Best =
-        serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))?;
-    let task: TaskId = best
-        .task
-        .parse()
-        .map_err(|_| state_error(&path)(format!("field task: unknown task '{}'", best.task)))?;
-    Morphology::new(task, &best.morphology)
-        .map_err(|e| state_error(&path)(format!("field morphology: {e}")))?;
-    Ok(best)
-}
-
-/// `history.csv`: one row per query.
-pub fn history_csv(task: TaskId, state: &OptState) -> String {
-    let spec = task.spec();
-    let names: Vec<&str> = spec.morphology.iter().map(|p| p.name).collect();
-    let mut csv = String::from("iteration,query,");
-    for n in &names {
-        csv.push_str(n);
-        csv.push(',');
-    }
-    csv.push_str("shape,valid,score,success,mean_mee,rollouts_total,");
-    for n in &names {
-        csv.push_str("best_");
-        csv.push_str(n);
-        csv.push(',');
-    }
-    csv.push_str("best_value\n");
-    let mut total = 0;
-    for it in &state.iterations {
-        for (q, query) in it.queries.iter().enumerate() {
-            total += query.outcome.rollouts;
-            let mut row = format!("{},{q},", it.index);
-            for v in design_values(task, &query.design) {
-                row.push_str(&format!("{v:.6},"));
-            }
-            let shape = query.shape.map_or("all", |h| spec.shapes[h].name);
-            row.push_str(&format!(
-                "{shape},{},{:.6},{:.4},{:.6},{total},",
-                query.valid, query.outcome.score, query.outcome.success, query.outcome.mean_mee
-            ));
-            for v in design_values(task, &it.best_design) {
-                row.push_str(&format!("{v:.6},"));
-            }
-            row.push_str(&format!("{:.6}\n", it.best_value));
-            csv.push_str(&row);
+impl OptimizeArgs {
+    /// The search these arguments ask for.
+    pub fn search(&self) -> Search {
+        Search {
+            task: self.task,
+            policy: self.policy.clone(),
+            method: self.method,
+            iterations: self.iterations,
+            episodes: self.episodes,
+            sigma: self.sigma,
+            seed: self.seed,
+            no_mee: self.no_mee,
+            out: self.out.clone(),
+            resume: self.resume,
+            test_episodes: self.test_episodes,
+            quiet: self.quiet,
+            shard: self.shard,
         }
     }
-    csv
 }
 
-fn save(dir: &Path, task: TaskId, run: &OptimizeRun) -> Result<(), String> {
-    let json = serde_json::to_vec(run).map_err(|e| e.to_string())?;
-    write_atomically(&dir.join(STATE), &json).map_err(|e| e.to_string())?;
-    write_atomically(
-        &dir.join(HISTORY),
-        history_csv(task, &run.search).as_bytes(),
-    )
-    .map_err(|e| e.to_string())
-}
-
-/// A search ready to run: its policy, world and saved state.
-struct Setup {
-    task: TaskId,
-    sigma: f64,
-    checkpoint: crate::ppo::checkpoint::Checkpoint,
-    run: OptimizeRun,
-    /// The state was made now (not read from `--out`).
-    created: bool,
-}
-
-/// Reads the policy `path` and checks it is for `task` (when given) and has the CRC-32
-/// `crc` (when given).
-fn load_policy(
-    path: &Path,
-    task: Option<TaskId>,
-    crc: Option<u32>,
-) -> Result<(crate::ppo::checkpoint::Checkpoint, TaskId, u32), String> {
-    let bytes = read_bounded(path, crate::ppo::checkpoint::MAX_LEN, "checkpoint")
-        .map_err(|e| e.to_string())?;
-    let policy_crc32 = shared::blob::crc32(&bytes);
-    if crc.is_some_and(|c| c != policy_crc32) {
-        return Err(format!(
-            "{}: not the checkpoint the search was started with (its CRC-32 differs)",
-            path.display()
-        ));
-    }
-    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let found = c.task().map_err(|e| e.to_string())?;
-    if let Some(t) = task.filter(|t| *t != found) {
-        return Err(format!(
-            "{}: the policy is for {found}, not {t}",
-            path.display()
-        ));
-    }
-    Ok((c, found, policy_crc32))
-}
-
-/// The world the search's rollouts run in.
-fn rollout_world(
-    task: TaskId,
-    c: &crate::ppo::checkpoint::Checkpoint,
-    sigma: f64,
-) -> TaskEnvConfig {
-    let mut world = TaskEnvConfig::new(task);
-    world.mee_weight = c.env.mee_weight;
-    world.horizon = c.env.horizon;
-    world.sigma = sigma;
-    world
-}
-
-/// Checks the arguments, and makes the search (or reads it from `--out` when `resume`).
-fn setup(a: &OptimizeArgs, resume: bool) -> Result<Setup, String> {
-    let (c, task, policy_crc32) = load_policy(&a.policy, Some(a.task), None)?;
-    if a.episodes == 0 || a.test_episodes == 0 {
-        return Err("--episodes and --test-episodes must be at least 1".into());
-    }
-    let sigma = match a.sigma {
-        Some(s) => super::args::sigma(s)?,
-        None => c.env.sigma,
-    };
-    create_dir(&a.out).map_err(|e| e.to_string())?;
-    let state_path = a.out.join(STATE);
-    let run = if resume {
-        let run = load_run(&a.out)?;
-        let mismatch = |what: &str| {
-            format!(
-                "{}: the saved search has another {what}; rerun without --resume into a new --out",
-                state_path.display()
-            )
-        };
-        if run.task != task.name() {
-            return Err(mismatch("task"));
-        }
-        if run.policy_crc32 != policy_crc32 {
-            return Err(mismatch("policy (its checkpoint's CRC-32 differs)"));
-        }
-        if run.search.config.method != a.method {
-            return Err(mismatch("method"));
-        }
-        if run.search.config.seed != a.seed
-            || run.sigma != sigma
-            || run.episodes != a.episodes
-            || run.with_mee == a.no_mee
-        {
-            return Err(mismatch("seed, sigma, episodes or MEE setting"));
-        }
-        run
-    } else {
-        if state_path.exists() {
-            return Err(format!(
-                "{} already holds a search: pass --resume to continue it, or choose another --out",
-                a.out.display()
-            ));
-        }
-        let iterations = a
-            .iterations
-            .unwrap_or(task.spec().design_iterations as usize);
-        let spec = task.spec();
-        let search = OptState::new(
-            OptConfig::new(a.method, iterations, a.seed),
-            spec.morphology.len(),
-            spec.shapes.len(),
-        )?;
-        OptimizeRun {
-            task: task.name().to_string(),
-            policy: a.policy.display().to_string(),
-            policy_crc32,
-            sigma,
-            episodes: a.episodes,
-            with_mee: !a.no_mee,
-            search,
-        }
-    };
-    Ok(Setup {
-        task,
-        sigma,
-        checkpoint: c,
-        run,
-        created: !resume,
-    })
-}
-
-/// What `optimize --shard I/N` prints: one shard of one GA generation, evaluated.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GaShard {
-    /// The generation (0-based), i.e. the iterations the search had done.
-    pub ga_generation: usize,
-    /// CRC-32 of the state.json the shard started from: every shard of a generation must
-    /// share it, and `merge` checks it against the folder's.
-    pub state_crc32: u32,
-    /// (I, N).
-    pub shard: (usize, usize),
-    /// The shard's queries: (index in the population, the evaluated query).
-    pub queries: Vec<(usize, crate::bo::Query)>,
-}
-
-/// `optimize --shard I/N`: evaluates one shard of the current GA generation and prints it.
+/// `optimize --shard I/N`: evaluates one shard of the current GA generation and prints it as
+/// one JSON line.
 pub fn run_shard(a: OptimizeArgs, out: &mut impl Write) -> Result<GaShard, String> {
-    let shard = a.shard.ok_or("run_shard needs --shard")?;
-    if a.method != Method::Ga {
-        return Err(format!(
-            "--shard splits a GA generation's population; {} runs one query per iteration",
-            a.method
-        ));
-    }
-    let state_path = a.out.join(STATE);
-    let resume = a.resume || state_path.exists();
-    let s = match setup(&a, resume) {
-        // Another shard of the first generation made the state in the meantime.
-        Err(_) if !resume && state_path.exists() => setup(&a, true)?,
-        r => r?,
-    };
-    if s.run.search.finished() {
-        return Err(format!(
-            "{}: all {} generations are done; run optimize with --resume and without --shard to re-evaluate the best design",
-            state_path.display(),
-            s.run.search.config.iterations
-        ));
-    }
-    if s.created {
-        save(&a.out, s.task, &s.run)?;
-    }
-    let state =
-        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
-    let policy = FloatPolicy {
-        agent: &s.checkpoint.state.agent,
-        obs_stats: &s.checkpoint.state.obs_stats,
-    };
-    let world = rollout_world(s.task, &s.checkpoint, s.sigma);
-    let objective = RolloutObjective::new(&policy, world, s.run.episodes, s.run.with_mee);
-    let queries = s.run.search.run_pending(&objective, shard)?;
-    let line = GaShard {
-        ga_generation: s.run.search.iterations.len(),
-        state_crc32: shared::blob::crc32(&state),
-        shard,
-        queries,
-    };
+    let line = crate::workflow::optimize::run_shard(&a.search())?;
     let json = serde_json::to_string(&line).map_err(|e| e.to_string())?;
     let _ = writeln!(out, "{json}");
     Ok(line)
 }
 
-/// `merge --optimize DIR`: completes DIR's current GA generation from all its shards and saves
-/// the state, as an unsharded `optimize` would have after that generation.
-pub fn merge_generation(
-    dir: &Path,
-    shards: &[(&Path, GaShard)],
-    json: bool,
-    out: &mut impl Write,
-) -> Result<serde_json::Value, String> {
-    let state_path = dir.join(STATE);
-    let state =
-        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
-    let crc = shared::blob::crc32(&state);
-    let mut run = load_run(dir)?;
-    let generation = run.search.iterations.len();
-    let n = shards.first().ok_or("no GA shards given")?.1.shard.1;
-    let mut queries: Vec<Option<crate::bo::Query>> = vec![None; run.search.pending.len()];
-    let mut seen = std::collections::BTreeSet::new();
-    for (path, s) in shards {
-        if s.ga_generation != generation || s.state_crc32 != crc {
-            return Err(format!(
-                "{}: a shard of generation {} of another state than {} (at generation {generation}); was it merged already?",
-                path.display(),
-                s.ga_generation,
-                state_path.display()
-            ));
-        }
-        if s.shard.1 != n {
-            return Err(format!(
-                "{}: a shard of {} shards, not {n}",
-                path.display(),
-                s.shard.1
-            ));
-        }
-        if !seen.insert(s.shard.0) {
-            return Err(format!(
-                "{}: shard {}/{n} given twice",
-                path.display(),
-                s.shard.0
-            ));
-        }
-        for (q, query) in &s.queries {
-            if q % n != s.shard.0 || *q >= queries.len() || queries[*q].is_some() {
-                return Err(format!(
-                    "{}: field queries: query {q} is not one of shard {}/{n}",
-                    path.display(),
-                    s.shard.0
-                ));
-            }
-            queries[*q] = Some(query.clone());
-        }
-    }
-    super::merge::all_shards(&seen, n)?;
-    let queries: Vec<crate::bo::Query> = queries
-        .into_iter()
-        .enumerate()
-        .map(|(q, x)| x.ok_or(format!("query {q} is in no shard")))
-        .collect::<Result<_, _>>()?;
-    let task: TaskId = run.task.parse().map_err(|_| {
-        state_error(&state_path)(format!("field task: unknown task '{}'", run.task))
-    })?;
-    let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
-    let world = rollout_world(task, &c, run.sigma);
-    let objective = RolloutObjective::new(&policy, world, run.episodes, run.with_mee);
-    let it = run.search.advance(&objective, queries)?;
-    let (values, best_value, rollouts_total) = (
-        design_values(task, &it.best_design),
-        it.best_value,
-        it.rollouts_total,
-    );
-    let summary = serde_json::json!({
-        "task": task.name(),
-        "generation": generation,
-        "generations": run.search.config.iterations,
-        "shards": n,
-        "best_design": values,
-        "best_value": best_value,
-        "rollouts_total": rollouts_total,
-        "finished": run.search.finished(),
-    });
-    save(dir, task, &run)?;
-    if json {
-        let _ = writeln!(out, "{summary}");
-        return Ok(summary);
-    }
-    let _ = writeln!(
-        out,
-        "{task} ga: generation {} of {} merged from {n} shards; best value {:.4} at {:?}; {} rollouts{}",
-        generation + 1,
-        run.search.config.iterations,
-        best_value,
-        values,
-        rollouts_total,
-        if run.search.finished() {
-            "; all generations done: optimize --resume re-evaluates the best design"
-        } else {
-            ""
-        }
-    );
-    Ok(summary)
-}
-
 /// Runs (or resumes) `optimize`, prints a summary, and returns the result.
 pub fn run(a: OptimizeArgs, out: &mut impl Write) -> Result<Best, String> {
-    if a.shard.is_some() {
-        return Err("--shard prints a shard, not a result: use run_shard".into());
-    }
-    let Setup {
-        task,
-        sigma,
-        checkpoint: c,
-        mut run,
-        ..
-    } = setup(&a, a.resume)?;
-    let world = rollout_world(task, &c, sigma);
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
-    let objective = RolloutObjective::new(&policy, world.clone(), a.episodes, run.with_mee);
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(run.search.config.iterations as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} iterations eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(run.search.iterations.len() as u64);
-    save(&a.out, task, &run)?;
-    while !run.search.finished() {
-        let it = run.search.step(&objective)?;
-        bar.set_message(format!(
-            "best {:.3}, {} rollouts",
-            it.best_value, it.rollouts_total
-        ));
-        bar.inc(1);
-        save(&a.out, task, &run)?;
-    }
-    bar.finish_and_clear();
-    let last = run.search.best().ok_or("the search ran no iteration")?;
-    let morphology = design_values(task, &last.best_design);
-    let mut test_world = world;
-    test_world.morphology = Some(
-        Morphology::new(task, &morphology).map_err(|e| format!("the recommended design: {e}"))?,
-    );
-    let test = evaluate(
-        &policy,
-        &test_world,
-        a.test_episodes,
-        derive_seed(a.seed, u64::MAX, 0),
-    );
-    let best = Best {
-        task: task.name().to_string(),
-        method: a.method,
-        names: task
-            .spec()
-            .morphology
-            .iter()
-            .map(|p| p.name.to_string())
-            .collect(),
-        morphology,
-        value: last.best_value,
-        rollouts: run.search.rollouts(),
-        rollouts_to_convergence: run.search.rollouts_to_convergence().unwrap_or(0),
-        test,
-        sigma,
-    };
-    let json = serde_json::to_vec_pretty(&best).map_err(|e| e.to_string())?;
-    write_atomically(&a.out.join(BEST), &json).map_err(|e| e.to_string())?;
-    let values: Vec<String> = best
-        .names
-        .iter()
-        .zip(&best.morphology)
-        .map(|(n, v)| format!("{n}={v:.4}"))
-        .collect();
-    let _ = writeln!(
-        out,
-        "{task} {}: best design {} (value {:.4}); test success {:.3} (95% CI {:.3}-{:.3}, {} episodes, sigma {sigma}), mean MEE {:.4} J; {} rollouts, {} to convergence; {}",
-        a.method,
-        values.join(" "),
-        best.value,
-        test.success_rate,
-        test.ci_low,
-        test.ci_high,
-        test.episodes,
-        test.mean_mee,
-        best.rollouts,
-        best.rollouts_to_convergence,
-        a.out.join(BEST).display()
-    );
+    let best = crate::workflow::optimize::run(&a.search())?;
+    let _ = writeln!(out, "{}", best.describe(&a.out));
     Ok(best)
 }

@@ -1,15 +1,14 @@
-//! `codesign sweep`: the paper's disturbance sweep, success rate (and mean MEE) of a policy or a
-//! blob at a list of disturbance sigmas, as a table and a CSV.
+//! `codesign sweep`: the paper's disturbance sweep (`codesign::workflow::sweep`), success rate
+//! (and mean MEE) of a policy or a blob at a list of disturbance sigmas, as a table and a CSV.
 
 use std::io::Write;
 use std::path::PathBuf;
 
-use serde::{Deserialize, Serialize};
 use shared::task::TaskId;
 
-use super::evaluate::{self, EvaluateArgs};
-use crate::eval::EvalResult;
 use crate::io::write_atomically;
+use crate::runs::sweep::{SweepPoint, csv};
+use crate::workflow::sweep::{Sweep, points};
 use firmware_sim::Fidelity;
 
 /// What `sweep` was asked.
@@ -48,71 +47,36 @@ pub struct SweepArgs {
     pub json: bool,
     /// Run episodes I, I+N, I+2N, ... of every sigma and print them as shards (one JSON line
     /// per sigma) for `codesign merge`, which gives the unsharded sweep bit for bit.
-    #[arg(long, value_parser = evaluate::parse_shard)]
+    #[arg(long, value_parser = crate::shard::parse_shard)]
     pub shard: Option<(usize, usize)>,
-}
-
-/// One point of a sweep.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SweepPoint {
-    /// The disturbance sigma.
-    pub sigma: f64,
-    /// What the episodes measured.
-    pub result: EvalResult,
-}
-
-/// The sweep as CSV.
-pub fn csv(points: &[SweepPoint]) -> String {
-    let mut s = String::from("sigma,episodes,successes,success_rate,ci_low,ci_high,mean_mee\n");
-    for p in points {
-        let r = &p.result;
-        s.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{:.4},{:.6}\n",
-            p.sigma, r.episodes, r.successes, r.success_rate, r.ci_low, r.ci_high, r.mean_mee
-        ));
-    }
-    s
 }
 
 /// Runs the sweep, prints it, writes the CSV if asked, and returns the points.
 pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String> {
-    let spec = a.task.spec();
-    let sigmas = a.sigmas.clone().unwrap_or_else(|| {
-        (0..spec.disturbance.sweep_points)
-            .map(|k| spec.sweep_sigma(k))
-            .collect()
-    });
-    if sigmas.is_empty() {
-        return Err("--sigmas is empty".into());
+    if a.shard.is_some() && a.csv.is_some() {
+        return Err("--csv is written by `codesign merge --csv` from the shards".into());
     }
-    let mut points = Vec::with_capacity(sigmas.len());
-    for &sigma in &sigmas {
-        let args = EvaluateArgs {
-            policy: a.policy.clone(),
-            blob: a.blob.clone(),
-            task: a.task,
-            morphology: a.morphology.clone(),
-            shape: None,
-            episodes: a.episodes,
-            sigma: Some(sigma),
-            seed: a.seed,
-            fidelity: a.fidelity,
-            json: false,
-            shard: a.shard,
-        };
-        let result = match a.shard {
-            // The shard's line goes straight out.
-            Some(_) => evaluate::run(args, out)?,
-            None => evaluate::run(args, &mut std::io::sink())?,
-        };
-        points.push(SweepPoint { sigma, result });
-    }
-    if a.shard.is_some() {
-        if a.csv.is_some() {
-            return Err("--csv is written by `codesign merge --csv` from the shards".into());
+    let evaluated = crate::workflow::sweep::run(&Sweep {
+        policy: a.policy.clone(),
+        blob: a.blob.clone(),
+        task: a.task,
+        morphology: a.morphology.clone(),
+        sigmas: a.sigmas.clone(),
+        episodes: a.episodes,
+        seed: a.seed,
+        fidelity: a.fidelity,
+        shard: a.shard,
+    })?;
+    if let Some(shard) = a.shard {
+        // One shard line per sigma.
+        for (_, e) in &evaluated {
+            let json =
+                serde_json::to_string(&e.shard(a.episodes, shard)).map_err(|e| e.to_string())?;
+            let _ = writeln!(out, "{json}");
         }
-        return Ok(points);
+        return Ok(points(&evaluated));
     }
+    let points = points(&evaluated);
     print(
         a.task.name(),
         a.episodes,

@@ -1,195 +1,111 @@
-//! `codesign train`: PPO for one universal policy of a task, with a progress bar, `metrics.csv`,
-//! atomic checkpoints at every segment boundary, and `--resume` that continues bit for bit.
+//! `codesign train`: PPO for one universal policy of a task (`codesign::workflow::train`), one
+//! run or one per seed, with a progress bar, `metrics.csv`, atomic checkpoints and `--resume`.
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::io::Write;
+use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use shared::task::TaskId;
 
-use crate::config::TrainConfig;
-use crate::env::task::{TaskEnv, TaskEnvConfig};
-use crate::env::{Env, VecEnv};
-use crate::io::{create_dir, read_bounded, write_atomically};
-use crate::ppo::checkpoint::{self, Checkpoint, EnvSettings};
-use crate::ppo::train::{Trainer, UpdateMetrics};
-
-/// The files of a run folder.
-pub const CHECKPOINT: &str = "checkpoint.bin";
-/// Per-update metrics.
-pub const METRICS: &str = "metrics.csv";
-/// The resolved configuration.
-pub const CONFIG: &str = "config.json";
-
-const METRICS_HEADER: &str = "update,steps,episodes,success_rate,mean_return,mean_mee,policy_loss,value_loss,entropy,approx_kl,clip_fraction,learning_rate,fps\n";
+use crate::runs::train::CHECKPOINT;
+use crate::workflow::train::Training;
 
 /// What `train` was asked.
+#[derive(Clone, Debug, clap::Args)]
 pub struct TrainArgs {
+    /// The task (catch, vpush, panda-upush, scoop).
+    #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
+    /// Environment steps (default: the task's, see `--config`).
+    #[arg(long)]
     pub steps: Option<u64>,
+    /// Seed of everything random in the run.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Train one run per seed (comma-separated), each into `<out>/seed-S`, one after the
+    /// other; with `--shard I/N`, only seeds I, I+N, I+2N, ... of the list (a cluster's job
+    /// array: every shard trains its own seeds, the folders together are the whole set).
+    #[arg(long, value_delimiter = ',', conflicts_with = "seed")]
+    pub seeds: Option<Vec<u64>>,
+    /// With `--seeds`: this shard's share of them, `I/N`.
+    #[arg(long, value_parser = crate::shard::parse_shard, requires = "seeds")]
+    pub shard: Option<(usize, usize)>,
+    /// Disturbance sigma (default: the task's training value).
+    #[arg(long)]
     pub sigma: Option<f64>,
+    /// Train without the MEE reward term (w_E = 0), the paper's ablation.
+    #[arg(long)]
     pub no_mee: bool,
+    /// JSON file overriding any of the task's training defaults (printed to
+    /// `<out>/config.json` for every run).
+    #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Run folder: config.json, metrics.csv, checkpoint.bin.
+    #[arg(long)]
     pub out: PathBuf,
+    /// Continue the run in `--out` from its last checkpoint (bit-identical to never stopping).
+    #[arg(long)]
     pub resume: bool,
+    /// Environments stepped in parallel (default: the config's).
+    #[arg(long)]
     pub envs: Option<usize>,
+    /// Write a checkpoint about every this many steps (rounded to whole updates).
+    #[arg(long)]
     pub checkpoint_every: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
     pub quiet: bool,
 }
 
-/// The environments of a run.
-pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv, String> {
-    let task =
-        TaskId::from_code(env.task).ok_or_else(|| format!("unknown task code {}", env.task))?;
-    let mut cfg = TaskEnvConfig::new(task);
-    cfg.sigma = env.sigma;
-    cfg.mee_weight = env.mee_weight;
-    cfg.horizon = env.horizon;
-    let envs: Vec<Box<dyn Env>> = (0..num_envs)
-        .map(|_| Box::new(TaskEnv::new(cfg.clone())) as Box<dyn Env>)
-        .collect();
-    Ok(VecEnv::new(envs, seed))
-}
-
-/// Reads a checkpoint file, naming it in every error.
-pub fn load_checkpoint(path: &Path) -> Result<Checkpoint, String> {
-    let bytes = read_bounded(path, checkpoint::MAX_LEN, "checkpoint").map_err(|e| e.to_string())?;
-    Checkpoint::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-fn metrics_row(m: &UpdateMetrics, fps: f64) -> String {
-    format!(
-        "{},{},{},{:.4},{:.4},{:.6},{:.6},{:.6},{:.5},{:.6},{:.5},{:.3e},{:.0}\n",
-        m.update,
-        m.global_step,
-        m.episodes,
-        m.success_rate,
-        m.mean_return,
-        m.mean_mee,
-        m.policy_loss,
-        m.value_loss,
-        m.entropy,
-        m.approx_kl,
-        m.clip_fraction,
-        m.learning_rate,
-        fps
-    )
-}
-
-/// Runs `train`; returns the final checkpoint.
-pub fn run(a: TrainArgs) -> Result<Checkpoint, String> {
-    create_dir(&a.out).map_err(|e| e.to_string())?;
-    let ckpt_path = a.out.join(CHECKPOINT);
-    let metrics_path = a.out.join(METRICS);
-    let (mut trainer, mut metrics) = if a.resume {
-        let c = load_checkpoint(&ckpt_path)?;
-        if c.task().map_err(|e| e.to_string())? != a.task {
-            return Err(format!(
-                "{}: the run is for {}, not {}",
-                ckpt_path.display(),
-                c.task().map_err(|e| e.to_string())?,
-                a.task
-            ));
-        }
-        // Keep the metrics rows up to the checkpoint; later ones are redone.
-        let old = std::fs::read_to_string(&metrics_path).unwrap_or_default();
-        let mut kept = String::from(METRICS_HEADER);
-        for line in old.lines().skip(1) {
-            let update: u64 = line
-                .split(',')
-                .next()
-                .and_then(|u| u.parse().ok())
-                .unwrap_or(u64::MAX);
-            if update <= c.state.update {
-                kept.push_str(line);
-                kept.push('\n');
-            }
-        }
-        let envs = make_envs(&c.env, c.state.config.num_envs, c.state.seed)?;
-        let env = c.env.clone();
-        (Trainer::resume(c.state, envs), (kept, env))
-    } else {
-        if ckpt_path.exists() {
-            return Err(format!(
-                "{} already holds a run: pass --resume to continue it, or choose another --out",
-                a.out.display()
-            ));
-        }
-        let mut cfg = match &a.config {
-            Some(p) => TrainConfig::from_file(a.task, p)?,
-            None => TrainConfig::defaults(a.task),
-        };
-        if let Some(s) = a.steps {
-            cfg.ppo.total_steps = s;
-        }
-        if let Some(s) = a.sigma {
-            cfg.sigma = super::args::sigma(s)?;
-        }
-        if a.no_mee {
-            cfg.mee_weight = 0.0;
-        }
-        if let Some(n) = a.envs {
-            cfg.ppo.num_envs = n;
-        }
-        if let Some(k) = a.checkpoint_every {
-            cfg.ppo.segment_updates = (k / cfg.ppo.batch_size() as u64).max(1);
-        }
-        cfg.check()?;
-        let json = serde_json::to_string_pretty(&cfg).map_err(|e| e.to_string())?;
-        write_atomically(&a.out.join(CONFIG), json.as_bytes()).map_err(|e| e.to_string())?;
-        let env = EnvSettings {
-            task: a.task as u8,
-            sigma: cfg.sigma,
-            mee_weight: cfg.mee_weight,
-            horizon: cfg.horizon,
-        };
-        let envs = make_envs(&env, cfg.ppo.num_envs, a.seed)?;
-        (
-            Trainer::new(cfg.ppo, a.seed, envs),
-            (String::from(METRICS_HEADER), env),
-        )
+/// Runs `train` (once, or once per seed of `--seeds`) and prints each run's end.
+pub fn run(a: TrainArgs, out: &mut impl Write) -> Result<(), String> {
+    let runs = match &a.seeds {
+        None => vec![(a.seed, a.out.clone())],
+        Some(list) => train_seeds(list, a.shard)?
+            .into_iter()
+            .map(|s| (s, a.out.join(format!("seed-{s}"))))
+            .collect(),
     };
-    let (ref mut csv, env) = metrics;
-    let total = trainer.state.config.num_updates() * trainer.state.config.batch_size() as u64;
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps {per_sec} eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(trainer.state.global_step);
-    let save = |trainer: &Trainer, csv: &str| -> Result<Checkpoint, String> {
-        let c = Checkpoint {
-            env: env.clone(),
-            state: trainer.state.clone(),
-        };
-        write_atomically(&ckpt_path, &c.encode()).map_err(|e| e.to_string())?;
-        write_atomically(&metrics_path, csv.as_bytes()).map_err(|e| e.to_string())?;
-        Ok(c)
-    };
-    let mut last = save(&trainer, csv)?;
-    while !trainer.done() {
-        let start = Instant::now();
-        let m = trainer.update();
-        let fps = trainer.state.config.batch_size() as f64 / start.elapsed().as_secs_f64();
-        csv.push_str(&metrics_row(&m, fps));
-        bar.set_position(m.global_step);
-        let mut msg = String::new();
-        let _ = write!(
-            msg,
-            "success {:.2} return {:.1} mee {:.3}",
-            m.success_rate, m.mean_return, m.mean_mee
+    for (seed, dir) in runs {
+        let c = crate::workflow::train::run(&Training {
+            task: a.task,
+            steps: a.steps,
+            seed,
+            sigma: a.sigma,
+            no_mee: a.no_mee,
+            config: a.config.clone(),
+            out: dir.clone(),
+            resume: a.resume,
+            envs: a.envs,
+            checkpoint_every: a.checkpoint_every,
+            quiet: a.quiet,
+        })?;
+        let m = c.state.recent.iter().filter(|r| r.success).count() as f64
+            / c.state.recent.len().max(1) as f64;
+        let _ = writeln!(
+            out,
+            "{}: {} steps, {} episodes, success over the last {} episodes {m:.3}; checkpoint {}",
+            a.task,
+            c.state.global_step,
+            c.state.episodes,
+            c.state.recent.len(),
+            dir.join(CHECKPOINT).display()
         );
-        bar.set_message(msg);
-        if trainer.at_boundary() || trainer.done() {
-            last = save(&trainer, csv)?;
-        }
     }
-    bar.finish_and_clear();
-    Ok(last)
+    Ok(())
+}
+
+/// The seeds of `train --seeds LIST [--shard I/N]`: the list's entries I, I+N, ...
+fn train_seeds(list: &[u64], shard: Option<(usize, usize)>) -> Result<Vec<u64>, String> {
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(dup) = list.iter().find(|s| !seen.insert(**s)) {
+        return Err(format!("--seeds: seed {dup} is given twice"));
+    }
+    let (i, n) = shard.unwrap_or((0, 1));
+    if list.is_empty() || n > list.len() {
+        return Err(format!(
+            "--shard {i}/{n}: more shards than the {} seeds of --seeds",
+            list.len()
+        ));
+    }
+    Ok(list.iter().skip(i).step_by(n).copied().collect())
 }

@@ -24,6 +24,7 @@ mod problems;
 mod sampling;
 #[cfg(test)]
 mod tests;
+pub mod validate;
 
 pub use grid::{GridConfig, solve_grid};
 pub use problems::{UCAGE_ANALYTIC, from_state, u_cage_benchmark};

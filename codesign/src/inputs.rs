@@ -1,4 +1,5 @@
-//! Arguments several subcommands share, and their validation.
+//! Values that come from outside (command-line flags, or the same settings in a library call)
+//! checked against the task, with errors that name the flag and say what was expected.
 
 use shared::task::{Morphology, ShapeId, TaskId};
 

@@ -1,0 +1,186 @@
+//! The files of a `codesign optimize` folder: `state.json` (everything a resume needs),
+//! `history.csv` (every query, with the best design so far) and `best.json` (the final
+//! recommendation, re-evaluated), each written atomically and read back through the same types;
+//! and the JSON line a GA shard prints (`optimize --shard I/N`).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use shared::task::{Morphology, TaskId};
+
+use crate::bo::rollouts::design_values;
+use crate::bo::{Method, OptState};
+use crate::eval::EvalResult;
+use crate::io::{read_bounded, write_atomically};
+
+/// The files of an optimisation folder.
+pub const STATE: &str = "state.json";
+/// Every query, one row each.
+pub const HISTORY: &str = "history.csv";
+/// The final recommendation and its re-evaluation.
+pub const BEST: &str = "best.json";
+
+/// The saved state of an optimisation: what it runs on and the search itself.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeRun {
+    /// Task name.
+    pub task: String,
+    /// The policy checkpoint, as given.
+    pub policy: String,
+    /// CRC-32 of the checkpoint file, so a resume cannot silently switch policies.
+    pub policy_crc32: u32,
+    /// Disturbance sigma of the rollouts.
+    pub sigma: f64,
+    /// Episodes per (design, shape) evaluation.
+    pub episodes: usize,
+    /// Whether the score includes the MEE term.
+    pub with_mee: bool,
+    /// The search.
+    pub search: OptState,
+}
+
+/// The recommendation at the end of a search, re-evaluated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Best {
+    /// Task name.
+    pub task: String,
+    /// Method name.
+    pub method: Method,
+    /// Parameter names, schema order.
+    pub names: Vec<String>,
+    /// The design, physical units.
+    pub morphology: Vec<f64>,
+    /// The surrogate's (or observed) value of the design.
+    pub value: f64,
+    /// Rollouts the search used.
+    pub rollouts: u64,
+    /// Rollouts to convergence (see `codesign::bo`).
+    pub rollouts_to_convergence: u64,
+    /// Re-evaluation on random shapes under the search's disturbance.
+    pub test: EvalResult,
+    /// Its sigma.
+    pub sigma: f64,
+}
+
+/// An error about `path`: its name, then what was wrong.
+pub(crate) fn state_error(path: &Path) -> impl Fn(String) -> String + '_ {
+    move |e| format!("{}: {e}", path.display())
+}
+
+/// Reads an optimisation's `state.json`.
+pub fn load_run(dir: &Path) -> Result<OptimizeRun, String> {
+    let path = dir.join(STATE);
+    let bytes = read_bounded(&path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
+    serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))
+}
+
+/// Reads an optimisation's `best.json`.
+pub fn load_best(dir: &Path) -> Result<Best, String> {
+    let path = dir.join(BEST);
+    let bytes = read_bounded(&path, 1 << 20, "optimisation result").map_err(|e| e.to_string())?;
+    let best: Best =
+        serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))?;
+    let task: TaskId = best
+        .task
+        .parse()
+        .map_err(|_| state_error(&path)(format!("field task: unknown task '{}'", best.task)))?;
+    Morphology::new(task, &best.morphology)
+        .map_err(|e| state_error(&path)(format!("field morphology: {e}")))?;
+    Ok(best)
+}
+
+/// `history.csv`: one row per query.
+pub fn history_csv(task: TaskId, state: &OptState) -> String {
+    let spec = task.spec();
+    let names: Vec<&str> = spec.morphology.iter().map(|p| p.name).collect();
+    let mut csv = String::from("iteration,query,");
+    for n in &names {
+        csv.push_str(n);
+        csv.push(',');
+    }
+    csv.push_str("shape,valid,score,success,mean_mee,rollouts_total,");
+    for n in &names {
+        csv.push_str("best_");
+        csv.push_str(n);
+        csv.push(',');
+    }
+    csv.push_str("best_value\n");
+    let mut total = 0;
+    for it in &state.iterations {
+        for (q, query) in it.queries.iter().enumerate() {
+            total += query.outcome.rollouts;
+            let mut row = format!("{},{q},", it.index);
+            for v in design_values(task, &query.design) {
+                row.push_str(&format!("{v:.6},"));
+            }
+            let shape = query.shape.map_or("all", |h| spec.shapes[h].name);
+            row.push_str(&format!(
+                "{shape},{},{:.6},{:.4},{:.6},{total},",
+                query.valid, query.outcome.score, query.outcome.success, query.outcome.mean_mee
+            ));
+            for v in design_values(task, &it.best_design) {
+                row.push_str(&format!("{v:.6},"));
+            }
+            row.push_str(&format!("{:.6}\n", it.best_value));
+            csv.push_str(&row);
+        }
+    }
+    csv
+}
+
+/// Writes `state.json` and `history.csv` of `run` into `dir`, each atomically.
+pub fn save(dir: &Path, task: TaskId, run: &OptimizeRun) -> Result<(), String> {
+    let json = serde_json::to_vec(run).map_err(|e| e.to_string())?;
+    write_atomically(&dir.join(STATE), &json).map_err(|e| e.to_string())?;
+    write_atomically(
+        &dir.join(HISTORY),
+        history_csv(task, &run.search).as_bytes(),
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// What `optimize --shard I/N` prints: one shard of one GA generation, evaluated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaShard {
+    /// The generation (0-based), i.e. the iterations the search had done.
+    pub ga_generation: usize,
+    /// CRC-32 of the state.json the shard started from: every shard of a generation must
+    /// share it, and `merge` checks it against the folder's.
+    pub state_crc32: u32,
+    /// (I, N).
+    pub shard: (usize, usize),
+    /// The shard's queries: (index in the population, the evaluated query).
+    pub queries: Vec<(usize, crate::bo::Query)>,
+}
+
+impl Best {
+    /// One line for a person: the design, its value, its test success with the interval, and
+    /// the rollouts it took; `dir` is the search's folder.
+    pub fn describe(&self, dir: &Path) -> String {
+        let values: Vec<String> = self
+            .names
+            .iter()
+            .zip(&self.morphology)
+            .map(|(n, v)| format!("{n}={v:.4}"))
+            .collect();
+        let test = &self.test;
+        format!(
+            "{} {}: best design {} (value {:.4}); test success {:.3} (95% CI {:.3}-{:.3}, {} episodes, sigma {}), mean MEE {:.4} J; {} rollouts, {} to convergence; {}",
+            self.task,
+            self.method,
+            values.join(" "),
+            self.value,
+            test.success_rate,
+            test.ci_low,
+            test.ci_high,
+            test.episodes,
+            self.sigma,
+            test.mean_mee,
+            self.rollouts,
+            self.rollouts_to_convergence,
+            dir.join(BEST).display()
+        )
+    }
+}

@@ -1,0 +1,125 @@
+//! The files of a `codesign pipeline` folder: each stage's folder or file, the ablations'
+//! training folders and sweeps, and `summary.json` with its Markdown form `report.md`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::eval::EvalResult;
+use crate::runs::sweep::SweepPoint;
+
+/// The training run of the universal policy.
+pub const TRAIN: &str = "train";
+/// The MTBO search.
+pub const SEARCH: &str = "mtbo";
+/// The exported blob.
+pub const BLOB: &str = "policy.blob";
+/// The blob's disturbance sweep.
+pub const SWEEP: &str = "sweep.csv";
+/// What the pipeline produced ([`Summary`]).
+pub const SUMMARY: &str = "summary.json";
+/// [`Summary`] as Markdown.
+pub const REPORT_MD: &str = "report.md";
+/// The plotted report.
+pub const REPORT_HTML: &str = "report.html";
+/// The report's figures (SVG, PNG).
+pub const FIGURES: &str = "figures";
+
+/// One of the paper's ablations: trained like the main policy but without the MEE term or
+/// without the disturbance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ablation {
+    /// Its folder under the pipeline's (`sweep-<name>.csv` beside it).
+    pub dir: &'static str,
+    /// Trained with `w_E = 0`.
+    pub no_mee: bool,
+    /// Trained with sigma 0.
+    pub no_disturbance: bool,
+}
+
+impl Ablation {
+    /// The sweep CSV of the ablation's float policy at the chosen design.
+    pub fn sweep_csv(&self) -> String {
+        format!("sweep-{}.csv", self.dir.trim_start_matches("train-"))
+    }
+}
+
+/// The paper's ablations, in the order its figure lists them after the full method.
+pub const ABLATIONS: [Ablation; 3] = [
+    Ablation {
+        dir: "train-nomee",
+        no_mee: true,
+        no_disturbance: false,
+    },
+    Ablation {
+        dir: "train-nodist",
+        no_mee: false,
+        no_disturbance: true,
+    },
+    Ablation {
+        dir: "train-nomee-nodist",
+        no_mee: true,
+        no_disturbance: true,
+    },
+];
+
+/// What the pipeline produced.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    /// Task name.
+    pub task: String,
+    /// Budget name.
+    pub budget: String,
+    /// Parameter names and the chosen design.
+    pub names: Vec<String>,
+    /// The chosen design, physical units.
+    pub morphology: Vec<f64>,
+    /// The blob at the training fidelity, under the training disturbance, random shapes.
+    pub blob: EvalResult,
+    /// Uniform random actions on the same design and episodes.
+    pub random_policy: EvalResult,
+    /// The disturbance sweep of the blob.
+    pub sweep: Vec<SweepPoint>,
+    /// Rollouts MTBO used.
+    pub search_rollouts: u64,
+    /// Training steps.
+    pub training_steps: u64,
+    /// Files.
+    pub blob_path: String,
+    /// The report.
+    pub report_path: String,
+}
+
+/// `report.md`: the summary as Markdown.
+pub fn markdown(s: &Summary) -> String {
+    let mut r = format!(
+        "# CageCoOpt pipeline: {} ({} budget)\n\n\
+         Universal policy trained for {} steps; MTBO used {} rollouts.\n\n\
+         ## Chosen design\n\n| parameter | value |\n|---|---|\n",
+        s.task, s.budget, s.training_steps, s.search_rollouts
+    );
+    for (n, v) in s.names.iter().zip(&s.morphology) {
+        r.push_str(&format!("| {n} | {v:.5} |\n"));
+    }
+    let row = |name: &str, e: &EvalResult| {
+        format!(
+            "| {name} | {:.3} | {:.3}-{:.3} | {} | {:.4} |\n",
+            e.success_rate, e.ci_low, e.ci_high, e.episodes, e.mean_mee
+        )
+    };
+    r.push_str(
+        "\n## Success under the training disturbance (random shapes)\n\n\
+         | policy | success | 95% CI | episodes | mean MEE (J) |\n|---|---|---|---|---|\n",
+    );
+    r.push_str(&row("int8 blob", &s.blob));
+    r.push_str(&row("random actions", &s.random_policy));
+    r.push_str(
+        "\n## Disturbance sweep (int8 blob)\n\n| sigma | success | 95% CI | mean MEE (J) |\n|---|---|---|---|\n",
+    );
+    for p in &s.sweep {
+        r.push_str(&format!(
+            "| {} | {:.3} | {:.3}-{:.3} | {:.4} |\n",
+            p.sigma, p.result.success_rate, p.result.ci_low, p.result.ci_high, p.result.mean_mee
+        ));
+    }
+    r.push_str(&format!("\nBlob: `{}`\n", s.blob_path));
+    r
+}

@@ -1,0 +1,163 @@
+//! Evaluation as a library call: success rate (with its 95 % interval) and mean MEE of a
+//! trained policy (float) or a blob (int8, in the training world or through the HIL control
+//! path), on random designs and shapes or pinned ones, under a chosen disturbance; all episodes
+//! or one shard of them.
+
+use std::path::PathBuf;
+
+use firmware_sim::Fidelity;
+use shared::blob::{self, MAX_BLOB_LEN};
+use shared::task::TaskId;
+
+use crate::env::task::TaskEnvConfig;
+use crate::eval::{
+    EpisodeOutcome, EvalResult, FloatPolicy, controller_episodes, episodes, summarise,
+};
+use crate::export::Int8Policy;
+use crate::io::read_bounded;
+use crate::runs::train::load_checkpoint;
+use crate::shard::{Shard, ShardOutcome, shard_indices, with_result};
+
+/// One evaluation: the policy (a checkpoint or a blob), the world, and which episodes.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// Checkpoint of a `train` run: the float policy.
+    pub policy: Option<PathBuf>,
+    /// Or a policy blob: the int8 policy with its design.
+    pub blob: Option<PathBuf>,
+    /// The task the policy is for.
+    pub task: TaskId,
+    /// Pin the design (values in schema order); random per episode otherwise.
+    pub morphology: Option<Vec<f64>>,
+    /// Pin the shape (name or index); random per episode otherwise.
+    pub shape: Option<String>,
+    /// Episodes of the whole evaluation.
+    pub episodes: usize,
+    /// Disturbance sigma; `None`: the policy's training sigma (a blob: the task's).
+    pub sigma: Option<f64>,
+    /// Seed of the episodes.
+    pub seed: u64,
+    /// World fidelity: the training world, or the HIL world in-process.
+    pub fidelity: Fidelity,
+    /// Only this shard `(I, N)` of the episodes (I, I+N, I+2N, ...).
+    pub shard: Option<(usize, usize)>,
+}
+
+/// What an evaluation measured.
+#[derive(Clone, Debug)]
+pub struct Evaluated {
+    /// Task, policy, sigma, fidelity, design, shape and seed, as `evaluate --json` prints them.
+    pub header: serde_json::Value,
+    /// Every episode run, in index order.
+    pub outcomes: Vec<EpisodeOutcome>,
+    /// Their summary.
+    pub result: EvalResult,
+}
+
+impl Evaluated {
+    /// The shard file line of these episodes (`evaluate --shard`), for `codesign merge`.
+    pub fn shard(&self, episodes: usize, shard: (usize, usize)) -> Shard {
+        Shard {
+            header: self.header.clone(),
+            episodes,
+            shard,
+            outcomes: self.outcomes.iter().map(ShardOutcome::from).collect(),
+        }
+    }
+
+    /// The header with the result: what `evaluate --json` prints.
+    pub fn json(&self) -> serde_json::Value {
+        with_result(self.header.clone(), &self.result)
+    }
+}
+
+/// Runs the episodes (all of them, or the spec's shard's) and returns what they measured.
+pub fn run(a: &Evaluation) -> Result<Evaluated, String> {
+    if a.episodes == 0 {
+        return Err("--episodes must be at least 1".into());
+    }
+    let arm = a.fidelity == Fidelity::Arm;
+    let mut cfg = TaskEnvConfig::new(a.task);
+    cfg.shape = crate::inputs::shape(a.task, a.shape.as_deref())?;
+    if arm {
+        cfg.fidelity = Fidelity::Arm;
+    }
+    let indices = shard_indices(a.episodes, a.shard)?;
+    let (outcomes, source) = match (&a.policy, &a.blob) {
+        (Some(path), None) => {
+            let c = load_checkpoint(path)?;
+            let task = c.task().map_err(|e| e.to_string())?;
+            if task != a.task {
+                return Err(format!(
+                    "{}: the policy is for {task}, not {}",
+                    path.display(),
+                    a.task
+                ));
+            }
+            cfg.mee_weight = c.env.mee_weight;
+            cfg.horizon = c.env.horizon;
+            cfg.sigma = match a.sigma {
+                Some(s) => crate::inputs::sigma(s)?,
+                None => c.env.sigma,
+            };
+            cfg.morphology = crate::inputs::morphology(task, a.morphology.as_deref())?;
+            let policy = FloatPolicy {
+                agent: &c.state.agent,
+                obs_stats: &c.state.obs_stats,
+            };
+            (episodes(&policy, &cfg, &indices, a.seed), path)
+        }
+        (None, Some(path)) => {
+            let bytes =
+                read_bounded(path, MAX_BLOB_LEN, "policy blob").map_err(|e| e.to_string())?;
+            let blob = blob::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            if blob.task() != a.task {
+                return Err(format!(
+                    "{}: the blob is for {}, not {}",
+                    path.display(),
+                    blob.task(),
+                    a.task
+                ));
+            }
+            if let Some(m) = crate::inputs::morphology(a.task, a.morphology.as_deref())?
+                && m != blob.morphology
+            {
+                return Err(format!(
+                    "{}: the blob runs with the design {:?}; --morphology cannot change it",
+                    path.display(),
+                    blob.morphology.values()
+                ));
+            }
+            cfg.sigma = match a.sigma {
+                Some(s) => crate::inputs::sigma(s)?,
+                None => cfg.sigma,
+            };
+            cfg.morphology = Some(blob.morphology.clone());
+            let r = if arm {
+                controller_episodes(&blob, &cfg, &indices, a.seed)?
+            } else {
+                episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed)
+            };
+            (r, path)
+        }
+        _ => return Err("give --policy CHECKPOINT or --blob FILE".into()),
+    };
+    let task = a.task;
+    let path_of = source.display().to_string();
+    let header = serde_json::json!({
+        "task": task.name(),
+        "policy": path_of,
+        "int8": a.blob.is_some(),
+        "sigma": cfg.sigma,
+        "fidelity": a.fidelity.name(),
+        "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
+        "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
+        "seed": a.seed,
+    });
+    let result = summarise(&outcomes);
+    Ok(Evaluated {
+        header,
+        outcomes,
+        result,
+    })
+}

@@ -1,0 +1,161 @@
+//! Export as a library call: quantise a trained policy to int8 (calibrated on rollout states
+//! of the chosen design), verify it against the float policy on other states, and write the
+//! policy blob with the design, atomically and only once its decoded bytes reproduce the
+//! verified actions bit for bit.
+
+use std::path::PathBuf;
+
+use shared::blob::{Provenance, decode};
+use shared::task::TaskId;
+
+use crate::env::task::TaskEnvConfig;
+use crate::eval::{EvalResult, FloatPolicy, evaluate, rollout_states};
+use crate::export::{Int8Policy, action_error, quantise};
+use crate::io::write_atomically;
+use crate::runs::train::load_checkpoint;
+
+/// One export: the policy, the design, the file, and how much to verify.
+#[derive(Clone, Debug)]
+pub struct Export {
+    /// Checkpoint of a `train` run.
+    pub policy: PathBuf,
+    /// The design the blob runs with (values in schema order).
+    pub morphology: Option<Vec<f64>>,
+    /// Or: the design of a `codesign optimize` folder (its best.json).
+    pub from_optimize: Option<PathBuf>,
+    /// The blob file to write.
+    pub out: PathBuf,
+    /// Rollout states for calibration, and as many again for verification.
+    pub states: usize,
+    /// Episodes of the float-vs-int8 success comparison.
+    pub episodes: usize,
+    /// Seed of the rollouts.
+    pub seed: u64,
+}
+
+/// What an export wrote and verified.
+#[derive(Clone, Debug)]
+pub struct Exported {
+    /// The task.
+    pub task: TaskId,
+    /// The blob written.
+    pub path: PathBuf,
+    /// Its size, bytes.
+    pub bytes: usize,
+    /// Verification states.
+    pub states: usize,
+    /// Largest int8-vs-float action error, % of the action range.
+    pub max_error_percent: f64,
+    /// Its 99th percentile.
+    pub p99_error_percent: f64,
+    /// Success of the float policy on the design.
+    pub float: EvalResult,
+    /// Success of the int8 policy on the same episodes.
+    pub int8: EvalResult,
+}
+
+impl Exported {
+    /// What was written and verified, for a person.
+    pub fn describe(&self, episodes: usize) -> String {
+        let (f, i) = (&self.float, &self.int8);
+        format!(
+            "{}: wrote {} ({} bytes)\n  action error int8 vs float over {} rollout states: max {:.3} %, p99 {:.3} % of the action range\n  success over {} episodes: float {:.3} (95% CI {:.3}-{:.3}), int8 {:.3} (95% CI {:.3}-{:.3})",
+            self.task,
+            self.path.display(),
+            self.bytes,
+            self.states,
+            self.max_error_percent,
+            self.p99_error_percent,
+            episodes,
+            f.success_rate,
+            f.ci_low,
+            f.ci_high,
+            i.success_rate,
+            i.ci_low,
+            i.ci_high
+        )
+    }
+}
+
+/// Quantises, verifies and writes the blob; returns what it verified.
+pub fn run(a: &Export) -> Result<Exported, String> {
+    let c = load_checkpoint(&a.policy)?;
+    let task = c.task().map_err(|e| e.to_string())?;
+    let values = match (&a.morphology, &a.from_optimize) {
+        (Some(_), Some(_)) => return Err("give --morphology or --from-optimize, not both".into()),
+        (Some(v), None) => v.clone(),
+        (None, Some(dir)) => {
+            let best = crate::runs::optimize::load_best(dir)?;
+            if best.task != task.name() {
+                return Err(format!(
+                    "{}: the search is for {}, the policy for {task}",
+                    dir.join(crate::runs::optimize::BEST).display(),
+                    best.task
+                ));
+            }
+            best.morphology
+        }
+        (None, None) => {
+            return Err(
+                "the design the blob runs with: --morphology v1,v2,... or --from-optimize DIR"
+                    .into(),
+            );
+        }
+    };
+    let morphology =
+        crate::inputs::morphology(task, Some(&values))?.ok_or("--morphology is empty")?;
+    if a.states < 100 || a.episodes == 0 {
+        return Err("--states must be at least 100 and --episodes at least 1".into());
+    }
+    let mut cfg = TaskEnvConfig::new(task);
+    cfg.sigma = c.env.sigma;
+    cfg.mee_weight = c.env.mee_weight;
+    cfg.horizon = c.env.horizon;
+    cfg.morphology = Some(morphology.clone());
+    let float = FloatPolicy {
+        agent: &c.state.agent,
+        obs_stats: &c.state.obs_stats,
+    };
+    // Calibrate on one set of rollout states, verify on another.
+    let calib = rollout_states(&float, &cfg, a.states, a.seed);
+    let verify = rollout_states(&float, &cfg, a.states, a.seed ^ 0x5eed);
+    let q = quantise(&c.state.agent, &c.state.obs_stats, &calib).map_err(|e| e.to_string())?;
+    let net = q.network().map_err(|e| e.to_string())?;
+    let int8 = Int8Policy(&net);
+    let (max_err, p99_err) = action_error(&float, &int8, &verify);
+    let f = evaluate(&float, &cfg, a.episodes, a.seed);
+    let i = evaluate(&int8, &cfg, a.episodes, a.seed);
+    let provenance = Provenance {
+        seed: c.state.seed,
+        training_steps: c.state.global_step,
+        success_rate: i.success_rate as f32,
+    };
+    let bytes = q
+        .encode(&morphology, provenance)
+        .map_err(|e| e.to_string())?;
+    // The bytes as the runtime will read them must give exactly the actions verified above.
+    let blob = decode(&bytes).map_err(|e| format!("the encoded blob does not decode: {e}"))?;
+    let decoded = Int8Policy(&blob.network);
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    use crate::eval::Policy;
+    for s in &verify {
+        int8.act(s, &mut x);
+        decoded.act(s, &mut y);
+        if x.iter().zip(&y).any(|(a, b)| a.to_bits() != b.to_bits()) {
+            return Err(
+                "the decoded blob's actions differ from the verified network's: not written".into(),
+            );
+        }
+    }
+    write_atomically(&a.out, &bytes).map_err(|e| e.to_string())?;
+    Ok(Exported {
+        task,
+        path: a.out.clone(),
+        bytes: bytes.len(),
+        states: verify.len(),
+        max_error_percent: max_err,
+        p99_error_percent: p99_err,
+        float: f,
+        int8: i,
+    })
+}

@@ -1,0 +1,280 @@
+//! The whole co-design as one workflow of library calls. Trains the universal policy, searches
+//! the morphology with MTBO, exports the blob with the chosen design, evaluates it (beside a
+//! random policy on the same design) and sweeps the disturbance, then writes `summary.json`,
+//! `report.md` and the plotted `report.html` (`workflow::report`). With `--ablations` (the default
+//! of `--budget paper`) it also trains the paper's ablations (w/o MEE, w/o disturbance, both) and
+//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure.
+//!
+//! Every stage lives in its own file or folder under `--out`; a rerun resumes an unfinished
+//! stage, skips a finished one after checking it, and recomputes the (deterministic)
+//! evaluations, so a pipeline killed anywhere and rerun ends with the same outputs.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use firmware_sim::Fidelity;
+use shared::blob::{MAX_BLOB_LEN, decode};
+use shared::task::{Morphology, TaskId};
+
+use crate::bo::Method;
+use crate::bo::rollouts::EPISODES_PER_QUERY;
+use crate::env::task::TaskEnvConfig;
+use crate::eval::{RandomPolicy, evaluate as evaluate_policy};
+use crate::io::{read_bounded, write_atomically};
+use crate::runs::optimize::STATE;
+use crate::runs::pipeline::{self, ABLATIONS, Summary, markdown};
+use crate::runs::sweep::{SweepPoint, csv};
+use crate::runs::train::CHECKPOINT;
+use crate::workflow::evaluate::{self, Evaluation};
+use crate::workflow::export::{self, Export};
+use crate::workflow::optimize::{self, Search};
+use crate::workflow::report::{self, Report};
+use crate::workflow::sweep::{self, Sweep};
+use crate::workflow::train::{self, Training};
+
+/// How much search and evaluation a pipeline run spends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Budget {
+    /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
+    Quick,
+    /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations.
+    Paper,
+}
+
+impl Budget {
+    /// The command-line name, as `summary.json` records it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Budget::Quick => "quick",
+            Budget::Paper => "paper",
+        }
+    }
+}
+
+/// One pipeline run: the task, the budget, and its folder.
+#[derive(Clone, Debug)]
+pub struct Pipeline {
+    /// The task.
+    pub task: TaskId,
+    /// How much search and evaluation the run spends.
+    pub budget: Budget,
+    /// JSON file overriding the task's training defaults (as `codesign train --config`).
+    pub config: Option<PathBuf>,
+    /// The run's folder (`crate::runs::pipeline` names its contents).
+    pub out: PathBuf,
+    /// The paper's figures for the report; `None`: the ones shipped with codesign.
+    pub paper: Option<PathBuf>,
+    /// Seed of training and search.
+    pub seed: u64,
+    /// Also train and sweep the paper's ablations (always with the paper budget).
+    pub ablations: bool,
+    /// No progress bars or stage lines.
+    pub quiet: bool,
+}
+
+/// Episodes of the final evaluations (the blob, and the random baseline).
+pub const TEST_EPISODES: usize = 250;
+
+fn stage(out: &mut impl Write, quiet: bool, text: &str) {
+    if !quiet {
+        let _ = writeln!(out, "== {text}");
+    }
+}
+
+/// Whether `path` holds a valid blob of `task` with `design`.
+fn blob_is(path: &Path, task: TaskId, design: &[f64]) -> bool {
+    let Ok(bytes) = read_bounded(path, MAX_BLOB_LEN, "policy blob") else {
+        return false;
+    };
+    decode(&bytes).is_ok_and(|b| b.task() == task && b.morphology.values() == design)
+}
+
+/// Runs `s` and writes its CSV to `path` atomically; returns the points.
+fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>, String> {
+    let points = sweep::points(&sweep::run(s)?);
+    write_atomically(path, csv(&points).as_bytes()).map_err(|e| e.to_string())?;
+    Ok(points)
+}
+
+/// Runs (or continues) the pipeline; each stage's name goes to `log` as it starts (unless
+/// quiet). Returns the summary it wrote.
+pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary, String> {
+    let task = a.task;
+    let quick = a.budget == Budget::Quick;
+    let (iterations, sweep_episodes) = if quick {
+        (30, 100)
+    } else {
+        (task.spec().design_iterations as usize, 250)
+    };
+    crate::io::create_dir(&a.out).map_err(|e| e.to_string())?;
+
+    let train_dir = a.out.join(pipeline::TRAIN);
+    let checkpoint = train_dir.join(CHECKPOINT);
+    stage(log, a.quiet, &format!("train: {}", train_dir.display()));
+    let trained = train::run(&Training {
+        task,
+        steps: None,
+        seed: a.seed,
+        sigma: None,
+        no_mee: false,
+        config: a.config.clone(),
+        out: train_dir.clone(),
+        resume: checkpoint.exists(),
+        envs: None,
+        checkpoint_every: None,
+        quiet: a.quiet,
+    })?;
+
+    let search_dir = a.out.join(pipeline::SEARCH);
+    stage(
+        log,
+        a.quiet,
+        &format!(
+            "search (MTBO, {iterations} iterations): {}",
+            search_dir.display()
+        ),
+    );
+    let best = optimize::run(&Search {
+        task,
+        policy: checkpoint.clone(),
+        method: Method::Mtbo,
+        iterations: Some(iterations),
+        episodes: EPISODES_PER_QUERY,
+        sigma: None,
+        seed: a.seed,
+        no_mee: false,
+        out: search_dir.clone(),
+        resume: search_dir.join(STATE).exists(),
+        test_episodes: crate::bo::rollouts::REEVALUATION_EPISODES,
+        quiet: a.quiet,
+        shard: None,
+    })?;
+
+    let blob_path = a.out.join(pipeline::BLOB);
+    stage(log, a.quiet, &format!("export: {}", blob_path.display()));
+    if !blob_is(&blob_path, task, &best.morphology) {
+        export::run(&Export {
+            policy: checkpoint.clone(),
+            morphology: None,
+            from_optimize: Some(search_dir.clone()),
+            out: blob_path.clone(),
+            states: 10_000,
+            episodes: 200,
+            seed: 7,
+        })?;
+    }
+
+    stage(
+        log,
+        a.quiet,
+        "evaluate the blob and a random policy on the chosen design",
+    );
+    let blob = evaluate::run(&Evaluation {
+        policy: None,
+        blob: Some(blob_path.clone()),
+        task,
+        morphology: None,
+        shape: None,
+        episodes: TEST_EPISODES,
+        sigma: None,
+        seed: 12345,
+        fidelity: Fidelity::Kinematic,
+        shard: None,
+    })?
+    .result;
+    let mut world = TaskEnvConfig::new(task);
+    world.morphology =
+        Some(Morphology::new(task, &best.morphology).map_err(|e| format!("chosen design: {e}"))?);
+    let random_policy = evaluate_policy(
+        &RandomPolicy {
+            actions: task.spec().actions.len(),
+            seed: a.seed,
+        },
+        &world,
+        TEST_EPISODES,
+        12345,
+    );
+
+    stage(log, a.quiet, "disturbance sweep");
+    let sweep_csv = a.out.join(pipeline::SWEEP);
+    let sweep = sweep_to_csv(
+        &Sweep {
+            policy: None,
+            blob: Some(blob_path.clone()),
+            task,
+            morphology: None,
+            sigmas: None,
+            episodes: sweep_episodes,
+            seed: 12345,
+            fidelity: Fidelity::Kinematic,
+            shard: None,
+        },
+        &sweep_csv,
+    )?;
+
+    if a.ablations || !quick {
+        for ab in ABLATIONS {
+            let dir = a.out.join(ab.dir);
+            let ckpt = dir.join(CHECKPOINT);
+            stage(log, a.quiet, &format!("ablation: train {}", dir.display()));
+            train::run(&Training {
+                task,
+                steps: None,
+                seed: a.seed,
+                sigma: ab.no_disturbance.then_some(0.0),
+                no_mee: ab.no_mee,
+                config: a.config.clone(),
+                out: dir.clone(),
+                resume: ckpt.exists(),
+                envs: None,
+                checkpoint_every: None,
+                quiet: a.quiet,
+            })?;
+            stage(log, a.quiet, &format!("ablation: sweep {}", ab.sweep_csv()));
+            sweep_to_csv(
+                &Sweep {
+                    policy: Some(ckpt),
+                    blob: None,
+                    task,
+                    morphology: Some(best.morphology.clone()),
+                    sigmas: None,
+                    episodes: sweep_episodes,
+                    seed: 12345,
+                    fidelity: Fidelity::Kinematic,
+                    shard: None,
+                },
+                &a.out.join(ab.sweep_csv()),
+            )?;
+        }
+    }
+
+    let report_path = a.out.join(pipeline::REPORT_HTML);
+    let summary = Summary {
+        task: task.name().to_string(),
+        budget: a.budget.name().to_string(),
+        names: best.names.clone(),
+        morphology: best.morphology.clone(),
+        blob,
+        random_policy,
+        sweep,
+        search_rollouts: best.rollouts,
+        training_steps: trained.state.global_step,
+        blob_path: blob_path.display().to_string(),
+        report_path: report_path.display().to_string(),
+    };
+    let json = serde_json::to_vec_pretty(&summary).map_err(|e| e.to_string())?;
+    write_atomically(&a.out.join(pipeline::SUMMARY), &json).map_err(|e| e.to_string())?;
+    write_atomically(
+        &a.out.join(pipeline::REPORT_MD),
+        markdown(&summary).as_bytes(),
+    )
+    .map_err(|e| e.to_string())?;
+    stage(log, a.quiet, "report");
+    report::run(&Report {
+        dir: a.out.clone(),
+        paper: a.paper.clone(),
+        table: None,
+        compare: vec![],
+    })?;
+    Ok(summary)
+}

@@ -1,0 +1,502 @@
+//! The report as a library call: plots (SVG and PNG) and one `report.html` for a `codesign
+//! pipeline` folder: training success against steps, success against disturbance sigma beside
+//! the paper's curves, and the design MTBO recommended at each iteration drawn as the tool's
+//! outline; with a `codesign table` folder, the MTBO/BO/GA table beside the paper's.
+//!
+//! PNG text needs a TrueType font (`crate::plot`). Without one the SVGs are still written and
+//! the page says why the PNGs are missing.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use shared::task::{DisturbanceKind, TaskId};
+
+use crate::bo::rollouts::design_values;
+use crate::io::{read_bounded, write_atomically};
+use crate::plot::{
+    LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, draw_lines, range,
+    register_font,
+};
+use crate::runs::pipeline;
+use crate::runs::train::{CONFIG, METRICS};
+
+/// One report: the pipeline folder, and what to draw beside it.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// A `codesign pipeline` folder (train/metrics.csv, mtbo/, sweep.csv, summary.json).
+    pub dir: PathBuf,
+    /// The paper's figures; `None`: the ones shipped with codesign.
+    pub paper: Option<PathBuf>,
+    /// A `codesign table` folder: its table.md goes into the page, its Q beside the paper's
+    /// into a figure.
+    pub table: Option<PathBuf>,
+    /// Other `codesign train` folders whose training curves join the pipeline's, labelled
+    /// from their config.json.
+    pub compare: Vec<PathBuf>,
+}
+
+/// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
+fn run_condition(dir: &Path) -> Result<(bool, f64), String> {
+    let path = dir.join(CONFIG);
+    let text = read_text(&path)?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let field = |name: &str| {
+        v[name]
+            .as_f64()
+            .ok_or_else(|| format!("{}: no number '{name}'", path.display()))
+    };
+    Ok((field("mee_weight")? > 0.0, field("sigma")?))
+}
+
+fn run_label(dir: &Path) -> Result<String, String> {
+    let (mee, sigma) = run_condition(dir)?;
+    Ok(format!(
+        "{}, {}",
+        if mee { "w/ MEE" } else { "w/o MEE" },
+        if sigma > 0.0 {
+            format!("disturbance {sigma}")
+        } else {
+            "no disturbance".into()
+        }
+    ))
+}
+
+/// The colour of a run's curves, by what it was trained with.
+fn run_color(dir: &Path) -> Result<RGBColor, String> {
+    let (mee, sigma) = run_condition(dir)?;
+    Ok(condition_color(mee, sigma > 0.0))
+}
+
+/// One (method, reward) row of a `codesign table` folder.
+#[derive(Clone, Debug, PartialEq)]
+struct TableRow {
+    label: String,
+    q: f64,
+    std: f64,
+    /// The paper's Q and std.
+    paper: Option<(f64, f64)>,
+}
+
+/// Q of each (method, reward) row of a `codesign table` folder beside the paper's.
+fn draw_table<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    task: TaskId,
+    rows: &[TableRow],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let n = rows.len();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{task}: Q of the searches, ours beside the paper's"),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|v| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+                rows[k as usize].label.clone()
+            } else {
+                String::new()
+            }
+        })
+        .disable_x_mesh()
+        .x_desc("method and reward")
+        .y_desc("Q: test success of the best designs (mean +- std)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    let ours = PAPER_COLORS[0];
+    let paper = PAPER_COLORS[1];
+    let bar = |x: f64, w: f64, h: f64, c: RGBColor| {
+        Rectangle::new([(x - w / 2.0, 0.0), (x + w / 2.0, h)], c.filled())
+    };
+    let whisker = |x: f64, lo: f64, hi: f64| {
+        PathElement::new(
+            vec![(x, lo.max(0.0)), (x, hi.min(1.05))],
+            BLACK.stroke_width(2),
+        )
+    };
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .map(|(k, r)| bar(k as f64 - 0.18, 0.34, r.q, ours)),
+        )
+        .map_err(e)?
+        .label("ours")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], ours.filled()));
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .map(|(k, r)| whisker(k as f64 - 0.18, r.q - r.std, r.q + r.std)),
+        )
+        .map_err(e)?;
+    chart
+        .draw_series(
+            rows.iter()
+                .enumerate()
+                .filter_map(|(k, r)| r.paper.map(|(q, _)| bar(k as f64 + 0.18, 0.34, q, paper))),
+        )
+        .map_err(e)?
+        .label("paper")
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], paper.filled()));
+    chart
+        .draw_series(rows.iter().enumerate().filter_map(|(k, r)| {
+            r.paper
+                .filter(|(_, sd)| *sd > 0.0)
+                .map(|(q, sd)| whisker(k as f64 + 0.18, q - sd, q + sd))
+        }))
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// The rows of a `codesign table` folder's table.json.
+fn table_rows(dir: &Path) -> Result<Vec<TableRow>, String> {
+    let table = crate::runs::table::load_table(dir)?;
+    Ok(table
+        .rows
+        .iter()
+        .map(|r| TableRow {
+            label: format!(
+                "{} {} MEE",
+                r.method.name().to_uppercase(),
+                if r.with_mee { "w/" } else { "w/o" }
+            ),
+            q: r.q_mean,
+            std: r.q_std,
+            paper: r.paper,
+        })
+        .collect())
+}
+
+fn read_text(path: &Path) -> Result<String, String> {
+    let bytes = read_bounded(path, 64 << 20, "report input").map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))
+}
+
+/// `(x, y)` columns of a CSV with a header, by name; rows that do not parse are errors.
+fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String> {
+    let text = read_text(path)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("{}: no column '{name}'", path.display()))
+    };
+    let (ix, iy) = (col(x)?, col(y)?);
+    lines
+        .enumerate()
+        .map(|(k, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            let get = |i: usize| {
+                f.get(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .ok_or_else(|| format!("{}: line {}: bad value", path.display(), k + 2))
+            };
+            Ok((get(ix)?, get(iy)?))
+        })
+        .collect()
+}
+
+/// Draws the figures and writes `report.html`; returns the page's path.
+pub fn run(a: &Report) -> Result<PathBuf, String> {
+    let run = crate::runs::optimize::load_run(&a.dir.join(pipeline::SEARCH))?;
+    let task: TaskId = run
+        .task
+        .parse()
+        .map_err(|_| format!("{}: unknown task '{}'", a.dir.display(), run.task))?;
+    let png = register_font();
+    let figures = a.dir.join(pipeline::FIGURES);
+    crate::io::create_dir(&figures).map_err(|e| e.to_string())?;
+
+    // Training success against steps.
+    let train = csv_columns(
+        &a.dir.join(pipeline::TRAIN).join(METRICS),
+        "steps",
+        "success_rate",
+    )?;
+    let mut curves = vec![Series {
+        label: format!("this run ({})", run_label(&a.dir.join(pipeline::TRAIN))?),
+        points: train,
+        color: run_color(&a.dir.join(pipeline::TRAIN))?,
+        line: true,
+        markers: false,
+    }];
+    // The pipeline's own ablations (`pipeline --ablations`), then the runs asked for.
+    let ablations = pipeline::ABLATIONS
+        .iter()
+        .map(|ab| a.dir.join(ab.dir))
+        .filter(|d| d.join(METRICS).exists());
+    let compare: Vec<PathBuf> = ablations.chain(a.compare.iter().cloned()).collect();
+    // Coloured by condition; a run whose colour is taken already gets markers too.
+    for dir in &compare {
+        let color = run_color(dir)?;
+        let taken = curves.iter().any(|c| c.color == color);
+        curves.push(Series {
+            label: format!("{} ({})", dir.display(), run_label(dir)?),
+            points: csv_columns(&dir.join(METRICS), "steps", "success_rate")?,
+            color,
+            line: true,
+            markers: taken,
+        });
+    }
+    let training = LinePlot {
+        title: format!("{task}: training success"),
+        x_label: "environment steps".into(),
+        y_label: "success rate of recent training episodes".into(),
+        x: range(
+            curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)),
+            Some(0.0),
+        ),
+        y: (0.0, 1.0),
+        series: curves,
+    };
+    both(
+        &figures.join("training"),
+        png.is_ok(),
+        |r| draw_lines(r, &training),
+        |r| draw_lines(r, &training),
+    )?;
+
+    // Success against disturbance, beside the paper's curves.
+    let sweep = csv_columns(&a.dir.join(pipeline::SWEEP), "sigma", "success_rate")?;
+    let unit = match task.spec().disturbance.kind {
+        DisturbanceKind::VelocityKickX => "m/s velocity kick per step",
+        DisturbanceKind::ForceXY | DisturbanceKind::ForceXYZ => "N per step",
+    };
+    let mut series = vec![Series {
+        label: format!(
+            "ours: {}, int8 blob, chosen design",
+            run_label(&a.dir.join(pipeline::TRAIN))?
+        ),
+        points: sweep,
+        color: run_color(&a.dir.join(pipeline::TRAIN))?,
+        line: true,
+        markers: true,
+    }];
+    // Ours with markers, the paper's without; one colour per condition for both.
+    for ab in &pipeline::ABLATIONS {
+        let csv = a.dir.join(ab.sweep_csv());
+        if csv.exists() {
+            series.push(Series {
+                label: format!(
+                    "ours: {}, float, chosen design",
+                    run_label(&a.dir.join(ab.dir))?
+                ),
+                points: csv_columns(&csv, "sigma", "success_rate")?,
+                color: run_color(&a.dir.join(ab.dir))?,
+                line: true,
+                markers: true,
+            });
+        }
+    }
+    let paper = crate::paper::PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
+    for (label, c) in paper.sweeps(task) {
+        series.push(Series {
+            label: format!("paper: {label}"),
+            points: c
+                .sigma
+                .iter()
+                .copied()
+                .zip(c.success.iter().copied())
+                .collect(),
+            // The paper's labels: "w/ MEE, w/ dist.", "w/o MEE, w/o dist.", ...
+            color: condition_color(label.contains("w/ MEE"), label.contains("w/ dist")),
+            line: true,
+            markers: false,
+        });
+    }
+    let sweep_plot = LinePlot {
+        title: format!("{task}: success against disturbance"),
+        x_label: format!("disturbance sigma ({unit})"),
+        y_label: "success rate".into(),
+        x: range(
+            series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+            Some(0.0),
+        ),
+        y: (0.0, 1.0),
+        series,
+    };
+    both(
+        &figures.join("sweep"),
+        png.is_ok(),
+        |r| draw_lines(r, &sweep_plot),
+        |r| draw_lines(r, &sweep_plot),
+    )?;
+
+    // The recommendation of every MTBO iteration, drawn.
+    let designs: Vec<Vec<f64>> = run
+        .search
+        .iterations
+        .iter()
+        .map(|it| design_values(task, &it.best_design))
+        .collect();
+    both(
+        &figures.join("designs"),
+        png.is_ok(),
+        |r| draw_designs(r, task, &designs),
+        |r| draw_designs(r, task, &designs),
+    )?;
+
+    if let Some(t) = &a.table {
+        let rows = table_rows(t)?;
+        both(
+            &figures.join("table"),
+            png.is_ok(),
+            |r| draw_table(r, task, &rows),
+            |r| draw_table(r, task, &rows),
+        )?;
+    }
+
+    // The page.
+    let summary = read_text(&a.dir.join(pipeline::REPORT_MD)).unwrap_or_default();
+    let table = match &a.table {
+        Some(t) => read_text(&t.join("table.md"))?,
+        None => String::new(),
+    };
+    let img = |name: &str, alt: &str| {
+        if png.is_ok() {
+            format!(
+                "<p><img src=\"figures/{name}.png\" alt=\"{alt}\" width=\"900\"><br><a href=\"figures/{name}.svg\">SVG</a></p>\n"
+            )
+        } else {
+            format!("<p><img src=\"figures/{name}.svg\" alt=\"{alt}\" width=\"900\"></p>\n")
+        }
+    };
+    let escape = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut html = format!(
+        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>CageCoOpt report: {task}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}pre{{background:#f4f4f4;padding:1em;overflow-x:auto}}</style>\n\
+         </head><body>\n<h1>CageCoOpt report: {task}</h1>\n"
+    );
+    if let Err(why) = &png {
+        html.push_str(&format!(
+            "<p><em>PNG figures not drawn: {}</em></p>\n",
+            escape(why)
+        ));
+    }
+    html.push_str("<h2>Training</h2>\n");
+    html.push_str(&img("training", "training success against steps"));
+    html.push_str("<h2>Disturbance</h2>\n");
+    html.push_str(&img("sweep", "success against disturbance sigma"));
+    html.push_str("<h2>Design search</h2>\n");
+    html.push_str(&img("designs", "recommended design per MTBO iteration"));
+    html.push_str(&format!(
+        "<h2>Summary</h2>\n<pre>{}</pre>\n",
+        escape(&summary)
+    ));
+    if !table.is_empty() {
+        html.push_str("<h2>MTBO, BO and GA</h2>\n");
+        html.push_str(&img("table", "Q of MTBO, BO and GA beside the paper's"));
+        html.push_str(&format!("<pre>{}</pre>\n", escape(&table)));
+    }
+    html.push_str("</body></html>\n");
+    let page = a.dir.join(pipeline::REPORT_HTML);
+    write_atomically(&page, html.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(page)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("codesign-report-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn runs_are_labelled_from_their_config_and_bad_configs_are_named() {
+        // Their colours follow the condition, the same for every run trained so.
+        let d = temp("color");
+        std::fs::write(
+            d.join("config.json"),
+            r#"{"mee_weight": 0.25, "sigma": 0.5}"#,
+        )
+        .unwrap();
+        assert_eq!(run_color(&d).unwrap(), condition_color(true, true));
+        assert_ne!(condition_color(true, true), condition_color(false, true));
+        assert_ne!(condition_color(true, false), condition_color(false, false));
+        let d = temp("label");
+        std::fs::write(
+            d.join("config.json"),
+            r#"{"mee_weight": 0.0, "sigma": 0.5}"#,
+        )
+        .unwrap();
+        assert_eq!(run_label(&d).unwrap(), "w/o MEE, disturbance 0.5");
+        std::fs::write(d.join("config.json"), r#"{"mee_weight": 1.0, "sigma": 0}"#).unwrap();
+        assert_eq!(run_label(&d).unwrap(), "w/ MEE, no disturbance");
+        std::fs::write(d.join("config.json"), r#"{"sigma": 0}"#).unwrap();
+        let e = run_label(&d).unwrap_err();
+        assert!(e.contains("config.json") && e.contains("mee_weight"), "{e}");
+    }
+
+    #[test]
+    fn table_rows_carry_ours_and_the_papers_q() {
+        use crate::bo::Method;
+        use crate::runs::table::{Row, TABLE_JSON, Table};
+        let d = temp("table");
+        let row_of = |method, with_mee, q_mean, q_std, paper| Row {
+            method,
+            with_mee,
+            q_mean,
+            q_std,
+            searches: vec![],
+            paper,
+        };
+        let table = Table {
+            task: "vpush".into(),
+            rows: vec![
+                row_of(Method::Mtbo, true, 0.9, 0.05, Some((0.91, 0.06))),
+                row_of(Method::Ga, false, 0.7, 0.1, None),
+            ],
+            n_roll: vec![],
+            episodes: 10,
+            test_episodes: 100,
+        };
+        std::fs::write(d.join(TABLE_JSON), serde_json::to_vec(&table).unwrap()).unwrap();
+        let rows = table_rows(&d).unwrap();
+        let row = |label: &str, q, std, paper| TableRow {
+            label: label.into(),
+            q,
+            std,
+            paper,
+        };
+        assert_eq!(rows[0], row("MTBO w/ MEE", 0.9, 0.05, Some((0.91, 0.06))));
+        assert_eq!(rows[1], row("GA w/o MEE", 0.7, 0.1, None));
+        // A table.json that is not a table is refused, naming the file and the missing field.
+        std::fs::write(d.join(TABLE_JSON), r#"{"rows": [{"method": "bo"}]}"#).unwrap();
+        let e = table_rows(&d).unwrap_err();
+        assert!(e.contains(TABLE_JSON) && e.contains("with_mee"), "{e}");
+    }
+}

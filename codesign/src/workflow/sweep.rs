@@ -1,0 +1,76 @@
+//! The paper's disturbance sweep as a library call: the same episodes of a policy or a blob
+//! evaluated at each of a list of disturbance sigmas (default: the task's grid), all episodes
+//! or one shard of them at every sigma; and the sweep's CSV.
+
+use std::path::PathBuf;
+
+use firmware_sim::Fidelity;
+use shared::task::TaskId;
+
+use crate::runs::sweep::SweepPoint;
+use crate::workflow::evaluate::{self, Evaluated, Evaluation};
+
+/// One sweep: the policy (a checkpoint or a blob), the sigmas, and which episodes.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// Checkpoint of a `train` run: the float policy.
+    pub policy: Option<PathBuf>,
+    /// Or a policy blob: the int8 policy with its design.
+    pub blob: Option<PathBuf>,
+    /// The task.
+    pub task: TaskId,
+    /// Pin the design (values in schema order); random per episode otherwise.
+    pub morphology: Option<Vec<f64>>,
+    /// Disturbance sigmas; `None`: the paper's grid for the task.
+    pub sigmas: Option<Vec<f64>>,
+    /// Episodes per sigma.
+    pub episodes: usize,
+    /// Seed of the episodes (the same episodes at every sigma).
+    pub seed: u64,
+    /// World fidelity.
+    pub fidelity: Fidelity,
+    /// Only this shard `(I, N)` of every sigma's episodes.
+    pub shard: Option<(usize, usize)>,
+}
+
+/// Evaluates every sigma of the sweep: (sigma, what its episodes measured), in order.
+pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>, String> {
+    let spec = a.task.spec();
+    let sigmas = a.sigmas.clone().unwrap_or_else(|| {
+        (0..spec.disturbance.sweep_points)
+            .map(|k| spec.sweep_sigma(k))
+            .collect()
+    });
+    if sigmas.is_empty() {
+        return Err("--sigmas is empty".into());
+    }
+    sigmas
+        .into_iter()
+        .map(|sigma| {
+            let e = evaluate::run(&Evaluation {
+                policy: a.policy.clone(),
+                blob: a.blob.clone(),
+                task: a.task,
+                morphology: a.morphology.clone(),
+                shape: None,
+                episodes: a.episodes,
+                sigma: Some(sigma),
+                seed: a.seed,
+                fidelity: a.fidelity,
+                shard: a.shard,
+            })?;
+            Ok((sigma, e))
+        })
+        .collect()
+}
+
+/// The points of an evaluated sweep.
+pub fn points(evaluated: &[(f64, Evaluated)]) -> Vec<SweepPoint> {
+    evaluated
+        .iter()
+        .map(|(sigma, e)| SweepPoint {
+            sigma: *sigma,
+            result: e.result,
+        })
+        .collect()
+}

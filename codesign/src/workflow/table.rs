@@ -1,0 +1,207 @@
+//! The paper's table as a library call: its comparison of MTBO, BO and GA, each with policies trained with
+//! and without MEE (and scoring with and without it), over several policy seeds.
+//!
+//! Q of one search is the mean test success rate, under disturbance, of the recommended designs
+//! of its last five iterations (each re-evaluated on `--test-episodes` episodes of random shapes);
+//! the table gives the mean and the population standard deviation of Q over the policy seeds.
+//! N_roll is the mean over every search of a method of its rollouts to convergence (defined in
+//! `codesign::bo`). Every search is a `codesign optimize` folder under `--out`, resumed if it is
+//! there, so a stopped table continues where it stopped.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use shared::rng::derive_seed;
+use shared::task::{Morphology, TaskId};
+
+use crate::bo::Method;
+use crate::bo::rollouts::design_values;
+use crate::env::task::TaskEnvConfig;
+use crate::eval::{FloatPolicy, evaluate};
+use crate::io::{read_bounded, write_atomically};
+use crate::paper::PaperFigures;
+use crate::runs::optimize::{STATE, load_run};
+use crate::runs::table::{
+    LAST_ITERATIONS, NRoll, Q_CACHE, Row, SearchQ, TABLE_JSON, TABLE_MD, Table, markdown,
+};
+use crate::stats::mean_std;
+use crate::workflow::optimize::Search;
+
+/// One table: the task, the policies per MEE setting, the methods, and the searches' folder.
+#[derive(Clone, Debug)]
+pub struct TableSpec {
+    /// The task.
+    pub task: TaskId,
+    /// Checkpoints of policies trained with MEE, one per seed.
+    pub mee_policies: Vec<PathBuf>,
+    /// Checkpoints of policies trained with --no-mee, one per seed.
+    pub no_mee_policies: Vec<PathBuf>,
+    /// Methods to compare.
+    pub methods: Vec<Method>,
+    /// Iterations per search; `None`: the task's.
+    pub iterations: Option<usize>,
+    /// Episodes per (design, shape) evaluation.
+    pub episodes: usize,
+    /// Test episodes per recommended design (random shapes).
+    pub test_episodes: usize,
+    /// Disturbance sigma; `None`: each policy's training sigma.
+    pub sigma: Option<f64>,
+    /// Seed of the first policy's searches (the k-th policy's use seed + k).
+    pub seed: u64,
+    /// Folder of the searches (one `optimize` folder each, resumed when present).
+    pub out: PathBuf,
+    /// The paper's figures; `None`: the ones shipped with codesign.
+    pub paper: Option<PathBuf>,
+    /// No progress bars.
+    pub quiet: bool,
+}
+
+/// Q of the search in `dir` (cached in `dir/q.json`).
+fn search_q(
+    dir: &Path,
+    policy: &Path,
+    task: TaskId,
+    test_episodes: usize,
+    sigma: f64,
+    seed: u64,
+) -> Result<SearchQ, String> {
+    let run = load_run(dir)?;
+    let key = (run.search.iterations.len(), test_episodes, sigma);
+    let cache = dir.join(Q_CACHE);
+    if let Ok(bytes) = read_bounded(&cache, 1 << 20, "Q cache")
+        && let Ok(q) = serde_json::from_slice::<SearchQ>(&bytes)
+        && q.key == key
+    {
+        return Ok(q);
+    }
+    let c = crate::runs::train::load_checkpoint(policy)?;
+    let policy = FloatPolicy {
+        agent: &c.state.agent,
+        obs_stats: &c.state.obs_stats,
+    };
+    let mut world = TaskEnvConfig::new(task);
+    world.mee_weight = c.env.mee_weight;
+    world.horizon = c.env.horizon;
+    world.sigma = sigma;
+    let its = &run.search.iterations;
+    let last = &its[its.len().saturating_sub(LAST_ITERATIONS)..];
+    let mut success = Vec::new();
+    for (k, it) in last.iter().enumerate() {
+        let mut w = world.clone();
+        w.morphology = Some(
+            Morphology::new(task, &design_values(task, &it.best_design))
+                .map_err(|e| format!("{}: iteration {}: {e}", dir.display(), it.index))?,
+        );
+        success.push(
+            evaluate(&policy, &w, test_episodes, derive_seed(seed, 7, k as u64)).success_rate,
+        );
+    }
+    let q = SearchQ {
+        dir: dir.display().to_string(),
+        q: success.iter().sum::<f64>() / success.len().max(1) as f64,
+        success,
+        rollouts_to_convergence: run.search.rollouts_to_convergence().unwrap_or(0),
+        rollouts: run.search.rollouts(),
+        key,
+    };
+    let json = serde_json::to_vec_pretty(&q).map_err(|e| e.to_string())?;
+    write_atomically(&cache, &json).map_err(|e| e.to_string())?;
+    Ok(q)
+}
+
+/// Runs (or resumes) every search of the table, writes `table.json` and `table.md` into its
+/// folder, and returns it; each search's result line goes to `log` as it ends.
+pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table, String> {
+    if a.mee_policies.is_empty() && a.no_mee_policies.is_empty() {
+        return Err("give at least one policy: --mee-policies and/or --no-mee-policies".into());
+    }
+    if a.methods.is_empty() {
+        return Err("--methods must name at least one method".into());
+    }
+    let paper = PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
+    crate::io::create_dir(&a.out).map_err(|e| e.to_string())?;
+    let mut rows = Vec::new();
+    for &method in &a.methods {
+        for (with_mee, policies) in [(true, &a.mee_policies), (false, &a.no_mee_policies)] {
+            if policies.is_empty() {
+                continue;
+            }
+            let mut searches = Vec::new();
+            for (k, policy) in policies.iter().enumerate() {
+                let dir = a.out.join(format!(
+                    "{}-{}-p{k}",
+                    method.name(),
+                    if with_mee { "mee" } else { "nomee" }
+                ));
+                let seed = a.seed + k as u64;
+                let search = Search {
+                    task: a.task,
+                    policy: policy.clone(),
+                    method,
+                    iterations: a.iterations,
+                    episodes: a.episodes,
+                    sigma: a.sigma,
+                    seed,
+                    no_mee: !with_mee,
+                    out: dir.clone(),
+                    resume: dir.join(STATE).exists(),
+                    test_episodes: a.test_episodes,
+                    quiet: a.quiet,
+                    shard: None,
+                };
+                let best = crate::workflow::optimize::run(&search)?;
+                let _ = writeln!(log, "{}", best.describe(&dir));
+                searches.push(search_q(
+                    &dir,
+                    policy,
+                    a.task,
+                    a.test_episodes,
+                    best.sigma,
+                    seed,
+                )?);
+            }
+            let qs: Vec<f64> = searches.iter().map(|s| s.q).collect();
+            let (q_mean, q_std) = mean_std(&qs);
+            rows.push(Row {
+                method,
+                with_mee,
+                q_mean,
+                q_std,
+                searches,
+                paper: paper.q(a.task, method, with_mee),
+            });
+        }
+    }
+    let n_roll = a
+        .methods
+        .iter()
+        .map(|&m| {
+            let searches: Vec<&SearchQ> = rows
+                .iter()
+                .filter(|r| r.method == m)
+                .flat_map(|r| r.searches.iter())
+                .collect();
+            let mean = |f: fn(&SearchQ) -> u64| {
+                mean_std(&searches.iter().map(|s| f(s) as f64).collect::<Vec<_>>()).0
+            };
+            NRoll {
+                method: m,
+                ours: mean(|s| s.rollouts_to_convergence),
+                paper: paper.n_roll(m),
+                total: mean(|s| s.rollouts),
+            }
+        })
+        .collect();
+    let table = Table {
+        task: a.task.name().to_string(),
+        rows,
+        n_roll,
+        episodes: a.episodes,
+        test_episodes: a.test_episodes,
+    };
+    let md = markdown(&table);
+    write_atomically(&a.out.join(TABLE_MD), md.as_bytes()).map_err(|e| e.to_string())?;
+    let json = serde_json::to_vec_pretty(&table).map_err(|e| e.to_string())?;
+    write_atomically(&a.out.join(TABLE_JSON), &json).map_err(|e| e.to_string())?;
+    Ok(table)
+}
