@@ -231,7 +231,11 @@ pub fn controller_episode(
         }
         mee += min_escape_energy(&morphology, shape, &state);
         periods += 1;
-        let (success, terminated, truncated) = judge.judge(&state);
+        let crate::env::task::Verdict {
+            success,
+            terminated,
+            truncated,
+        } = judge.judge(&state);
         if terminated || truncated {
             return Ok(ControllerEpisode {
                 success,

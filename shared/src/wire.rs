@@ -29,6 +29,24 @@ pub mod service {
     pub const DEFAULT_NAME: &str = "cagecoopt/robot";
 }
 
+/// Indices into a pose (`RobotState::tool_pose`, `object_pose`) and a twist: x, y, z, then
+/// roll, pitch, yaw. Code reads poses through `RobotState`'s accessors or these names, never
+/// bare numbers.
+pub mod pose {
+    /// x, m.
+    pub const X: usize = 0;
+    /// y, m.
+    pub const Y: usize = 1;
+    /// z, m.
+    pub const Z: usize = 2;
+    /// Roll (about x), rad.
+    pub const ROLL: usize = 3;
+    /// Pitch (about y), rad.
+    pub const PITCH: usize = 4;
+    /// Yaw (about z), rad.
+    pub const YAW: usize = 5;
+}
+
 /// Bits of [`RobotState::flags`].
 pub mod state_flags {
     /// The robot stopped itself: 20 consecutive commands were missing (Franka's
@@ -118,6 +136,51 @@ impl RobotState {
         joints: [0.0; 7],
         joint_velocities: [0.0; 7],
     };
+
+    /// The object's position in the plane, (x, y), m (world units for Catch).
+    pub fn object_xy(&self) -> [f64; 2] {
+        [self.object_pose[pose::X], self.object_pose[pose::Y]]
+    }
+
+    /// The object's yaw (about z), rad.
+    pub fn object_yaw(&self) -> f64 {
+        self.object_pose[pose::YAW]
+    }
+
+    /// The object's height, m (Scoop's z).
+    pub fn object_z(&self) -> f64 {
+        self.object_pose[pose::Z]
+    }
+
+    /// The object's pitch (about y), rad (Scoop).
+    pub fn object_pitch(&self) -> f64 {
+        self.object_pose[pose::PITCH]
+    }
+
+    /// The tool's position in the plane, (x, y), m (world units for Catch).
+    pub fn tool_xy(&self) -> [f64; 2] {
+        [self.tool_pose[pose::X], self.tool_pose[pose::Y]]
+    }
+
+    /// The tool's yaw (about z), rad.
+    pub fn tool_yaw(&self) -> f64 {
+        self.tool_pose[pose::YAW]
+    }
+
+    /// The tool's height, m (Scoop's gripper z).
+    pub fn tool_z(&self) -> f64 {
+        self.tool_pose[pose::Z]
+    }
+
+    /// The tool's pitch (about y), rad (Scoop's wrist).
+    pub fn tool_pitch(&self) -> f64 {
+        self.tool_pose[pose::PITCH]
+    }
+
+    /// The goal's position in the plane, (x, y), m.
+    pub fn goal_xy(&self) -> [f64; 2] {
+        [self.goal[pose::X], self.goal[pose::Y]]
+    }
 
     /// Whether every floating-point field is finite.
     pub fn is_finite(&self) -> bool {

@@ -93,7 +93,7 @@ fn to_json(s: &TaskSpec) -> Value {
             "friction": sh.friction, "height": sh.height,
             "bounding_radius": sh.kind.bounding_radius(),
         })).collect::<Vec<_>>(),
-        "observation": s.observation.iter().map(|f| json!({"name": f.name, "doc": f.doc})).collect::<Vec<_>>(),
+        "observation": s.observation.iter().map(|f| json!({"name": f.name, "doc": f.to_string(), "scale": f.scale, "unit": f.unit})).collect::<Vec<_>>(),
         "actions": s.actions.iter().map(|a| json!({
             "name": a.name, "unit": a.unit, "scale": a.scale,
             "max_velocity": a.limits.velocity, "max_acceleration": a.limits.acceleration,

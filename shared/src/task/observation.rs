@@ -10,84 +10,244 @@ use core::f64::consts::PI;
 use libm::{cos, sin};
 
 use super::geometry::ScoopTip;
-use super::{Morphology, ShapeId, TaskId};
-use crate::wire::RobotState;
+use super::{Morphology, ShapeId, ShapeKind};
+use crate::wire::{RobotState, pose};
 
-/// One observation entry (name and meaning, for reports and `inspect`).
+/// Where an observation entry's value is read from, before its scale.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Read {
+    /// A coordinate of the object's pose ([`pose`] index).
+    Object(usize),
+    /// A coordinate of the object's twist (vx, vy, vz, wx, wy, wz).
+    ObjectVelocity(usize),
+    /// A coordinate of the tool's pose ([`pose`] index).
+    Tool(usize),
+    /// A coordinate of the goal (x, y, z).
+    Goal(usize),
+    /// An actuated degree of freedom (`RobotState::joints`).
+    Joint(usize),
+    /// Design (morphology) parameter `i`, in schema order.
+    Design(usize),
+    /// The shape's index in the task's set.
+    Shape,
+    /// The shape's bounding radius, m.
+    ShapeRadius,
+    /// Scoop: the cube's half side, m.
+    CubeHalf,
+    /// The object's position in the tool's planar frame, x (0) or y (1), m.
+    ObjectInTool(usize),
+    /// The goal's position in the tool's planar frame, x (0) or y (1), m.
+    GoalInTool(usize),
+    /// Scoop: the cube's centre in the gripper frame, across (0) or up (1), m.
+    CubeInGripper(usize),
+    /// Scoop: the cube's pitch relative to the wrist's, rad.
+    CubePitchInGripper,
+    /// Scoop: the fingertip's length, m.
+    TipLength,
+    /// Scoop: the fingertip's curvature, 1/m.
+    TipCurvature,
+}
+
+/// One observation entry: its name, what it reads, and the scale it is divided by. The
+/// description (`Display`) and [`observe`] both come from these fields.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObsField {
     /// Short name.
     pub name: &'static str,
-    /// What it is, with its scaling.
-    pub doc: &'static str,
+    /// Where the value comes from.
+    pub read: Read,
+    /// The entry is the value divided by this (1: the value itself).
+    pub scale: f64,
+    /// What the value is, in words.
+    pub what: &'static str,
+    /// The value's unit before scaling ("" for world units or an index).
+    pub unit: &'static str,
 }
 
-const fn f(name: &'static str, doc: &'static str) -> ObsField {
-    ObsField { name, doc }
+impl core::fmt::Display for ObsField {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.what)?;
+        if self.scale == PI {
+            f.write_str(" / pi")
+        } else if self.scale != 1.0 {
+            write!(f, " / {}", self.scale)?;
+            if !self.unit.is_empty() {
+                write!(f, " {}", self.unit)?;
+            }
+            Ok(())
+        } else if !self.unit.is_empty() {
+            write!(f, ", {}", self.unit)
+        } else {
+            Ok(())
+        }
+    }
 }
 
+const fn f(
+    name: &'static str,
+    read: Read,
+    scale: f64,
+    what: &'static str,
+    unit: &'static str,
+) -> ObsField {
+    ObsField {
+        name,
+        read,
+        scale,
+        what,
+        unit,
+    }
+}
+
+use Read::*;
+use pose::{PITCH, X, Y, YAW, Z};
+
+/// Catch *(ref)*: positions over the world's size, velocities over 50, the design over its
+/// largest values.
 pub(super) const CATCH: [ObsField; 12] = [
-    f("obj_x", "object x / 40"),
-    f("obj_y", "object y / 60"),
-    f("basket_x", "basket x / 40"),
-    f("basket_y", "basket y / 60"),
-    f("obj_vx", "object vx / 50"),
-    f("obj_vy", "object vy / 50"),
-    f("shape", "shape index"),
-    f("d0", "d0 / 10"),
-    f("d1", "d1 / 10"),
-    f("d2", "d2 / 10"),
-    f("alpha0", "alpha0 / pi"),
-    f("alpha1", "alpha1 / pi"),
+    f("obj_x", Object(X), 40.0, "object x", ""),
+    f("obj_y", Object(Y), 60.0, "object y", ""),
+    f("basket_x", Tool(X), 40.0, "basket x", ""),
+    f("basket_y", Tool(Y), 60.0, "basket y", ""),
+    f("obj_vx", ObjectVelocity(0), 50.0, "object vx", ""),
+    f("obj_vy", ObjectVelocity(1), 50.0, "object vy", ""),
+    f("shape", Shape, 1.0, "shape index", ""),
+    f("d0", Design(0), 10.0, "d0", ""),
+    f("d1", Design(1), 10.0, "d1", ""),
+    f("d2", Design(2), 10.0, "d2", ""),
+    f("alpha0", Design(3), PI, "alpha0", ""),
+    f("alpha1", Design(4), PI, "alpha1", ""),
 ];
 
+/// VPush *(ref)*: positions over the 5 m workspace, angles over pi.
 pub(super) const VPUSH: [ObsField; 10] = [
-    f("obj_x", "object x / 5"),
-    f("obj_y", "object y / 5"),
-    f("obj_yaw", "object yaw / pi"),
-    f("tool_x", "tool x / 5"),
-    f("tool_y", "tool y / 5"),
-    f("tool_yaw", "tool yaw / pi"),
-    f("goal_x", "goal x / 5"),
-    f("goal_y", "goal y / 5"),
-    f("shape", "shape index"),
-    f("theta", "theta / pi"),
+    f("obj_x", Object(X), 5.0, "object x", ""),
+    f("obj_y", Object(Y), 5.0, "object y", ""),
+    f("obj_yaw", Object(YAW), PI, "object yaw", ""),
+    f("tool_x", Tool(X), 5.0, "tool x", ""),
+    f("tool_y", Tool(Y), 5.0, "tool y", ""),
+    f("tool_yaw", Tool(YAW), PI, "tool yaw", ""),
+    f("goal_x", Goal(0), 5.0, "goal x", ""),
+    f("goal_y", Goal(1), 5.0, "goal y", ""),
+    f("shape", Shape, 1.0, "shape index", ""),
+    f("theta", Design(0), PI, "theta", ""),
 ];
 
+/// Panda-UPush *(ref)*, unscaled, plus the object and the goal in the tool frame (ours).
 pub(super) const PANDA_UPUSH: [ObsField; 18] = [
-    f("ee_x", "end-effector x, m"),
-    f("ee_y", "end-effector y, m"),
-    f("ee_yaw", "end-effector yaw, rad"),
-    f("v_angle", "morphology v_angle, rad"),
-    f("finger_length", "morphology finger_length, m"),
-    f("finger_angle", "morphology finger_angle, rad"),
-    f("distal_length", "morphology distal_length, m"),
-    f("obj_yaw", "object yaw, rad"),
-    f("shape", "shape index"),
-    f("obj_radius", "object bounding radius, m"),
-    f("goal_x", "goal x, m"),
-    f("goal_y", "goal y, m"),
-    f("obj_x", "object x, m"),
-    f("obj_y", "object y, m"),
-    f("obj_rel_x", "object x in the tool frame, m"),
-    f("obj_rel_y", "object y in the tool frame, m"),
-    f("goal_rel_x", "goal x in the tool frame, m"),
-    f("goal_rel_y", "goal y in the tool frame, m"),
+    f("ee_x", Tool(X), 1.0, "end-effector x", "m"),
+    f("ee_y", Tool(Y), 1.0, "end-effector y", "m"),
+    f("ee_yaw", Tool(YAW), 1.0, "end-effector yaw", "rad"),
+    f("v_angle", Design(0), 1.0, "morphology v_angle", "rad"),
+    f(
+        "finger_length",
+        Design(1),
+        1.0,
+        "morphology finger_length",
+        "m",
+    ),
+    f(
+        "finger_angle",
+        Design(2),
+        1.0,
+        "morphology finger_angle",
+        "rad",
+    ),
+    f(
+        "distal_length",
+        Design(3),
+        1.0,
+        "morphology distal_length",
+        "m",
+    ),
+    f("obj_yaw", Object(YAW), 1.0, "object yaw", "rad"),
+    f("shape", Shape, 1.0, "shape index", ""),
+    f(
+        "obj_radius",
+        ShapeRadius,
+        1.0,
+        "object bounding radius",
+        "m",
+    ),
+    f("goal_x", Goal(0), 1.0, "goal x", "m"),
+    f("goal_y", Goal(1), 1.0, "goal y", "m"),
+    f("obj_x", Object(X), 1.0, "object x", "m"),
+    f("obj_y", Object(Y), 1.0, "object y", "m"),
+    f(
+        "obj_rel_x",
+        ObjectInTool(0),
+        1.0,
+        "object x in the tool frame",
+        "m",
+    ),
+    f(
+        "obj_rel_y",
+        ObjectInTool(1),
+        1.0,
+        "object y in the tool frame",
+        "m",
+    ),
+    f(
+        "goal_rel_x",
+        GoalInTool(0),
+        1.0,
+        "goal x in the tool frame",
+        "m",
+    ),
+    f(
+        "goal_rel_y",
+        GoalInTool(1),
+        1.0,
+        "goal y in the tool frame",
+        "m",
+    ),
 ];
 
+/// Scoop (ours): lengths over 0.1 m (the gripper's scale), angles over pi, velocities as
+/// they are.
 pub(super) const SCOOP: [ObsField; 12] = [
-    f("lift_z", "gripper height above the table / 0.1 m"),
-    f("pitch", "wrist pitch / pi"),
-    f("opening", "finger opening / 0.1 m"),
-    f("flex", "tip flex / pi"),
-    f("cube_rel_x", "cube x in the gripper frame / 0.1 m"),
-    f("cube_rel_z", "cube z in the gripper frame / 0.1 m"),
-    f("cube_rel_pitch", "cube pitch relative to the gripper / pi"),
-    f("cube_vx", "cube vx, m/s"),
-    f("cube_vz", "cube vz, m/s"),
-    f("tip_length", "tip length / 0.06 m"),
-    f("tip_curvature", "tip curvature / 50 per m"),
-    f("cube_half", "cube half side / 0.02 m"),
+    f(
+        "lift_z",
+        Tool(Z),
+        0.1,
+        "gripper height above the table",
+        "m",
+    ),
+    f("pitch", Tool(PITCH), PI, "wrist pitch", ""),
+    f("opening", Joint(2), 0.1, "finger opening", "m"),
+    f("flex", Joint(3), PI, "tip flex", ""),
+    f(
+        "cube_rel_x",
+        CubeInGripper(0),
+        0.1,
+        "cube x in the gripper frame",
+        "m",
+    ),
+    f(
+        "cube_rel_z",
+        CubeInGripper(1),
+        0.1,
+        "cube z in the gripper frame",
+        "m",
+    ),
+    f(
+        "cube_rel_pitch",
+        CubePitchInGripper,
+        PI,
+        "cube pitch relative to the gripper",
+        "",
+    ),
+    f("cube_vx", ObjectVelocity(0), 1.0, "cube vx", "m/s"),
+    f("cube_vz", ObjectVelocity(2), 1.0, "cube vz", "m/s"),
+    f("tip_length", TipLength, 0.06, "tip length", "m"),
+    f(
+        "tip_curvature",
+        TipCurvature,
+        50.0,
+        "tip curvature",
+        "per m",
+    ),
+    f("cube_half", CubeHalf, 0.02, "cube half side", "m"),
 ];
 
 /// Why an observation could not be built.
@@ -148,95 +308,42 @@ pub fn observe(
     if out.len() < n {
         return Err(ObserveError::BufferTooShort { needed: n });
     }
-    let d = morphology.values();
-    let (o, t, g) = (&state.object_pose, &state.tool_pose, &state.goal);
-    let sh = shape.0 as f64;
-    let mut tmp = [0.0f64; 18];
-    match morphology.task() {
-        TaskId::Catch => {
-            let v = &state.object_twist;
-            tmp[..12].copy_from_slice(&[
-                o[0] / 40.0,
-                o[1] / 60.0,
-                t[0] / 40.0,
-                t[1] / 60.0,
-                v[0] / 50.0,
-                v[1] / 50.0,
-                sh,
-                d[0] / 10.0,
-                d[1] / 10.0,
-                d[2] / 10.0,
-                d[3] / PI,
-                d[4] / PI,
-            ]);
-        }
-        TaskId::VPush => {
-            tmp[..10].copy_from_slice(&[
-                o[0] / 5.0,
-                o[1] / 5.0,
-                o[5] / PI,
-                t[0] / 5.0,
-                t[1] / 5.0,
-                t[5] / PI,
-                g[0] / 5.0,
-                g[1] / 5.0,
-                sh,
-                d[0] / PI,
-            ]);
-        }
-        TaskId::PandaUPush => {
-            let obj_rel = to_frame([o[0], o[1]], [t[0], t[1]], t[5]);
-            let goal_rel = to_frame([g[0], g[1]], [t[0], t[1]], t[5]);
-            tmp.copy_from_slice(&[
-                t[0],
-                t[1],
-                t[5],
-                d[0],
-                d[1],
-                d[2],
-                d[3],
-                o[5],
-                sh,
-                shape_spec.kind.bounding_radius(),
-                g[0],
-                g[1],
-                o[0],
-                o[1],
-                obj_rel[0],
-                obj_rel[1],
-                goal_rel[0],
-                goal_rel[1],
-            ]);
-        }
-        TaskId::Scoop => {
-            let j = &state.joints;
-            let pitch = t[4];
-            let rel = scoop_relative(state);
-            let half = match shape_spec.kind {
-                super::ShapeKind::Cube { half } => half,
-                _ => shape_spec.kind.bounding_radius(),
-            };
-            let tip = ScoopTip::from_values(d);
-            tmp[..12].copy_from_slice(&[
-                t[2] / 0.1,
-                pitch / PI,
-                j[2] / 0.1,
-                j[3] / PI,
-                rel[0] / 0.1,
-                rel[1] / 0.1,
-                (o[4] - pitch) / PI,
-                state.object_twist[0],
-                state.object_twist[2],
-                tip.length / 0.06,
-                tip.curvature / 50.0,
-                half / 0.02,
-            ]);
-        }
-    }
-    for (dst, src) in out.iter_mut().zip(&tmp[..n]) {
-        *dst = *src as f32;
+    let kind = shape_spec.kind;
+    for (dst, field) in out.iter_mut().zip(spec.observation) {
+        *dst = (read(field.read, morphology, shape, kind, state) / field.scale) as f32;
     }
     Ok(n)
+}
+
+/// The value `what` reads from the state, the design and the shape, before its scale.
+fn read(
+    what: Read,
+    morphology: &Morphology,
+    shape: ShapeId,
+    kind: ShapeKind,
+    s: &RobotState,
+) -> f64 {
+    let tool_frame = |p: [f64; 2]| to_frame(p, s.tool_xy(), s.tool_yaw());
+    match what {
+        Object(i) => s.object_pose[i],
+        ObjectVelocity(i) => s.object_twist[i],
+        Tool(i) => s.tool_pose[i],
+        Goal(i) => s.goal[i],
+        Joint(i) => s.joints[i],
+        Design(i) => morphology.values()[i],
+        Shape => shape.0 as f64,
+        ShapeRadius => kind.bounding_radius(),
+        CubeHalf => match kind {
+            ShapeKind::Cube { half } => half,
+            _ => kind.bounding_radius(),
+        },
+        ObjectInTool(i) => tool_frame(s.object_xy())[i],
+        GoalInTool(i) => tool_frame(s.goal_xy())[i],
+        CubeInGripper(i) => scoop_relative(s)[i],
+        CubePitchInGripper => s.object_pitch() - s.tool_pitch(),
+        TipLength => ScoopTip::from_values(morphology.values()).length,
+        TipCurvature => ScoopTip::from_values(morphology.values()).curvature,
+    }
 }
 
 /// Scoop: the cube's centre in the gripper frame (x across, z up, turned by the wrist pitch
@@ -252,6 +359,8 @@ pub fn scoop_relative(state: &RobotState) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::task::TaskId;
+    use std::string::ToString;
 
     #[test]
     fn catch_observation_is_the_reference_layout() {
@@ -298,6 +407,60 @@ mod tests {
         // The object is 0.1 m along world +y, which is the tool's +x after a quarter turn.
         assert!((out[14] - 0.1).abs() < 1e-6 && out[15].abs() < 1e-6);
         assert!((out[9] - 0.04).abs() < 1e-7);
+    }
+
+    #[test]
+    fn descriptions_come_from_the_table() {
+        let spec = TaskId::Catch.spec();
+        assert_eq!(spec.observation[0].to_string(), "object x / 40");
+        assert_eq!(spec.observation[10].to_string(), "alpha0 / pi");
+        assert_eq!(spec.observation[6].to_string(), "shape index");
+        let spec = TaskId::PandaUPush.spec();
+        assert_eq!(spec.observation[0].to_string(), "end-effector x, m");
+        let spec = TaskId::Scoop.spec();
+        assert_eq!(
+            spec.observation[0].to_string(),
+            "gripper height above the table / 0.1 m"
+        );
+    }
+
+    #[test]
+    fn every_entry_is_its_read_value_over_its_scale() {
+        // A state whose every field differs, so a wrong source or scale shows.
+        let mut s = RobotState::ZERO;
+        for (k, v) in s.object_pose.iter_mut().enumerate() {
+            *v = 0.11 + 0.01 * k as f64;
+        }
+        for (k, v) in s.tool_pose.iter_mut().enumerate() {
+            *v = 0.21 + 0.01 * k as f64;
+        }
+        for (k, v) in s.object_twist.iter_mut().enumerate() {
+            *v = 0.31 + 0.01 * k as f64;
+        }
+        s.goal = [0.41, 0.42, 0.43];
+        for (k, v) in s.joints.iter_mut().enumerate() {
+            *v = 0.51 + 0.01 * k as f64;
+        }
+        for task in TaskId::ALL {
+            let m = Morphology::midpoint(task);
+            let mut out = [0.0f32; 32];
+            let n = observe(&m, ShapeId(0), &s, &mut out).unwrap();
+            let spec = task.spec();
+            assert_eq!(n, spec.observation.len());
+            for (k, field) in spec.observation.iter().enumerate() {
+                let want = match field.read {
+                    Object(i) => s.object_pose[i],
+                    ObjectVelocity(i) => s.object_twist[i],
+                    Tool(i) => s.tool_pose[i],
+                    Goal(i) => s.goal[i],
+                    Joint(i) => s.joints[i],
+                    Design(i) => m.values()[i],
+                    Shape => 0.0,
+                    _ => continue,
+                };
+                assert_eq!(out[k], (want / field.scale) as f32, "{task} {}", field.name);
+            }
+        }
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! The four tasks as RL environments over the `firmware-sim` worlds: observation and action
 //! layouts from `shared::task`, the reward `r = w_int r_int + w_suc r_suc + w_E MEE` with MEE from
-//! `shared::mee`, and the success and truncation rules of docs/tasks.md.
+//! `shared::mee`, and the success and truncation rules of `docs/tasks.md`. Each task's rules
+//! (its progress terms, the weights of its intrinsic reward and its verdict) are one module
+//! (`catch`, `vpush`, `upush`, `scoop`) registered in [`rules`].
 //!
 //! Every episode draws a design uniformly from the morphology bounds (valid designs only) and a
 //! shape from the task's set (unless the environment is pinned to one design and shape, as for
@@ -9,15 +11,24 @@
 use std::f64::consts::PI;
 
 use firmware_sim::{Fidelity, Scene, SceneConfig};
-use shared::mee::{min_escape_energy, point_in_polygon};
+use shared::mee::min_escape_energy;
 use shared::rng::Rng;
 use shared::task::action::scale_action;
-use shared::task::geometry::Basket;
 use shared::task::observation::observe;
 use shared::task::{MAX_ACTION, MAX_OBSERVATION, Morphology, ShapeId, TaskId};
 use shared::wire::RobotState;
 
 use super::{Env, Step};
+
+mod catch;
+mod scoop;
+mod upush;
+mod vpush;
+
+pub use catch::{CATCH_HOLD_STEPS, CATCH_SLACK};
+pub use scoop::SCOOP_LIFT;
+pub use upush::UPUSH_GOAL_RADIUS;
+pub use vpush::VPUSH_GOAL_RADIUS;
 
 /// How a task environment is set up.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,23 +65,75 @@ impl TaskEnvConfig {
     }
 }
 
-/// Catch: steps the object must stay in the basket *(ref)*.
-pub const CATCH_HOLD_STEPS: u32 = 250;
-/// Catch: slack around the basket polygon for "inside" *(ref)*, world units.
-const CATCH_SLACK: f64 = 2.0;
-/// VPush: success radius around the goal *(ref)*, m.
-pub const VPUSH_GOAL_RADIUS: f64 = 0.4;
-/// Panda-UPush: success radius around the goal *(ref)*, m.
-pub const UPUSH_GOAL_RADIUS: f64 = 0.05;
-/// Scoop: the lift that counts as success *(paper)*, m.
-pub const SCOOP_LIFT: f64 = 0.06;
+/// Progress terms kept from the previous step: what a task's intrinsic reward rewards
+/// reducing (each a distance, an angle error or a phase flag; each task module says which).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Progress {
+    /// The first term.
+    pub a: f64,
+    /// The second term.
+    pub b: f64,
+    /// The third term (a phase flag where a task has phases).
+    pub c: f64,
+}
 
-/// Progress terms kept from the previous step (each a distance or an angle error).
-#[derive(Clone, Copy, Debug, Default)]
-struct Progress {
-    a: f64,
-    b: f64,
-    c: f64,
+/// What the design and shape of an episode are, for a task's rules.
+#[derive(Clone, Debug)]
+pub struct Episode {
+    /// The design.
+    pub morphology: Morphology,
+    /// The object's shape.
+    pub shape: ShapeId,
+}
+
+/// A task's verdict on a state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Verdict {
+    /// The task's success rule holds (Catch and Scoop: held since it first did).
+    pub success: bool,
+    /// The episode ends here (success that ends it, the object lost, ...).
+    pub terminated: bool,
+    /// The episode is cut here (the horizon, the tool or object out of the workspace).
+    pub truncated: bool,
+}
+
+/// What a task's rules remember along an episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JudgeState {
+    /// Policy actions taken.
+    pub t: u32,
+    /// The horizon was reached with the last action.
+    pub at_horizon: bool,
+    /// Catch: consecutive actions with the object in the basket.
+    pub held: u32,
+    /// Scoop: the cube's height at the start.
+    pub start_z: f64,
+    /// The success rule fired (Catch and Scoop keep success to the end of the episode).
+    pub succeeded: bool,
+}
+
+/// One task's rules over its world: the progress terms its intrinsic reward rewards reducing,
+/// that reward as named, weighted terms, and its verdict on every state. One implementation
+/// per task module; [`rules`] is the registry.
+pub trait Rules: Sync {
+    /// The progress terms of state `s` (`last_action`: the first action entry, in [-1, 1]).
+    fn progress(&self, ep: &Episode, s: &RobotState, mee: f64, last_action: f64) -> Progress;
+    /// The intrinsic reward of going from `prev` to `now`. A switch of phase (caged or not)
+    /// only re-bases the progress, it is not rewarded itself.
+    fn intrinsic(&self, prev: Progress, now: Progress) -> f64;
+    /// The verdict on the state reached by one more policy action (`j.t` and `j.at_horizon`
+    /// already count it).
+    fn judge(&self, ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict;
+}
+
+/// The rules of `task`: the one place a task is registered with the environments.
+pub fn rules(task: TaskId) -> &'static dyn Rules {
+    match task {
+        TaskId::Catch => &catch::Catch,
+        TaskId::VPush => &vpush::VPush,
+        TaskId::PandaUPush => &upush::UPush,
+        TaskId::Scoop => &scoop::Scoop,
+    }
 }
 
 /// One task environment.
@@ -87,16 +150,14 @@ pub struct TaskEnv {
     paid: bool,
 }
 
-fn wrap(a: f64) -> f64 {
+/// An angle wrapped into [-pi, pi).
+pub(crate) fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+/// The distance between two planar points.
+pub(crate) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-fn xy(p: &[f64]) -> [f64; 2] {
-    [p[0], p[1]]
 }
 
 impl TaskEnv {
@@ -139,104 +200,22 @@ impl TaskEnv {
         }
     }
 
-    /// Catch's ballistic prediction: where the object reaches the basket's height, and when.
-    fn catch_landing(&self, s: &RobotState) -> (f64, f64) {
-        let (x, y, vx, vy) = (
-            s.object_pose[0],
-            s.object_pose[1],
-            s.object_twist[0],
-            s.object_twist[1],
-        );
-        let g = shared::task::GRAVITY;
-        let h = (y - s.tool_pose[1]).max(0.0);
-        let t = (vy + (vy * vy + 2.0 * g * h).sqrt()) / g;
-        (x + vx * t, t)
-    }
-
-    /// The progress terms of the state (what the intrinsic reward rewards reducing).
-    fn progress(&self, s: &RobotState, mee: f64) -> Progress {
-        let (o, t, g) = (xy(&s.object_pose), xy(&s.tool_pose), xy(&s.goal));
-        let d = self.morphology.values();
-        match self.config.task {
-            TaskId::Catch => {
-                let (x_land, t_land) = self.catch_landing(s);
-                let centre = s.tool_pose[0] + d[0] / 2.0;
-                let scale = self.config.task.spec().actions[0].scale;
-                let v_des = ((x_land - centre) / t_land.max(1e-3)).clamp(-scale, scale) / scale;
-                Progress {
-                    a: (x_land - centre).abs(),
-                    b: (v_des - self.last_action).abs(),
-                    c: 0.0,
-                }
-            }
-            TaskId::VPush => {
-                let bearing = (g[1] - t[1]).atan2(g[0] - t[0]);
-                Progress {
-                    a: wrap(s.tool_pose[5] - bearing).abs(),
-                    b: if mee > 0.0 { dist(o, g) } else { dist(t, o) },
-                    c: if mee > 0.0 { 1.0 } else { 0.0 },
-                }
-            }
-            TaskId::PandaUPush => {
-                let to_obj = (o[1] - t[1]).atan2(o[0] - t[0]);
-                let to_goal = (g[1] - o[1]).atan2(g[0] - o[0]);
-                let caged = mee > 0.0;
-                Progress {
-                    a: wrap(s.tool_pose[5] - if caged { to_goal } else { to_obj }).abs(),
-                    b: if caged { dist(o, g) } else { dist(t, o) },
-                    c: if caged { 1.0 } else { 0.0 },
-                }
-            }
-            TaskId::Scoop => Progress {
-                a: -s.object_pose[2],
-                b: 0.0,
-                c: 0.0,
-            },
-        }
-    }
-
-    /// The intrinsic reward of going from `prev` to `now`. A switch of phase (caged or not) only
-    /// re-bases the progress, it is not rewarded itself.
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
-        match self.config.task {
-            // Progress of |landing x - basket| plus progress of |desired v - a| (weights 1, 1).
-            TaskId::Catch => (prev.a - now.a) + (prev.b - now.b),
-            // Heading progress (weight 5); approach or push progress (weight 1).
-            TaskId::VPush => {
-                5.0 * (prev.a - now.a) + if prev.c == now.c { prev.b - now.b } else { 0.0 }
-            }
-            // Heading progress (weight 1); approach or push progress (weight 10).
-            TaskId::PandaUPush => {
-                if prev.c == now.c {
-                    (prev.a - now.a) + 10.0 * (prev.b - now.b)
-                } else {
-                    0.0
-                }
-            }
-            // Lift progress (weight 1000 per m: the 0.06 m of a success are worth 60, the size of
-            // the caging term over an episode, w_E MEE ~ 100 x 0.01-0.03 J per step; at 10 per m
-            // a 1 M-step run learnt to cage and never to lift).
-            TaskId::Scoop => 1000.0 * (prev.a - now.a),
+    fn episode(&self) -> Episode {
+        Episode {
+            morphology: self.morphology.clone(),
+            shape: self.shape,
         }
     }
 }
 
-/// The success, termination and truncation rules of a task (docs/tasks.md), applied to the state
-/// after every policy action; shared by the environment and the controller's episodes.
+/// The success, termination and truncation rules of a task (`docs/tasks.md`), applied to the
+/// state after every policy action; shared by the environment and the controller's episodes.
 #[derive(Clone, Debug)]
 pub struct Judge {
     task: TaskId,
-    morphology: Morphology,
-    shape: ShapeId,
+    episode: Episode,
     horizon: u32,
-    /// Policy actions taken.
-    t: u32,
-    /// Catch: consecutive actions with the object in the basket.
-    held: u32,
-    /// Scoop: the cube's height at the start.
-    start_z: f64,
-    /// The success rule fired (Catch and Scoop keep success to the end of the episode).
-    succeeded: bool,
+    state: JudgeState,
 }
 
 impl Judge {
@@ -250,67 +229,21 @@ impl Judge {
     ) -> Judge {
         Judge {
             task,
-            morphology,
-            shape,
+            episode: Episode { morphology, shape },
             horizon,
-            t: 0,
-            held: 0,
-            start_z: start.object_pose[2],
-            succeeded: false,
+            state: JudgeState {
+                start_z: start.object_z(),
+                ..JudgeState::default()
+            },
         }
     }
 
-    /// Success, termination and truncation of the state reached by one more policy action.
-    pub fn judge(&mut self, s: &RobotState) -> (bool, bool, bool) {
-        self.t += 1;
-        let (o, t) = (xy(&s.object_pose), xy(&s.tool_pose));
-        let spec = self.task.spec();
-        let horizon = self.t >= self.horizon;
-        match self.task {
-            TaskId::Catch => {
-                let b = Basket::from_values(self.morphology.values());
-                let rel = [o[0] - t[0], o[1] - t[1]];
-                let poly = b.polygon();
-                let inside = point_in_polygon(rel, &poly)
-                    || (0..4).any(|i| {
-                        shared::mee::distance_to_segment(rel, poly[i], poly[(i + 1) % 4])
-                            <= CATCH_SLACK
-                    });
-                self.held = if inside { self.held + 1 } else { 0 };
-                self.succeeded |= self.held >= CATCH_HOLD_STEPS;
-                let shape = spec.shapes[self.shape.0 as usize];
-                let bottom = o[1] - shape.kind.support(s.object_pose[5], -PI / 2.0);
-                let on_table = !inside && bottom <= firmware_sim_table_top() + 0.05;
-                let out = !(-40.0..=40.0).contains(&o[0]) || !(0.0..=60.0).contains(&o[1]);
-                (self.succeeded, on_table || out, horizon)
-            }
-            TaskId::VPush => {
-                let success = dist(o, xy(&s.goal)) < VPUSH_GOAL_RADIUS;
-                let inside =
-                    |p: [f64; 2]| (0.0..=5.0).contains(&p[0]) && (0.0..=5.0).contains(&p[1]);
-                (success, success, horizon || !inside(o) || !inside(t))
-            }
-            TaskId::PandaUPush => {
-                let success = dist(o, xy(&s.goal)) < UPUSH_GOAL_RADIUS;
-                let inside =
-                    |p: [f64; 2]| (0.2..=0.75).contains(&p[0]) && (-0.4..=0.4).contains(&p[1]);
-                (success, success, horizon || !inside(o) || !inside(t))
-            }
-            // "Lifted at least 0.06 m within 1.0 s": once reached, the episode goes on to its end
-            // and stays a success, as Catch's (holding the object caged keeps earning the MEE
-            // term, so ending the episode at success made success cost income).
-            TaskId::Scoop => {
-                self.succeeded |= s.object_pose[2] - self.start_z >= SCOOP_LIFT;
-                let lost = s.object_pose[0].abs() > 0.2 || s.object_pose[1].abs() > 0.2;
-                (self.succeeded, lost, horizon)
-            }
-        }
+    /// The verdict on the state reached by one more policy action.
+    pub fn judge(&mut self, s: &RobotState) -> Verdict {
+        self.state.t += 1;
+        self.state.at_horizon = self.state.t >= self.horizon;
+        rules(self.task).judge(&self.episode, &mut self.state, s)
     }
-}
-
-/// The Catch table's top, y (the world's constant, repeated here only as the number).
-fn firmware_sim_table_top() -> f64 {
-    firmware_sim::scene::CATCH_TABLE_TOP as f64
 }
 
 /// The design, shape and scene of the episode from `seed`: the design drawn uniformly from the
@@ -365,7 +298,7 @@ impl Env for TaskEnv {
             &state,
         ));
         let mee = min_escape_energy(&self.morphology, shape, &state);
-        self.prev = self.progress(&state, mee);
+        self.prev = rules(self.config.task).progress(&self.episode(), &state, mee, 0.0);
         self.observe(&state, obs);
         self.scene = Some(scene);
     }
@@ -387,12 +320,20 @@ impl Env for TaskEnv {
         scene.step_n(steps);
         let state = scene.state();
         let mee = min_escape_energy(&self.morphology, self.shape, &state);
-        let now = self.progress(&state, mee);
-        let r_int = self.intrinsic(self.prev, now);
+        let rules = rules(self.config.task);
+        let now = rules.progress(&self.episode(), &state, mee, self.last_action);
+        let r_int = rules.intrinsic(self.prev, now);
         self.prev = now;
-        let (success, terminated, truncated) = match self.judge.as_mut() {
+        let Verdict {
+            success,
+            terminated,
+            truncated,
+        } = match self.judge.as_mut() {
             Some(j) => j.judge(&state),
-            None => (false, true, false),
+            None => Verdict {
+                terminated: true,
+                ..Verdict::default()
+            },
         };
         self.observe(&state, obs);
         let bonus = if success && !self.paid {
@@ -470,7 +411,7 @@ mod tests {
             for _ in 0..700 {
                 // Basket centre under the predicted landing point: a simple tracking controller.
                 let s = env.scene.as_mut().unwrap().state();
-                let (x_land, _) = env.catch_landing(&s);
+                let (x_land, _) = catch::landing(&s);
                 let centre = s.tool_pose[0] + env.morphology.values()[0] / 2.0;
                 // Once the object is down in the basket, stop and hold.
                 let a = if s.object_pose[1] < 15.0 {

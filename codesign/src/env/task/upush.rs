@@ -1,0 +1,59 @@
+//! Panda-UPush's rules: the intrinsic reward rewards turning the tool toward the object (while
+//! free) or the goal (while caged) and approaching the object or pushing it to the goal;
+//! success is the object within 0.05 m of the goal *(ref)*, and ends the episode.
+
+use shared::wire::RobotState;
+
+use super::{Episode, JudgeState, Progress, Rules, Verdict, dist, wrap};
+
+/// Success radius around the goal *(ref)*, m.
+pub const UPUSH_GOAL_RADIUS: f64 = 0.05;
+/// Weight of the heading progress (term a), per rad (ours).
+pub const HEADING_WEIGHT: f64 = 1.0;
+/// Weight of the approach or push progress (term b), per m (ours: the distances are tenths of
+/// a metre, the headings radians).
+pub const PUSH_WEIGHT: f64 = 10.0;
+/// The workspace *(ref)*: x in [0.2, 0.75] m, y in [-0.4, 0.4] m for tool and object.
+const X_BOUNDS: (f64, f64) = (0.2, 0.75);
+/// See [`X_BOUNDS`].
+const Y_BOUNDS: (f64, f64) = (-0.4, 0.4);
+
+/// Panda-UPush.
+pub struct UPush;
+
+impl Rules for UPush {
+    /// a: |tool yaw - bearing to the object (free) or of the object to the goal (caged)|;
+    /// b: tool-object distance (free) or object-goal distance (caged); c: 1 while caged.
+    fn progress(&self, _ep: &Episode, s: &RobotState, mee: f64, _last: f64) -> Progress {
+        let (o, t, g) = (s.object_xy(), s.tool_xy(), s.goal_xy());
+        let to_obj = (o[1] - t[1]).atan2(o[0] - t[0]);
+        let to_goal = (g[1] - o[1]).atan2(g[0] - o[0]);
+        let caged = mee > 0.0;
+        Progress {
+            a: wrap(s.tool_yaw() - if caged { to_goal } else { to_obj }).abs(),
+            b: if caged { dist(o, g) } else { dist(t, o) },
+            c: if caged { 1.0 } else { 0.0 },
+        }
+    }
+
+    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+        if prev.c == now.c {
+            HEADING_WEIGHT * (prev.a - now.a) + PUSH_WEIGHT * (prev.b - now.b)
+        } else {
+            0.0
+        }
+    }
+
+    fn judge(&self, _ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
+        let (o, t) = (s.object_xy(), s.tool_xy());
+        let success = dist(o, s.goal_xy()) < UPUSH_GOAL_RADIUS;
+        let inside = |p: [f64; 2]| {
+            (X_BOUNDS.0..=X_BOUNDS.1).contains(&p[0]) && (Y_BOUNDS.0..=Y_BOUNDS.1).contains(&p[1])
+        };
+        Verdict {
+            success,
+            terminated: success,
+            truncated: j.at_horizon || !inside(o) || !inside(t),
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! VPush's rules *(ref)*: the intrinsic reward rewards turning the tool toward the goal and,
+//! while the object is not caged, approaching it, once caged, pushing it to the goal; success
+//! is the object within 0.4 m of the goal, and ends the episode.
+
+use shared::wire::RobotState;
+
+use super::{Episode, JudgeState, Progress, Rules, Verdict, dist, wrap};
+
+/// Success radius around the goal *(ref)*, m.
+pub const VPUSH_GOAL_RADIUS: f64 = 0.4;
+/// Weight of the heading progress (term a), per rad *(ref)*.
+pub const HEADING_WEIGHT: f64 = 5.0;
+/// Weight of the approach or push progress (term b), per m *(ref)*.
+pub const PUSH_WEIGHT: f64 = 1.0;
+/// The workspace's side, m *(ref)*: both tool and object stay in [0, 5]^2.
+const WORKSPACE: f64 = 5.0;
+
+/// VPush.
+pub struct VPush;
+
+impl Rules for VPush {
+    /// a: |tool yaw - bearing to the goal|; b: tool-object distance while free, object-goal
+    /// distance while caged; c: 1 while caged (the phase).
+    fn progress(&self, _ep: &Episode, s: &RobotState, mee: f64, _last: f64) -> Progress {
+        let (o, t, g) = (s.object_xy(), s.tool_xy(), s.goal_xy());
+        let bearing = (g[1] - t[1]).atan2(g[0] - t[0]);
+        Progress {
+            a: wrap(s.tool_yaw() - bearing).abs(),
+            b: if mee > 0.0 { dist(o, g) } else { dist(t, o) },
+            c: if mee > 0.0 { 1.0 } else { 0.0 },
+        }
+    }
+
+    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+        HEADING_WEIGHT * (prev.a - now.a)
+            + if prev.c == now.c {
+                PUSH_WEIGHT * (prev.b - now.b)
+            } else {
+                0.0
+            }
+    }
+
+    fn judge(&self, _ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
+        let (o, t) = (s.object_xy(), s.tool_xy());
+        let success = dist(o, s.goal_xy()) < VPUSH_GOAL_RADIUS;
+        let inside =
+            |p: [f64; 2]| (0.0..=WORKSPACE).contains(&p[0]) && (0.0..=WORKSPACE).contains(&p[1]);
+        Verdict {
+            success,
+            terminated: success,
+            truncated: j.at_horizon || !inside(o) || !inside(t),
+        }
+    }
+}
