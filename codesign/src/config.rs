@@ -27,21 +27,12 @@ pub struct TrainConfig {
 
 impl TrainConfig {
     /// The task's defaults. Chosen for 2 cores: 8 environments, rollouts of 256 steps (2,048 per
-    /// update), 32 minibatches of 64, 10 epochs (CleanRL's batch shape), a 2 x 64 tanh network,
-    /// and a step budget that trains Catch and VPush in minutes. Measured in BENCHMARKS.md:
-    /// - Catch: 10,000,000 steps at a learning rate of 5e-5 instead of CleanRL's 3e-4: its
-    ///   success rose only in the last stretch of the annealed rate; at 6 M steps the mean of
-    ///   three seeds went from 0.607 (3e-4) to 0.777 (1e-4) and 0.832 (5e-5), and 10 M steps at
-    ///   5e-5 gave 0.853.
-    /// - VPush: 4,000,000 steps (mean of three seeds 0.769 at 1 M, 0.788 at 2 M, 0.829 at 4 M).
+    /// update), 32 minibatches of 64, 10 epochs (CleanRL's batch shape), a 2 x 64 tanh network;
+    /// the step budget and learning rate are each task's (`env::task::Rules::training`, with the
+    /// measurements behind them).
     pub fn defaults(task: TaskId) -> TrainConfig {
         let spec = task.spec();
-        let (steps, learning_rate) = match task {
-            TaskId::Catch => (10_000_000, 5e-5),
-            TaskId::VPush => (4_000_000, 3e-4),
-            TaskId::PandaUPush => (2_000_000, 3e-4),
-            TaskId::Scoop => (1_000_000, 3e-4),
-        };
+        let (steps, learning_rate) = crate::env::task::rules(task).training();
         TrainConfig {
             ppo: PpoConfig {
                 total_steps: steps,

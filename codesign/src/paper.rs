@@ -154,12 +154,7 @@ impl PaperFigures {
 
 /// The task's name in the paper's figures.
 pub fn paper_name(task: TaskId) -> &'static str {
-    match task {
-        TaskId::Catch => "Catch",
-        TaskId::VPush => "VPush",
-        TaskId::PandaUPush => "Panda-UPush",
-        TaskId::Scoop => "Scoop",
-    }
+    task.spec().paper_name
 }
 
 #[cfg(test)]

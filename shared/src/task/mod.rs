@@ -9,12 +9,16 @@
 //! chose differently the doc comment says why.
 
 pub mod action;
+mod catch;
 pub mod franka;
 pub mod geometry;
 pub mod joints;
 pub mod morphology;
 pub mod observation;
+mod scoop;
 pub mod shape;
+mod upush;
+mod vpush;
 
 use core::fmt;
 use core::str::FromStr;
@@ -62,10 +66,10 @@ impl TaskId {
     /// Everything this project knows about the task.
     pub fn spec(self) -> &'static TaskSpec {
         match self {
-            TaskId::Catch => &CATCH,
-            TaskId::VPush => &VPUSH,
-            TaskId::PandaUPush => &PANDA_UPUSH,
-            TaskId::Scoop => &SCOOP,
+            TaskId::Catch => &catch::SPEC,
+            TaskId::VPush => &vpush::SPEC,
+            TaskId::PandaUPush => &upush::SPEC,
+            TaskId::Scoop => &scoop::SPEC,
         }
     }
 }
@@ -147,6 +151,8 @@ pub struct TaskSpec {
     pub name: &'static str,
     /// One line for `--help` and reports.
     pub summary: &'static str,
+    /// The task's name in the paper (and its figures' data).
+    pub paper_name: &'static str,
     /// The morphology parameters, in observation and blob order.
     pub morphology: &'static [ParamSpec],
     /// The object shapes `H`.
@@ -201,123 +207,6 @@ impl TaskSpec {
             .map(|i| ShapeId(i as u8))
     }
 }
-
-static CATCH: TaskSpec = TaskSpec {
-    id: TaskId::Catch,
-    name: "catch",
-    summary: "a basket catches a falling object (planar, gravity)",
-    morphology: &morphology::CATCH,
-    shapes: &shape::CATCH,
-    observation: &observation::CATCH,
-    actions: &action::CATCH,
-    joints: &joints::CATCH,
-    disturbance: Disturbance {
-        kind: DisturbanceKind::VelocityKickX,
-        train_sigma: 0.5,
-        sweep_max_sigma: 0.9,
-        sweep_points: 10,
-    },
-    timing: Timing {
-        physics_dt: 1.0 / 60.0,
-        steps_per_action: 1,
-        horizon_actions: 700,
-        period_cycles: 17,
-    },
-    mee_reward_weight: 0.25,
-    success_reward: 100.0,
-    score_success_weight: 0.9,
-    design_iterations: 50,
-};
-
-static VPUSH: TaskSpec = TaskSpec {
-    id: TaskId::VPush,
-    name: "vpush",
-    summary: "a V-shaped tool pushes an object into a goal (planar, friction)",
-    morphology: &morphology::VPUSH,
-    shapes: &shape::VPUSH,
-    observation: &observation::VPUSH,
-    actions: &action::VPUSH,
-    joints: &joints::VPUSH,
-    disturbance: Disturbance {
-        kind: DisturbanceKind::ForceXY,
-        train_sigma: 0.5,
-        sweep_max_sigma: 0.9,
-        sweep_points: 10,
-    },
-    // The reference truncates at 10,000 steps; we train on 1,000 for speed (`docs/tasks.md`).
-    timing: Timing {
-        physics_dt: 1.0 / 240.0,
-        steps_per_action: 5,
-        horizon_actions: 1000,
-        period_cycles: 21,
-    },
-    mee_reward_weight: 1.0,
-    success_reward: 100.0,
-    score_success_weight: 0.0,
-    design_iterations: 50,
-};
-
-static PANDA_UPUSH: TaskSpec = TaskSpec {
-    id: TaskId::PandaUPush,
-    name: "panda-upush",
-    summary: "a U-shaped tool on a Franka Panda pushes objects to a goal (table, friction)",
-    morphology: &morphology::PANDA_UPUSH,
-    shapes: &shape::PANDA_UPUSH,
-    observation: &observation::PANDA_UPUSH,
-    actions: &action::PANDA_UPUSH,
-    joints: &joints::PANDA_UPUSH,
-    disturbance: Disturbance {
-        kind: DisturbanceKind::ForceXY,
-        train_sigma: 1.8,
-        sweep_max_sigma: 3.6,
-        sweep_points: 10,
-    },
-    // Policy at 20 Hz (ours, `docs/tasks.md`); the training world steps physics at 200 Hz, 10 per action
-    // (the reference's PyBullet world runs 240 Hz); the arm fidelity steps at 1 kHz.
-    timing: Timing {
-        physics_dt: 1.0 / 200.0,
-        steps_per_action: 10,
-        horizon_actions: 400,
-        period_cycles: 50,
-    },
-    mee_reward_weight: 100.0,
-    success_reward: 100.0,
-    score_success_weight: 0.85,
-    design_iterations: 50,
-};
-
-static SCOOP: TaskSpec = TaskSpec {
-    id: TaskId::Scoop,
-    name: "scoop",
-    summary: "a scoop gripper lifts a small cube (3-D, gravity)",
-    morphology: &morphology::SCOOP,
-    shapes: &shape::SCOOP,
-    observation: &observation::SCOOP,
-    actions: &action::SCOOP,
-    joints: &joints::SCOOP,
-    disturbance: Disturbance {
-        kind: DisturbanceKind::ForceXYZ,
-        train_sigma: 0.1,
-        sweep_max_sigma: 2.4,
-        sweep_points: 9,
-    },
-    // 1.0 s episode, policy at 100 Hz, physics at 1 kHz (the paper).
-    timing: Timing {
-        physics_dt: 1.0 / 1000.0,
-        steps_per_action: 10,
-        horizon_actions: 100,
-        period_cycles: 10,
-    },
-    // MEE here is m g h with m = 0.1 kg and h about 0.01 m, so about 0.01 J: a weight of 10
-    // makes the caging term about 0.1 per step, 10 over an episode, below the lift's 60 and the
-    // success's 100. At 100 (about 3 per step, 300 over an episode, with the force-limited
-    // gripper) one seed in three learnt to cradle the cube on the table and never lift it
-    // (BENCHMARKS.md, "Scoop with a force-limited gripper").
-    mee_reward_weight: 10.0,
-    success_reward: 100.0,
-    score_success_weight: 1.0 - 1.0 / 2000.0,
-    design_iterations: 30,
-};
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,6 @@
 //! Morphology schemas: the tool-shape parameters `d` of each task, with names, units, bounds and
 //! validity rules, and [`Morphology`], a checked set of values.
 
-use core::f64::consts::PI;
 use core::fmt;
 
 use super::{MAX_MORPHOLOGY, TaskId};
@@ -33,7 +32,7 @@ impl ParamSpec {
     }
 }
 
-const fn param(
+pub(super) const fn param(
     name: &'static str,
     unit: &'static str,
     lower: f64,
@@ -48,70 +47,6 @@ const fn param(
         doc,
     }
 }
-
-/// Catch: the basket of three plates *(ref)*.
-pub(super) const CATCH: [ParamSpec; 5] = [
-    param("d0", "u", 5.0, 10.0, "length of the bottom plate"),
-    param("d1", "u", 5.0, 10.0, "length of the right wall"),
-    param("d2", "u", 5.0, 10.0, "length of the left wall"),
-    param("alpha0", "rad", PI / 2.0, PI, "angle of the right wall"),
-    param("alpha1", "rad", PI / 2.0, PI, "angle of the left wall"),
-];
-
-/// VPush: the opening angle of the V *(ref)*.
-pub(super) const VPUSH: [ParamSpec; 1] = [param(
-    "theta",
-    "rad",
-    PI / 12.0,
-    11.0 * PI / 12.0,
-    "opening angle between the two fingers",
-)];
-
-/// Panda-UPush: the U tool *(ref)*.
-pub(super) const PANDA_UPUSH: [ParamSpec; 4] = [
-    param(
-        "v_angle",
-        "rad",
-        PI / 6.0,
-        5.0 * PI / 6.0,
-        "opening angle between the two fingers",
-    ),
-    param("finger_length", "m", 0.05, 0.12, "length l1 of each finger"),
-    param(
-        "finger_angle",
-        "rad",
-        -PI / 3.0,
-        PI / 3.0,
-        "angle a2 of each distal segment to the tool axis",
-    ),
-    param(
-        "distal_length",
-        "m",
-        0.0,
-        0.08,
-        "length l2 of each distal segment",
-    ),
-];
-
-/// Scoop: the fingertip. The curvature is in 1/m; over `[10, 50]` the tip of `[0.03, 0.06]` m
-/// bends through 0.3 to 3.0 rad, from a nearly straight blade to a deep hook, which spans the
-/// reference's mesh family (curvature grid 2..8 in its own units).
-pub(super) const SCOOP: [ParamSpec; 2] = [
-    param(
-        "tip_length",
-        "m",
-        0.03,
-        0.06,
-        "arc length l6 of each fingertip",
-    ),
-    param(
-        "tip_curvature",
-        "1/m",
-        10.0,
-        50.0,
-        "curvature kappa of each fingertip arc",
-    ),
-];
 
 /// The smallest mouth half-width of a valid Panda-UPush tool, m *(ref)*.
 pub const UPUSH_MIN_MOUTH: f64 = 0.02;
@@ -260,6 +195,7 @@ impl Morphology {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use core::f64::consts::PI;
 
     #[test]
     fn midpoints_are_valid_and_bounds_are_enforced() {

@@ -11,16 +11,16 @@ use libm::{cos, sin};
 
 use super::geometry::ScoopTip;
 use super::{Morphology, ShapeId, ShapeKind};
-use crate::wire::{RobotState, pose};
+use crate::wire::RobotState;
 
 /// Where an observation entry's value is read from, before its scale.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Read {
-    /// A coordinate of the object's pose ([`pose`] index).
+    /// A coordinate of the object's pose ([`crate::wire::pose`] index).
     Object(usize),
     /// A coordinate of the object's twist (vx, vy, vz, wx, wy, wz).
     ObjectVelocity(usize),
-    /// A coordinate of the tool's pose ([`pose`] index).
+    /// A coordinate of the tool's pose ([`crate::wire::pose`] index).
     Tool(usize),
     /// A coordinate of the goal (x, y, z).
     Goal(usize),
@@ -83,7 +83,7 @@ impl core::fmt::Display for ObsField {
     }
 }
 
-const fn f(
+pub(super) const fn f(
     name: &'static str,
     read: Read,
     scale: f64,
@@ -100,155 +100,6 @@ const fn f(
 }
 
 use Read::*;
-use pose::{PITCH, X, Y, YAW, Z};
-
-/// Catch *(ref)*: positions over the world's size, velocities over 50, the design over its
-/// largest values.
-pub(super) const CATCH: [ObsField; 12] = [
-    f("obj_x", Object(X), 40.0, "object x", ""),
-    f("obj_y", Object(Y), 60.0, "object y", ""),
-    f("basket_x", Tool(X), 40.0, "basket x", ""),
-    f("basket_y", Tool(Y), 60.0, "basket y", ""),
-    f("obj_vx", ObjectVelocity(0), 50.0, "object vx", ""),
-    f("obj_vy", ObjectVelocity(1), 50.0, "object vy", ""),
-    f("shape", Shape, 1.0, "shape index", ""),
-    f("d0", Design(0), 10.0, "d0", ""),
-    f("d1", Design(1), 10.0, "d1", ""),
-    f("d2", Design(2), 10.0, "d2", ""),
-    f("alpha0", Design(3), PI, "alpha0", ""),
-    f("alpha1", Design(4), PI, "alpha1", ""),
-];
-
-/// VPush *(ref)*: positions over the 5 m workspace, angles over pi.
-pub(super) const VPUSH: [ObsField; 10] = [
-    f("obj_x", Object(X), 5.0, "object x", ""),
-    f("obj_y", Object(Y), 5.0, "object y", ""),
-    f("obj_yaw", Object(YAW), PI, "object yaw", ""),
-    f("tool_x", Tool(X), 5.0, "tool x", ""),
-    f("tool_y", Tool(Y), 5.0, "tool y", ""),
-    f("tool_yaw", Tool(YAW), PI, "tool yaw", ""),
-    f("goal_x", Goal(0), 5.0, "goal x", ""),
-    f("goal_y", Goal(1), 5.0, "goal y", ""),
-    f("shape", Shape, 1.0, "shape index", ""),
-    f("theta", Design(0), PI, "theta", ""),
-];
-
-/// Panda-UPush *(ref)*, unscaled, plus the object and the goal in the tool frame (ours).
-pub(super) const PANDA_UPUSH: [ObsField; 18] = [
-    f("ee_x", Tool(X), 1.0, "end-effector x", "m"),
-    f("ee_y", Tool(Y), 1.0, "end-effector y", "m"),
-    f("ee_yaw", Tool(YAW), 1.0, "end-effector yaw", "rad"),
-    f("v_angle", Design(0), 1.0, "morphology v_angle", "rad"),
-    f(
-        "finger_length",
-        Design(1),
-        1.0,
-        "morphology finger_length",
-        "m",
-    ),
-    f(
-        "finger_angle",
-        Design(2),
-        1.0,
-        "morphology finger_angle",
-        "rad",
-    ),
-    f(
-        "distal_length",
-        Design(3),
-        1.0,
-        "morphology distal_length",
-        "m",
-    ),
-    f("obj_yaw", Object(YAW), 1.0, "object yaw", "rad"),
-    f("shape", Shape, 1.0, "shape index", ""),
-    f(
-        "obj_radius",
-        ShapeRadius,
-        1.0,
-        "object bounding radius",
-        "m",
-    ),
-    f("goal_x", Goal(0), 1.0, "goal x", "m"),
-    f("goal_y", Goal(1), 1.0, "goal y", "m"),
-    f("obj_x", Object(X), 1.0, "object x", "m"),
-    f("obj_y", Object(Y), 1.0, "object y", "m"),
-    f(
-        "obj_rel_x",
-        ObjectInTool(0),
-        1.0,
-        "object x in the tool frame",
-        "m",
-    ),
-    f(
-        "obj_rel_y",
-        ObjectInTool(1),
-        1.0,
-        "object y in the tool frame",
-        "m",
-    ),
-    f(
-        "goal_rel_x",
-        GoalInTool(0),
-        1.0,
-        "goal x in the tool frame",
-        "m",
-    ),
-    f(
-        "goal_rel_y",
-        GoalInTool(1),
-        1.0,
-        "goal y in the tool frame",
-        "m",
-    ),
-];
-
-/// Scoop (ours): lengths over 0.1 m (the gripper's scale), angles over pi, velocities as
-/// they are.
-pub(super) const SCOOP: [ObsField; 12] = [
-    f(
-        "lift_z",
-        Tool(Z),
-        0.1,
-        "gripper height above the table",
-        "m",
-    ),
-    f("pitch", Tool(PITCH), PI, "wrist pitch", ""),
-    f("opening", Joint(2), 0.1, "finger opening", "m"),
-    f("flex", Joint(3), PI, "tip flex", ""),
-    f(
-        "cube_rel_x",
-        CubeInGripper(0),
-        0.1,
-        "cube x in the gripper frame",
-        "m",
-    ),
-    f(
-        "cube_rel_z",
-        CubeInGripper(1),
-        0.1,
-        "cube z in the gripper frame",
-        "m",
-    ),
-    f(
-        "cube_rel_pitch",
-        CubePitchInGripper,
-        PI,
-        "cube pitch relative to the gripper",
-        "",
-    ),
-    f("cube_vx", ObjectVelocity(0), 1.0, "cube vx", "m/s"),
-    f("cube_vz", ObjectVelocity(2), 1.0, "cube vz", "m/s"),
-    f("tip_length", TipLength, 0.06, "tip length", "m"),
-    f(
-        "tip_curvature",
-        TipCurvature,
-        50.0,
-        "tip curvature",
-        "per m",
-    ),
-    f("cube_half", CubeHalf, 0.02, "cube half side", "m"),
-];
 
 /// Why an observation could not be built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -77,7 +77,7 @@ pub struct ShapeSpec {
     pub height: f64,
 }
 
-const fn shape(
+pub(super) const fn shape(
     name: &'static str,
     kind: ShapeKind,
     mass: f64,
@@ -93,149 +93,9 @@ const fn shape(
     }
 }
 
-const fn square(half: f64) -> [[f64; 2]; 4] {
+pub(super) const fn square(half: f64) -> [[f64; 2]; 4] {
     [[half, -half], [half, half], [-half, half], [-half, -half]]
 }
-
-static CATCH_SQUARE: [[f64; 2]; 4] = square(3.0);
-static VPUSH_SQUARE: [[f64; 2]; 4] = square(0.15);
-static UPUSH_SQUARE: [[f64; 2]; 4] = square(0.04);
-/// Narrow rectangle 0.12 x 0.06 m: area 7.2e-3 m^2, so at the density of the reference square
-/// (0.104 kg / (0.08^2 x 0.064) m^3 = 254 kg/m^3) it weighs 0.117 kg, the reference's ~0.116.
-static UPUSH_RECTANGLE: [[f64; 2]; 4] =
-    [[0.06, -0.03], [0.06, 0.03], [-0.06, 0.03], [-0.06, -0.03]];
-/// Oval: a 12-gon inscribed in the ellipse of semi-axes 0.061 x 0.038 m, area 3ab = 6.95e-3 m^2
-/// (0.113 kg at 254 kg/m^3, the reference's ~0.111).
-static UPUSH_OVAL: [[f64; 2]; 12] = [
-    [0.061, 0.0],
-    [0.052828, 0.019],
-    [0.0305, 0.032909],
-    [0.0, 0.038],
-    [-0.0305, 0.032909],
-    [-0.052828, 0.019],
-    [-0.061, 0.0],
-    [-0.052828, -0.019],
-    [-0.0305, -0.032909],
-    [0.0, -0.038],
-    [0.0305, -0.032909],
-    [0.052828, -0.019],
-];
-/// Irregular convex pentagon, area 5.17e-3 m^2 (0.084 kg at 254 kg/m^3, the reference's ~0.084).
-static UPUSH_IRREGULAR: [[f64; 2]; 5] = [
-    [0.0472, 0.0],
-    [0.0189, 0.0425],
-    [-0.0378, 0.033],
-    [-0.0425, -0.0189],
-    [0.0094, -0.0425],
-];
-
-/// Catch *(ref)*: density 0.01, friction 1; masses are density times area.
-pub(super) static CATCH: [ShapeSpec; 2] = [
-    shape(
-        "circle",
-        ShapeKind::Disk { radius: 3.0 },
-        0.01 * core::f64::consts::PI * 9.0,
-        1.0,
-        0.0,
-    ),
-    shape(
-        "square",
-        ShapeKind::Polygon {
-            vertices: &CATCH_SQUARE,
-        },
-        0.01 * 36.0,
-        1.0,
-        0.0,
-    ),
-];
-
-/// VPush *(ref)*: height 0.1 m, mass 0.05 kg; friction with the plane is the world's 40/77.
-pub(super) static VPUSH: [ShapeSpec; 2] = [
-    shape(
-        "circle",
-        ShapeKind::Disk { radius: 0.15 },
-        0.05,
-        40.0 / 77.0,
-        0.1,
-    ),
-    shape(
-        "square",
-        ShapeKind::Polygon {
-            vertices: &VPUSH_SQUARE,
-        },
-        0.05,
-        40.0 / 77.0,
-        0.1,
-    ),
-];
-
-/// Panda-UPush *(ref)*: prisms 0.064 m high on a table of friction 40/77.
-pub(super) static PANDA_UPUSH: [ShapeSpec; 5] = [
-    shape(
-        "circle",
-        ShapeKind::Disk { radius: 0.04 },
-        0.079,
-        40.0 / 77.0,
-        0.064,
-    ),
-    shape(
-        "square",
-        ShapeKind::Polygon {
-            vertices: &UPUSH_SQUARE,
-        },
-        0.104,
-        40.0 / 77.0,
-        0.064,
-    ),
-    shape(
-        "rectangle",
-        ShapeKind::Polygon {
-            vertices: &UPUSH_RECTANGLE,
-        },
-        0.116,
-        40.0 / 77.0,
-        0.064,
-    ),
-    shape(
-        "oval",
-        ShapeKind::Polygon {
-            vertices: &UPUSH_OVAL,
-        },
-        0.111,
-        40.0 / 77.0,
-        0.064,
-    ),
-    shape(
-        "irregular",
-        ShapeKind::Polygon {
-            vertices: &UPUSH_IRREGULAR,
-        },
-        0.084,
-        40.0 / 77.0,
-        0.064,
-    ),
-];
-
-const fn cube(name: &'static str, half: f64) -> ShapeSpec {
-    shape(name, ShapeKind::Cube { half }, 0.1, 0.8, 2.0 * half)
-}
-
-/// Scoop: cubes of half side 0.010 to 0.020 m in 11 steps (the reference's 11 values of the
-/// continuous range), mass 0.1 kg, friction 0.8. Discrete so that MTBO's coregionalisation has a
-/// task index per size.
-pub(super) static SCOOP: [ShapeSpec; 11] = [
-    cube("cube-10mm", 0.010),
-    cube("cube-11mm", 0.011),
-    cube("cube-12mm", 0.012),
-    cube("cube-13mm", 0.013),
-    cube("cube-14mm", 0.014),
-    cube("cube-15mm", 0.015),
-    cube("cube-16mm", 0.016),
-    cube("cube-17mm", 0.017),
-    cube("cube-18mm", 0.018),
-    cube("cube-19mm", 0.019),
-    cube("cube-20mm", 0.020),
-];
 
 #[cfg(test)]
 mod tests {
@@ -292,9 +152,7 @@ mod tests {
 
     #[test]
     fn support_of_a_square_grows_to_its_half_diagonal() {
-        let sq = ShapeKind::Polygon {
-            vertices: &VPUSH_SQUARE,
-        };
+        let sq = TaskId::VPush.spec().shapes[1].kind;
         assert!((sq.support(0.0, 0.0) - 0.15).abs() < 1e-12);
         assert!((sq.support(core::f64::consts::FRAC_PI_4, 0.0) - 0.15 * 2f64.sqrt()).abs() < 1e-12);
         let cube = ShapeKind::Cube { half: 0.01 };

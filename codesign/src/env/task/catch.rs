@@ -35,6 +35,13 @@ pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
     (x + vx * t, t)
 }
 
+/// Default training steps. BENCHMARKS.md: at 6 M steps the mean of three seeds went from
+/// 0.607 (learning rate 3e-4) to 0.777 (1e-4) and 0.832 (5e-5); 10 M steps at 5e-5 gave 0.853.
+pub const TRAINING_STEPS: u64 = 10_000_000;
+/// Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
+/// of the annealed rate (BENCHMARKS.md).
+pub const LEARNING_RATE: f64 = 5e-5;
+
 /// Catch.
 pub struct Catch;
 
@@ -77,5 +84,9 @@ impl Rules for Catch {
             terminated: on_table || out,
             truncated: j.at_horizon,
         }
+    }
+
+    fn training(&self) -> (u64, f64) {
+        (TRAINING_STEPS, LEARNING_RATE)
     }
 }

@@ -124,6 +124,8 @@ pub trait Rules: Sync {
     /// The verdict on the state reached by one more policy action (`j.t` and `j.at_horizon`
     /// already count it).
     fn judge(&self, ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict;
+    /// The default training budget: (environment steps, PPO learning rate).
+    fn training(&self) -> (u64, f64);
 }
 
 /// The rules of `task`: the one place a task is registered with the environments.

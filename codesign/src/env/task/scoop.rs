@@ -15,6 +15,11 @@ pub const LIFT_WEIGHT: f64 = 1000.0;
 /// How far the cube may drift from the gripper's axis, m, before it counts as lost.
 const LOST: f64 = 0.2;
 
+/// Default training steps.
+pub const TRAINING_STEPS: u64 = 1_000_000;
+/// Default learning rate (CleanRL's).
+pub const LEARNING_RATE: f64 = 3e-4;
+
 /// Scoop.
 pub struct Scoop;
 
@@ -41,5 +46,9 @@ impl Rules for Scoop {
             terminated: lost,
             truncated: j.at_horizon,
         }
+    }
+
+    fn training(&self) -> (u64, f64) {
+        (TRAINING_STEPS, LEARNING_RATE)
     }
 }

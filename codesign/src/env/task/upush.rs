@@ -18,6 +18,11 @@ const X_BOUNDS: (f64, f64) = (0.2, 0.75);
 /// See [`X_BOUNDS`].
 const Y_BOUNDS: (f64, f64) = (-0.4, 0.4);
 
+/// Default training steps (6 M steps did no better, BENCHMARKS.md).
+pub const TRAINING_STEPS: u64 = 2_000_000;
+/// Default learning rate (CleanRL's; 5e-5 was worse, BENCHMARKS.md).
+pub const LEARNING_RATE: f64 = 3e-4;
+
 /// Panda-UPush.
 pub struct UPush;
 
@@ -55,5 +60,9 @@ impl Rules for UPush {
             terminated: success,
             truncated: j.at_horizon || !inside(o) || !inside(t),
         }
+    }
+
+    fn training(&self) -> (u64, f64) {
+        (TRAINING_STEPS, LEARNING_RATE)
     }
 }

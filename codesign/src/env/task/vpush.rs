@@ -15,6 +15,12 @@ pub const PUSH_WEIGHT: f64 = 1.0;
 /// The workspace's side, m *(ref)*: both tool and object stay in [0, 5]^2.
 const WORKSPACE: f64 = 5.0;
 
+/// Default training steps: the mean of three seeds was 0.769 at 1 M, 0.788 at 2 M and 0.829 at
+/// 4 M steps (BENCHMARKS.md).
+pub const TRAINING_STEPS: u64 = 4_000_000;
+/// Default learning rate (CleanRL's).
+pub const LEARNING_RATE: f64 = 3e-4;
+
 /// VPush.
 pub struct VPush;
 
@@ -50,5 +56,9 @@ impl Rules for VPush {
             terminated: success,
             truncated: j.at_horizon || !inside(o) || !inside(t),
         }
+    }
+
+    fn training(&self) -> (u64, f64) {
+        (TRAINING_STEPS, LEARNING_RATE)
     }
 }

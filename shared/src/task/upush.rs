@@ -1,0 +1,245 @@
+//! Panda-UPush: a U-shaped tool on a Franka Panda pushes objects to a goal (table, friction).
+//! Everything the kernel holds about the task in one place: its spec (timing, disturbance, reward
+//! and score weights), its morphology schema, shapes, observation table, actions and actuated
+//! degrees of freedom. Numbers and their sources: `docs/tasks.md`.
+
+use core::f64::consts::PI;
+
+use super::action::{ActionSpec, act};
+use super::franka::{JOINTS, Q_MAX, Q_MIN, ROTATION_LIMITS, TRANSLATION_LIMITS};
+use super::joints::{JointSpec, joint};
+use super::morphology::{ParamSpec, param};
+use super::observation::Read::*;
+use super::observation::{ObsField, f};
+use super::shape::{ShapeKind, ShapeSpec, shape, square};
+use super::{Disturbance, DisturbanceKind, TaskId, TaskSpec, Timing};
+use crate::wire::pose::{X, Y, YAW};
+
+pub(super) static SPEC: TaskSpec = TaskSpec {
+    id: TaskId::PandaUPush,
+    name: "panda-upush",
+    summary: "a U-shaped tool on a Franka Panda pushes objects to a goal (table, friction)",
+    paper_name: "Panda-UPush",
+    morphology: &PARAMS,
+    shapes: &SHAPES,
+    observation: &OBSERVATION,
+    actions: &ACTIONS,
+    joints: &DOFS,
+    disturbance: Disturbance {
+        kind: DisturbanceKind::ForceXY,
+        train_sigma: 1.8,
+        sweep_max_sigma: 3.6,
+        sweep_points: 10,
+    },
+    // Policy at 20 Hz (ours, `docs/tasks.md`); the training world steps physics at 200 Hz, 10 per action
+    // (the reference's PyBullet world runs 240 Hz); the arm fidelity steps at 1 kHz.
+    timing: Timing {
+        physics_dt: 1.0 / 200.0,
+        steps_per_action: 10,
+        horizon_actions: 400,
+        period_cycles: 50,
+    },
+    mee_reward_weight: 100.0,
+    success_reward: 100.0,
+    score_success_weight: 0.85,
+    design_iterations: 50,
+};
+
+/// Panda-UPush: the U tool *(ref)*.
+const PARAMS: [ParamSpec; 4] = [
+    param(
+        "v_angle",
+        "rad",
+        PI / 6.0,
+        5.0 * PI / 6.0,
+        "opening angle between the two fingers",
+    ),
+    param("finger_length", "m", 0.05, 0.12, "length l1 of each finger"),
+    param(
+        "finger_angle",
+        "rad",
+        -PI / 3.0,
+        PI / 3.0,
+        "angle a2 of each distal segment to the tool axis",
+    ),
+    param(
+        "distal_length",
+        "m",
+        0.0,
+        0.08,
+        "length l2 of each distal segment",
+    ),
+];
+
+static UPUSH_SQUARE: [[f64; 2]; 4] = square(0.04);
+
+/// Narrow rectangle 0.12 x 0.06 m: area 7.2e-3 m^2, so at the density of the reference square
+/// (0.104 kg / (0.08^2 x 0.064) m^3 = 254 kg/m^3) it weighs 0.117 kg, the reference's ~0.116.
+static UPUSH_RECTANGLE: [[f64; 2]; 4] =
+    [[0.06, -0.03], [0.06, 0.03], [-0.06, 0.03], [-0.06, -0.03]];
+
+/// Oval: a 12-gon inscribed in the ellipse of semi-axes 0.061 x 0.038 m, area 3ab = 6.95e-3 m^2
+/// (0.113 kg at 254 kg/m^3, the reference's ~0.111).
+static UPUSH_OVAL: [[f64; 2]; 12] = [
+    [0.061, 0.0],
+    [0.052828, 0.019],
+    [0.0305, 0.032909],
+    [0.0, 0.038],
+    [-0.0305, 0.032909],
+    [-0.052828, 0.019],
+    [-0.061, 0.0],
+    [-0.052828, -0.019],
+    [-0.0305, -0.032909],
+    [0.0, -0.038],
+    [0.0305, -0.032909],
+    [0.052828, -0.019],
+];
+
+/// Irregular convex pentagon, area 5.17e-3 m^2 (0.084 kg at 254 kg/m^3, the reference's ~0.084).
+static UPUSH_IRREGULAR: [[f64; 2]; 5] = [
+    [0.0472, 0.0],
+    [0.0189, 0.0425],
+    [-0.0378, 0.033],
+    [-0.0425, -0.0189],
+    [0.0094, -0.0425],
+];
+
+/// Panda-UPush *(ref)*: prisms 0.064 m high on a table of friction 40/77.
+static SHAPES: [ShapeSpec; 5] = [
+    shape(
+        "circle",
+        ShapeKind::Disk { radius: 0.04 },
+        0.079,
+        40.0 / 77.0,
+        0.064,
+    ),
+    shape(
+        "square",
+        ShapeKind::Polygon {
+            vertices: &UPUSH_SQUARE,
+        },
+        0.104,
+        40.0 / 77.0,
+        0.064,
+    ),
+    shape(
+        "rectangle",
+        ShapeKind::Polygon {
+            vertices: &UPUSH_RECTANGLE,
+        },
+        0.116,
+        40.0 / 77.0,
+        0.064,
+    ),
+    shape(
+        "oval",
+        ShapeKind::Polygon {
+            vertices: &UPUSH_OVAL,
+        },
+        0.111,
+        40.0 / 77.0,
+        0.064,
+    ),
+    shape(
+        "irregular",
+        ShapeKind::Polygon {
+            vertices: &UPUSH_IRREGULAR,
+        },
+        0.084,
+        40.0 / 77.0,
+        0.064,
+    ),
+];
+
+/// Panda-UPush *(ref)*, unscaled, plus the object and the goal in the tool frame (ours).
+const OBSERVATION: [ObsField; 18] = [
+    f("ee_x", Tool(X), 1.0, "end-effector x", "m"),
+    f("ee_y", Tool(Y), 1.0, "end-effector y", "m"),
+    f("ee_yaw", Tool(YAW), 1.0, "end-effector yaw", "rad"),
+    f("v_angle", Design(0), 1.0, "morphology v_angle", "rad"),
+    f(
+        "finger_length",
+        Design(1),
+        1.0,
+        "morphology finger_length",
+        "m",
+    ),
+    f(
+        "finger_angle",
+        Design(2),
+        1.0,
+        "morphology finger_angle",
+        "rad",
+    ),
+    f(
+        "distal_length",
+        Design(3),
+        1.0,
+        "morphology distal_length",
+        "m",
+    ),
+    f("obj_yaw", Object(YAW), 1.0, "object yaw", "rad"),
+    f("shape", Shape, 1.0, "shape index", ""),
+    f(
+        "obj_radius",
+        ShapeRadius,
+        1.0,
+        "object bounding radius",
+        "m",
+    ),
+    f("goal_x", Goal(0), 1.0, "goal x", "m"),
+    f("goal_y", Goal(1), 1.0, "goal y", "m"),
+    f("obj_x", Object(X), 1.0, "object x", "m"),
+    f("obj_y", Object(Y), 1.0, "object y", "m"),
+    f(
+        "obj_rel_x",
+        ObjectInTool(0),
+        1.0,
+        "object x in the tool frame",
+        "m",
+    ),
+    f(
+        "obj_rel_y",
+        ObjectInTool(1),
+        1.0,
+        "object y in the tool frame",
+        "m",
+    ),
+    f(
+        "goal_rel_x",
+        GoalInTool(0),
+        1.0,
+        "goal x in the tool frame",
+        "m",
+    ),
+    f(
+        "goal_rel_y",
+        GoalInTool(1),
+        1.0,
+        "goal y in the tool frame",
+        "m",
+    ),
+];
+
+/// Panda-UPush: end-effector planar twist up to (0.2 m/s, 0.2 m/s, 1 rad/s) (ours,
+/// `docs/tasks.md`), under
+/// Franka's Cartesian acceleration and jerk limits.
+const ACTIONS: [ActionSpec; 3] = [
+    act("vx", "m/s", 0.2, TRANSLATION_LIMITS),
+    act("vy", "m/s", 0.2, TRANSLATION_LIMITS),
+    act("omega_z", "rad/s", 1.0, ROTATION_LIMITS),
+];
+
+const fn panda() -> [JointSpec; JOINTS] {
+    const NAMES: [&str; JOINTS] = ["q1", "q2", "q3", "q4", "q5", "q6", "q7"];
+    let mut out = [joint("", "rad", 0.0, 0.0); JOINTS];
+    let mut i = 0;
+    while i < JOINTS {
+        out[i] = joint(NAMES[i], "rad", Q_MIN[i], Q_MAX[i]);
+        i += 1;
+    }
+    out
+}
+
+/// Panda-UPush: the Panda's seven joints.
+const DOFS: [JointSpec; JOINTS] = panda();
