@@ -9,19 +9,22 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use shared::task::TaskId;
 
+use crate::error::{Error, Result};
 use crate::ppo::train::PpoConfig;
 
 /// Everything `codesign train` uses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
-    /// PPO's hyperparameters.
+    /// PPO's hyperparameters (defaults in [`PpoConfig`]'s fields).
     pub ppo: PpoConfig,
-    /// Disturbance sigma.
+    /// Disturbance sigma: N for a force, m/s for Catch's velocity kick. Default the task's
+    /// training sigma (`codesign tasks`).
     pub sigma: f64,
-    /// `w_E`.
+    /// `w_E`, the reward per joule of MEE per policy action (0: the w/o-MEE ablation). Default
+    /// the task's (`codesign tasks`).
     pub mee_weight: f64,
-    /// Episode horizon, actions.
+    /// Episode horizon, policy actions. Default the task's (`codesign tasks`).
     pub horizon: u32,
 }
 
@@ -46,30 +49,39 @@ impl TrainConfig {
     }
 
     /// The defaults of `task` with the JSON object in `text` laid over them.
-    pub fn with_overrides(task: TaskId, text: &str) -> Result<TrainConfig, String> {
-        let mut base =
-            serde_json::to_value(TrainConfig::defaults(task)).map_err(|e| e.to_string())?;
-        let over: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    /// Errors name the field (serde's message, or [`Self::check`]'s).
+    pub fn with_overrides(task: TaskId, text: &str) -> Result<TrainConfig> {
+        let bad = |e: serde_json::Error| Error::setting("--config", format!(": {e}"));
+        let mut base = serde_json::to_value(TrainConfig::defaults(task)).map_err(bad)?;
+        let over: serde_json::Value = serde_json::from_str(text).map_err(bad)?;
         if !over.is_object() {
-            return Err("the config must be a JSON object".into());
+            return Err(Error::setting(
+                "--config",
+                ": the config must be a JSON object",
+            ));
         }
         merge(&mut base, over);
-        let c: TrainConfig = serde_json::from_value(base).map_err(|e| e.to_string())?;
+        let c: TrainConfig = serde_json::from_value(base).map_err(bad)?;
         c.check()?;
         Ok(c)
     }
 
     /// Reads a config file over the task's defaults; errors name the file.
-    pub fn from_file(task: TaskId, path: &Path) -> Result<TrainConfig, String> {
-        let bytes =
-            crate::io::read_bounded(path, 1 << 20, "config file").map_err(|e| e.to_string())?;
-        let text =
-            String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))?;
-        TrainConfig::with_overrides(task, &text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn from_file(task: TaskId, path: &Path) -> Result<TrainConfig> {
+        let bytes = crate::io::read_bounded(path, 1 << 20, "config file")?;
+        let text = String::from_utf8(bytes).map_err(|_| Error::file(path, "not UTF-8 text"))?;
+        TrainConfig::with_overrides(task, &text).map_err(|e| match e {
+            // The file is named instead of the flag that named it.
+            Error::Setting {
+                setting: "--config",
+                reason,
+            } => Error::file(path, reason.trim_start_matches(": ")),
+            other => Error::file(path, other),
+        })
     }
 
     /// Checks the ranges that would make training meaningless or crash.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<()> {
         let p = &self.ppo;
         let positive = [
             ("ppo.num_envs", p.num_envs as f64),
@@ -83,50 +95,59 @@ impl TrainConfig {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
+                return Err(Error::setting(name, format!(" must be positive, got {v}")));
             }
         }
         if p.minibatches > p.batch_size() {
-            return Err(format!(
-                "ppo.minibatches {} exceeds the batch of {} steps",
-                p.minibatches,
-                p.batch_size()
+            return Err(Error::setting(
+                "ppo.minibatches",
+                format!(
+                    " {} exceeds the batch of {} steps",
+                    p.minibatches,
+                    p.batch_size()
+                ),
             ));
         }
         for (name, v) in [("ppo.gamma", p.gamma), ("ppo.gae_lambda", p.gae_lambda)] {
             if !(0.0..=1.0).contains(&v) {
-                return Err(format!("{name} must be in [0, 1], got {v}"));
+                return Err(Error::setting(name, format!(" must be in [0, 1], got {v}")));
             }
         }
         if p.hidden.is_empty() || p.hidden.iter().any(|&h| h == 0 || h > 256) {
-            return Err(format!(
-                "ppo.hidden {:?}: 1 to 4 layers of 1 to 256 units",
-                p.hidden
+            return Err(Error::setting(
+                "ppo.hidden",
+                format!(" {:?}: 1 to 3 layers of 1 to 256 units", p.hidden),
             ));
         }
         if p.hidden.len() > 3 {
-            return Err(format!(
-                "ppo.hidden {:?}: at most 3 hidden layers (the blob holds 4 layers)",
-                p.hidden
+            return Err(Error::setting(
+                "ppo.hidden",
+                format!(
+                    " {:?}: at most 3 hidden layers (the blob holds 4 layers)",
+                    p.hidden
+                ),
             ));
         }
         if !(self.sigma.is_finite() && self.sigma >= 0.0) {
-            return Err(format!(
-                "sigma must be a finite number >= 0, got {}",
-                self.sigma
+            return Err(Error::setting(
+                "sigma",
+                format!(" must be a finite number >= 0, got {}", self.sigma),
             ));
         }
         if !(self.mee_weight.is_finite() && self.mee_weight >= 0.0) {
-            return Err(format!(
-                "mee_weight must be a finite number >= 0, got {}",
-                self.mee_weight
+            return Err(Error::setting(
+                "mee_weight",
+                format!(" must be a finite number >= 0, got {}", self.mee_weight),
             ));
         }
         if p.total_steps < p.batch_size() as u64 {
-            return Err(format!(
-                "ppo.total_steps {} is less than one update of {} steps",
-                p.total_steps,
-                p.batch_size()
+            return Err(Error::setting(
+                "ppo.total_steps",
+                format!(
+                    " {} is less than one update of {} steps",
+                    p.total_steps,
+                    p.batch_size()
+                ),
             ));
         }
         Ok(())
@@ -162,9 +183,18 @@ mod tests {
         assert_eq!(c.ppo.num_envs, 8);
         assert_eq!(c.sigma, 0.1);
         let e = TrainConfig::with_overrides(TaskId::Catch, r#"{"ppo": {"epoch": 4}}"#).unwrap_err();
-        assert!(e.contains("epoch"), "{e}");
+        assert!(e.to_string().contains("unknown field `epoch`"), "{e}");
         let e = TrainConfig::with_overrides(TaskId::Catch, r#"{"ppo": {"gamma": 2}}"#).unwrap_err();
-        assert!(e.contains("ppo.gamma"), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::Setting {
+                    setting: "ppo.gamma",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         assert!(TrainConfig::with_overrides(TaskId::Catch, "[1]").is_err());
         for t in TaskId::ALL {
             TrainConfig::defaults(t).check().unwrap();

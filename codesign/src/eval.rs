@@ -203,13 +203,13 @@ pub fn controller_episode(
     blob: &PolicyBlob<'_>,
     config: &TaskEnvConfig,
     seed: u64,
-) -> Result<ControllerEpisode, String> {
+) -> Result<ControllerEpisode, crate::error::Error> {
     let mut config = config.clone();
     config.morphology = Some(blob.morphology.clone());
     let (morphology, shape, scene) = episode_scene(&config, seed);
-    let mut robot = Robot::new(scene).map_err(|e| e.to_string())?;
-    let mut controller =
-        Controller::new(blob, ControllerConfig::new(shape)).map_err(|e| e.to_string())?;
+    let mut robot = Robot::new(scene)?;
+    let mut controller = Controller::new(blob, ControllerConfig::new(shape))
+        .map_err(crate::error::Error::Controller)?;
     let period = u64::from(blob.period_cycles.max(1));
     let mut state = robot.state();
     let mut judge = Judge::new(
@@ -254,7 +254,7 @@ pub fn controller_episodes(
     config: &TaskEnvConfig,
     indices: &[u64],
     seed: u64,
-) -> Result<Vec<EpisodeOutcome>, String> {
+) -> Result<Vec<EpisodeOutcome>, crate::error::Error> {
     indices
         .par_iter()
         .map(|&index| {
@@ -275,7 +275,7 @@ pub fn evaluate_controller(
     config: &TaskEnvConfig,
     episodes: usize,
     seed: u64,
-) -> Result<EvalResult, String> {
+) -> Result<EvalResult, crate::error::Error> {
     let all: Vec<u64> = (0..episodes as u64).collect();
     Ok(summarise(&controller_episodes(blob, config, &all, seed)?))
 }

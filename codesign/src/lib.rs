@@ -11,6 +11,7 @@
 //! - [`shard`]: runs split across a cluster's machines, and the checks that merge them;
 //! - [`stats`]: mean and spread, quantiles, rank correlation;
 //! - [`paper`]: the paper's published figures, shipped as data;
+//! - [`error`]: the library's error, naming the file, field or setting at fault;
 //! - [`config`]: a training run's settings; [`inputs`]: checks of values from outside;
 //!   [`io`]: bounded reads and atomic writes; [`progress`]: progress bars;
 //! - [`cli`]: the `codesign` command line, a thin face of [`workflow`]: each subcommand parses
@@ -20,6 +21,7 @@ pub mod bo;
 pub mod cli;
 pub mod config;
 pub mod env;
+pub mod error;
 pub mod eval;
 pub mod export;
 pub mod gp;

@@ -13,6 +13,18 @@ use plotters::prelude::*;
 use shared::task::geometry::{Basket, ScoopTip, UTool, VTool};
 use shared::task::{ShapeId, ShapeKind, TaskId};
 
+use crate::error::Error;
+
+/// A drawing backend's failure, in its own words.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
+
+/// Why no TrueType font could be registered (PNG text needs one; the SVGs do not).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct FontMissing(pub String);
+
 /// Where a TrueType font is looked for when `CAGECOOPT_FONT` names none.
 const FONT_CANDIDATES: [&str; 2] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -20,7 +32,7 @@ const FONT_CANDIDATES: [&str; 2] = [
 ];
 
 /// Registers a font for text in bitmaps; returns why not if none is found.
-pub fn register_font() -> Result<(), String> {
+pub fn register_font() -> Result<(), FontMissing> {
     let candidates: Vec<PathBuf> = std::env::var_os("CAGECOOPT_FONT")
         .map(PathBuf::from)
         .into_iter()
@@ -31,17 +43,17 @@ pub fn register_font() -> Result<(), String> {
             // The font lives as long as the process: plotters keeps a reference to it.
             let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
             return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-                .map_err(|_| format!("{}: not a TrueType font", path.display()));
+                .map_err(|_| FontMissing(format!("{}: not a TrueType font", path.display())));
         }
     }
-    Err(format!(
+    Err(FontMissing(format!(
         "no TrueType font found (tried {}; set CAGECOOPT_FONT)",
         candidates
             .iter()
             .map(|p| p.display().to_string())
             .collect::<Vec<_>>()
             .join(", ")
-    ))
+    )))
 }
 
 /// One curve of a plot.
@@ -89,11 +101,11 @@ pub fn tick(v: f64) -> String {
 pub fn draw_lines<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     p: &LinePlot,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(&p.title, ("sans-serif", 22))
@@ -182,11 +194,11 @@ pub fn draw_designs<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     task: TaskId,
     designs: &[Vec<f64>],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     let outlines: Vec<Vec<Vec<(f64, f64)>>> =
         designs.iter().map(|d| tool_outline(task, d)).collect();
     let all = outlines.iter().flatten().flatten();
@@ -257,19 +269,28 @@ where
 pub fn both(
     stem: &Path,
     png: bool,
-    draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
-    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
-) -> Result<(), String> {
+    draw_svg: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), DrawError>,
+    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), DrawError>,
+) -> Result<(), Error> {
+    let figure = |path: &Path| {
+        let path = path.to_path_buf();
+        move |reason: &dyn std::fmt::Display| Error::Figure {
+            path: path.clone(),
+            reason: reason.to_string(),
+        }
+    };
     let svg = stem.with_extension("svg");
     let tmp = stem.with_extension("svg.tmp");
-    draw_svg(SVGBackend::new(&tmp, (900, 560)).into_drawing_area())?;
-    std::fs::rename(&tmp, &svg).map_err(|e| format!("{}: {e}", svg.display()))?;
+    draw_svg(SVGBackend::new(&tmp, (900, 560)).into_drawing_area())
+        .map_err(|e| figure(&svg)(&e))?;
+    std::fs::rename(&tmp, &svg).map_err(|e| figure(&svg)(&e))?;
     if png {
         let path = stem.with_extension("png");
         // plotters picks the image format from the extension: the temporary name ends in .png.
         let tmp = stem.with_extension("tmp.png");
-        draw_png(BitMapBackend::new(&tmp, (900, 560)).into_drawing_area())?;
-        std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+        draw_png(BitMapBackend::new(&tmp, (900, 560)).into_drawing_area())
+            .map_err(|e| figure(&path)(&e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| figure(&path)(&e))?;
     }
     Ok(())
 }
@@ -352,7 +373,7 @@ pub fn draw_escape(
     task: TaskId,
     shape: ShapeId,
     file: &Path,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     let kind = task.spec().shapes[shape.0 as usize].kind;
     let mut series: Vec<Series> = problem
         .tool_outlines

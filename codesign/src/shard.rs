@@ -7,22 +7,29 @@ use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{Error, Result};
 use crate::eval::{EpisodeOutcome, EvalResult};
 
+/// A `--shard` value that is not `I/N` with `0 <= I < N`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("--shard '{0}': expected I/N with 0 <= I < N, e.g. 0/4")]
+pub struct BadShard(pub String);
+
 /// Parses `I/N` with `I < N`.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4");
+pub fn parse_shard(s: &str) -> Result<(usize, usize), BadShard> {
+    let bad = || BadShard(s.to_string());
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
     if i < n { Ok((i, n)) } else { Err(bad()) }
 }
 
 /// The episode indices of a shard (all of them without one).
-pub fn shard_indices(episodes: usize, shard: Option<(usize, usize)>) -> Result<Vec<u64>, String> {
+pub fn shard_indices(episodes: usize, shard: Option<(usize, usize)>) -> Result<Vec<u64>> {
     let (i, n) = shard.unwrap_or((0, 1));
     if n > episodes {
-        return Err(format!(
-            "--shard {i}/{n}: more shards than the {episodes} episodes"
+        return Err(Error::setting(
+            "--shard",
+            format!(" {i}/{n}: more shards than the {episodes} episodes"),
         ));
     }
     Ok((i..episodes).step_by(n).map(|k| k as u64).collect())
@@ -85,7 +92,7 @@ pub fn with_result(header: serde_json::Value, r: &EvalResult) -> serde_json::Val
 }
 
 /// Checks that shards `seen` are all of `0..n`, naming the missing ones.
-pub fn all_shards(seen: &BTreeSet<usize>, n: usize) -> Result<(), String> {
+pub fn all_shards(seen: &BTreeSet<usize>, n: usize) -> Result<()> {
     if seen.len() == n {
         return Ok(());
     }
@@ -93,5 +100,8 @@ pub fn all_shards(seen: &BTreeSet<usize>, n: usize) -> Result<(), String> {
         .filter(|i| !seen.contains(i))
         .map(|i| format!("{i}/{n}"))
         .collect();
-    Err(format!("shards missing: {}", missing.join(", ")))
+    Err(Error::Shards(format!(
+        "shards missing: {}",
+        missing.join(", ")
+    )))
 }

@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use shared::rng::Rng;
 
-use crate::gp::{Gp, GpConfig, Hyper};
+use crate::gp::{Gp, GpConfig, GpError, Hyper};
 pub use search::SearchConfig;
 use search::{maximise, random_point};
 use shared::rng::derive_seed;
@@ -83,6 +83,72 @@ pub trait Objective: Sync {
     fn evaluate(&self, design: &[f64], shape: usize, seed: u64) -> Outcome;
 }
 
+/// Why a search could not be made or advanced.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// A setting of the search is out of its range.
+    #[error("{field} {reason}")]
+    Config {
+        /// The setting, e.g. `population`.
+        field: &'static str,
+        /// What it must be.
+        reason: String,
+    },
+    /// An objective with no dimension or no shape.
+    #[error("an objective of {dims} dimensions and {shapes} shapes")]
+    EmptyObjective {
+        /// Its dimensions.
+        dims: usize,
+        /// Its shapes.
+        shapes: usize,
+    },
+    /// The objective is not the one the search was made for.
+    #[error(
+        "the search is over {dims} dimensions and {shapes} shapes, the objective has {got_dims} and {got_shapes}"
+    )]
+    Objective {
+        /// The search's dimensions.
+        dims: usize,
+        /// The search's shapes.
+        shapes: usize,
+        /// The objective's dimensions.
+        got_dims: usize,
+        /// The objective's shapes.
+        got_shapes: usize,
+    },
+    /// A shard outside `0 <= I < N`.
+    #[error("shard {i}/{n}: need 0 <= I < N")]
+    Shard {
+        /// I.
+        i: usize,
+        /// N.
+        n: usize,
+    },
+    /// The evaluated queries handed back are not the ones the search asked for.
+    #[error("iteration {index}: the queries given are not the {expected} the search asked for")]
+    Queries {
+        /// The iteration.
+        index: usize,
+        /// How many it asked for.
+        expected: usize,
+    },
+    /// The Gaussian process could not be fitted.
+    #[error("GP fit at iteration {index}: {source}")]
+    Fit {
+        /// The iteration.
+        index: usize,
+        /// Why.
+        source: GpError,
+    },
+}
+
+fn config(field: &'static str, reason: impl Into<String>) -> SearchError {
+    SearchError::Config {
+        field,
+        reason: reason.into(),
+    }
+}
+
 /// The search methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -118,13 +184,18 @@ impl fmt::Display for Method {
     }
 }
 
+/// A method name that is not one of [`Method::ALL`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method '{0}' (mtbo, bo, ga, random)")]
+pub struct UnknownMethod(pub String);
+
 impl FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Method, String> {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Method, UnknownMethod> {
         Method::ALL
             .into_iter()
             .find(|m| m.name() == s.to_ascii_lowercase())
-            .ok_or_else(|| format!("unknown method '{s}' (mtbo, bo, ga, random)"))
+            .ok_or_else(|| UnknownMethod(s.to_string()))
     }
 }
 
@@ -170,35 +241,39 @@ impl OptConfig {
     }
 
     /// Checks the values that would make a search meaningless.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), SearchError> {
         if self.iterations == 0 {
-            return Err("iterations must be at least 1".into());
+            return Err(config("iterations", "must be at least 1"));
         }
         if self.initial == 0 {
-            return Err("initial must be at least 1".into());
+            return Err(config("initial", "must be at least 1"));
         }
         if !(self.ucb_lambda.is_finite() && self.ucb_lambda >= 0.0) {
-            return Err(format!(
-                "ucb_lambda {} must be finite and >= 0",
-                self.ucb_lambda
+            return Err(config(
+                "ucb_lambda",
+                format!("{} must be finite and >= 0", self.ucb_lambda),
             ));
         }
         if self.population < 2 {
-            return Err(format!("population {} must be at least 2", self.population));
+            return Err(config(
+                "population",
+                format!("{} must be at least 2", self.population),
+            ));
         }
         if !(0.0..=1.0).contains(&self.mutation_rate) {
-            return Err(format!(
-                "mutation_rate {} must be in [0, 1]",
-                self.mutation_rate
+            return Err(config(
+                "mutation_rate",
+                format!("{} must be in [0, 1]", self.mutation_rate),
             ));
         }
         if self.gp.rank == 0 || self.gp.max_iterations == 0 || self.gp.restart_every == 0 {
-            return Err(
-                "gp.rank, gp.max_iterations and gp.restart_every must be at least 1".into(),
-            );
+            return Err(config(
+                "gp.rank, gp.max_iterations and gp.restart_every",
+                "must be at least 1",
+            ));
         }
         if self.search.candidates == 0 {
-            return Err("search.candidates must be at least 1".into());
+            return Err(config("search.candidates", "must be at least 1"));
         }
         Ok(())
     }
@@ -257,12 +332,10 @@ pub struct OptState {
 
 impl OptState {
     /// A new search on an objective of `dims` dimensions and `shapes` shapes.
-    pub fn new(config: OptConfig, dims: usize, shapes: usize) -> Result<OptState, String> {
+    pub fn new(config: OptConfig, dims: usize, shapes: usize) -> Result<OptState, SearchError> {
         config.check()?;
         if dims == 0 || shapes == 0 {
-            return Err(format!(
-                "an objective of {dims} dimensions and {shapes} shapes"
-            ));
+            return Err(SearchError::EmptyObjective { dims, shapes });
         }
         let mut rng = Rng::new(derive_seed(config.seed, 0, 0));
         let pending = initial_queries(&config, dims, shapes, &mut rng);
@@ -319,20 +392,19 @@ impl OptState {
     }
 
     /// Runs the next iteration on `objective`.
-    pub fn step(&mut self, objective: &dyn Objective) -> Result<&Iteration, String> {
+    pub fn step(&mut self, objective: &dyn Objective) -> Result<&Iteration, SearchError> {
         let queries = self.run_pending(objective, (0, 1))?;
         self.advance(objective, queries.into_iter().map(|(_, q)| q).collect())
     }
 
-    fn check_objective(&self, objective: &dyn Objective) -> Result<(), String> {
+    fn check_objective(&self, objective: &dyn Objective) -> Result<(), SearchError> {
         if objective.dims() != self.dims || objective.shapes() != self.shapes {
-            return Err(format!(
-                "the search is over {} dimensions and {} shapes, the objective has {} and {}",
-                self.dims,
-                self.shapes,
-                objective.dims(),
-                objective.shapes()
-            ));
+            return Err(SearchError::Objective {
+                dims: self.dims,
+                shapes: self.shapes,
+                got_dims: objective.dims(),
+                got_shapes: objective.shapes(),
+            });
         }
         Ok(())
     }
@@ -344,10 +416,10 @@ impl OptState {
         &self,
         objective: &dyn Objective,
         (i, n): (usize, usize),
-    ) -> Result<Vec<(usize, Query)>, String> {
+    ) -> Result<Vec<(usize, Query)>, SearchError> {
         self.check_objective(objective)?;
         if n == 0 || i >= n {
-            return Err(format!("shard {i}/{n}: need 0 <= I < N"));
+            return Err(SearchError::Shard { i, n });
         }
         let index = self.iterations.len();
         Ok(self
@@ -369,17 +441,17 @@ impl OptState {
         &mut self,
         objective: &dyn Objective,
         queries: Vec<Query>,
-    ) -> Result<&Iteration, String> {
+    ) -> Result<&Iteration, SearchError> {
         self.check_objective(objective)?;
         let index = self.iterations.len();
         let asked = self.pending.iter().map(|(d, h)| (d, *h));
         if queries.len() != self.pending.len()
             || !queries.iter().map(|q| (&q.design, q.shape)).eq(asked)
         {
-            return Err(format!(
-                "iteration {index}: the queries given are not the {} the search asked for",
-                self.pending.len()
-            ));
+            return Err(SearchError::Queries {
+                index,
+                expected: self.pending.len(),
+            });
         }
         let rollouts_total =
             self.rollouts() + queries.iter().map(|q| q.outcome.rollouts).sum::<u64>();
@@ -426,7 +498,7 @@ impl OptState {
         current: &Iteration,
         objective: &dyn Objective,
         rng: &mut Rng,
-    ) -> Result<(Recommendation, Vec<Pending>), String> {
+    ) -> Result<(Recommendation, Vec<Pending>), SearchError> {
         let all: Vec<&Query> = self.queries().chain(&current.queries).collect();
         let observed = all.len();
         if observed < self.config.initial {
@@ -460,7 +532,10 @@ impl OptState {
             self.hyper.as_ref(),
             fit_seed,
         )
-        .map_err(|e| format!("GP fit at iteration {}: {e}", current.index))?;
+        .map_err(|source| SearchError::Fit {
+            index: current.index,
+            source,
+        })?;
         self.hyper = Some(gp.hyper().clone());
         let search = &self.config.search;
         // The recommendation: argmax over valid designs of the mean over shapes of mu.

@@ -171,9 +171,30 @@ fn convergence_is_the_first_iteration_after_which_the_recommendation_stays() {
 fn malformed_configurations_are_refused() {
     let mut c = OptConfig::new(Method::Ga, 5, 0);
     c.population = 1;
-    assert!(OptState::new(c, 2, 2).unwrap_err().contains("population"));
+    let e = OptState::new(c, 2, 2).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SearchError::Config {
+                field: "population",
+                ..
+            }
+        ),
+        "{e}"
+    );
     let c = OptConfig::new(Method::Mtbo, 0, 0);
-    assert!(OptState::new(c, 2, 2).unwrap_err().contains("iterations"));
+    let e = OptState::new(c, 2, 2).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SearchError::Config {
+                field: "iterations",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(e.to_string(), "iterations must be at least 1");
     assert_eq!("MTBO".parse::<Method>(), Ok(Method::Mtbo));
     assert!("bayes".parse::<Method>().is_err());
 }

@@ -93,7 +93,7 @@ pub fn run(
                 }
             })
             .collect();
-        let mut base = OptState::new(config.clone(), dims, shapes)?;
+        let mut base = OptState::new(config.clone(), dims, shapes).map_err(|e| e.to_string())?;
         base.iterations = iterations;
         let x: Vec<Vec<f64>> = base.queries().map(|q| q.design.clone()).collect();
         let task: Vec<usize> = base.queries().map(|q| q.shape.unwrap_or(0)).collect();
@@ -119,7 +119,7 @@ pub fn run(
                 let mut state = base.clone();
                 state.config = c.clone();
                 let start = Instant::now();
-                state.step(&objective)?;
+                state.step(&objective).map_err(|e| e.to_string())?;
                 step.push(start.elapsed().as_secs_f64() * 1e3);
             }
             step.sort_by(f64::total_cmp);

@@ -12,8 +12,9 @@ use shared::task::TaskId;
 
 use super::{GridConfig, SamplingConfig, from_state, solve_grid, solve_sampling};
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, Policy, RandomPolicy, scene_states};
-use crate::io::write_atomically;
+use crate::io::{create_dir, write_atomically};
 use crate::plot::{LinePlot, Series, both, draw_lines, range, register_font};
 use crate::stats::{quantile, spearman};
 
@@ -134,9 +135,9 @@ pub fn compare(pairs: &[(f64, f64)], skipped: usize, ms_per_query: f64) -> Valid
 
 /// Compares the fast formula with the reference over rollout states; writes `states.csv`,
 /// `summary.json` and `scatter.{svg,png}` into the spec's folder and returns the statistics.
-pub fn run(a: &Validate) -> Result<Validation, String> {
+pub fn run(a: &Validate) -> Result<Validation> {
     if a.states == 0 || a.states > 1_000_000 {
-        return Err("--states must be in 1..=1000000".into());
+        return Err(Error::setting("--states", " must be in 1..=1000000"));
     }
     let cfg = TaskEnvConfig::new(a.task);
     let checkpoint;
@@ -147,12 +148,11 @@ pub fn run(a: &Validate) -> Result<Validation, String> {
     let policy: &dyn Policy = match &a.policy {
         Some(path) => {
             checkpoint = crate::runs::train::load_checkpoint(path)?;
-            let task = checkpoint.task().map_err(|e| e.to_string())?;
+            let task = checkpoint.task().map_err(|e| Error::file(path, e))?;
             if task != a.task {
-                return Err(format!(
-                    "{}: the policy is for {task}, not {}",
-                    path.display(),
-                    a.task
+                return Err(Error::mismatch(
+                    path,
+                    format!("the policy is for {task}, not {}", a.task),
                 ));
             }
             &FloatPolicy {
@@ -195,7 +195,7 @@ pub fn run(a: &Validate) -> Result<Validation, String> {
         skipped,
         elapsed * 1e3 * threads / results.len().max(1) as f64,
     );
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    create_dir(&a.out)?;
     let mut csv =
         String::from("state,design,shape,joints,u,v,angle,tolerance,fast_j,reference_j\n");
     let joints = a.task.spec().joints.len();
@@ -217,22 +217,18 @@ pub fn run(a: &Validate) -> Result<Validation, String> {
             q.join(",")
         ));
     }
-    write_atomically(&a.out.join(STATES_CSV), csv.as_bytes()).map_err(|e| e.to_string())?;
+    write_atomically(&a.out.join(STATES_CSV), csv.as_bytes())?;
     let summary = serde_json::json!({"task": a.task.to_string(), "method": a.reference.name(),
         "seed": a.seed, "policy": a.policy, "validation": &v});
-    write_atomically(
-        &a.out.join(SUMMARY_JSON),
-        serde_json::to_string_pretty(&summary)
-            .map_err(|e| e.to_string())?
-            .as_bytes(),
-    )
-    .map_err(|e| e.to_string())?;
+    let path = a.out.join(SUMMARY_JSON);
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::file(&path, e))?;
+    write_atomically(&path, json.as_bytes())?;
     scatter(&pairs, a.task, &a.out.join(SCATTER))?;
     Ok(v)
 }
 
 /// Fast against reference, with the diagonal.
-fn scatter(pairs: &[(f64, f64)], task: TaskId, stem: &Path) -> Result<(), String> {
+fn scatter(pairs: &[(f64, f64)], task: TaskId, stem: &Path) -> Result<()> {
     let hi = range(pairs.iter().flat_map(|(f, r)| [*f, *r]), Some(0.0)).1;
     let plot = LinePlot {
         title: format!("{task}: fast MEE against the reference"),

@@ -25,13 +25,14 @@ pub struct Agent {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LossConfig {
-    /// Surrogate clipping epsilon.
+    /// Surrogate clipping epsilon (ratio deviation, dimensionless). Default 0.2.
     pub clip: f64,
-    /// Clip the value loss too (CleanRL's `clip_vloss`).
+    /// Clip the value loss too (CleanRL's `clip_vloss`). Default true.
     pub clip_value: bool,
-    /// Entropy bonus coefficient.
+    /// Entropy bonus coefficient (per nat). Default 0: a bonus of 0.001 and a small penalty
+    /// both made Catch worse (BENCHMARKS.md).
     pub entropy_coef: f64,
-    /// Value loss coefficient.
+    /// Value loss coefficient (dimensionless). Default 0.5.
     pub value_coef: f64,
 }
 

@@ -27,34 +27,37 @@ use crate::env::{EpisodeRecord, VecEnv};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PpoConfig {
-    /// Environments stepped together.
+    /// Environments stepped together (count). Default 8: one rollout per core-and-a-half on the
+    /// 2-core machines, CleanRL's batch shape with `rollout_len`.
     pub num_envs: usize,
-    /// Steps per environment per rollout.
+    /// Steps per environment per rollout (policy actions). Default 256, so an update sees 2,048.
     pub rollout_len: usize,
-    /// Environment steps in all.
+    /// Environment steps in all (policy actions over all environments). Default 1,000,000; each
+    /// task's own budget replaces it (`env::task::Rules::training`).
     pub total_steps: u64,
-    /// Minibatches per epoch.
+    /// Minibatches per epoch (count). Default 32: minibatches of 64 steps.
     pub minibatches: usize,
-    /// Epochs per rollout.
+    /// Epochs per rollout (passes over the batch). Default 10 (CleanRL's).
     pub epochs: usize,
-    /// Adam's learning rate (annealed linearly to 0 when `anneal_lr`).
+    /// Adam's learning rate (per step, dimensionless; annealed linearly to 0 when `anneal_lr`).
+    /// Default 3e-4 (CleanRL's); each task's own replaces it (`env::task::Rules::training`).
     pub learning_rate: f64,
-    /// Anneal the learning rate.
+    /// Anneal the learning rate linearly to 0 over the run. Default true (CleanRL's).
     pub anneal_lr: bool,
-    /// Discount.
+    /// Discount per policy action (dimensionless). Default 0.99.
     pub gamma: f64,
-    /// GAE lambda.
+    /// GAE lambda (dimensionless). Default 0.95.
     pub gae_lambda: f64,
-    /// Normalise advantages per minibatch.
+    /// Normalise advantages per minibatch. Default true.
     pub norm_adv: bool,
-    /// The loss.
+    /// The loss's settings (see [`LossConfig`]).
     pub loss: LossConfig,
-    /// Global gradient-norm clip.
+    /// Global gradient-norm clip (L2 norm of all parameters' gradients). Default 0.5.
     pub max_grad_norm: f64,
-    /// Hidden widths of actor and critic.
+    /// Hidden layer widths of actor and critic (units per layer). Default [64, 64].
     pub hidden: Vec<usize>,
     /// Updates per segment (episodes are cut and generators re-seeded at segment boundaries;
-    /// checkpoints are written there).
+    /// checkpoints are written there). Default 10 (a checkpoint every 20,480 steps).
     pub segment_updates: u64,
 }
 

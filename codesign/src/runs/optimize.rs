@@ -10,6 +10,7 @@ use shared::task::{Morphology, TaskId};
 
 use crate::bo::rollouts::design_values;
 use crate::bo::{Method, OptState};
+use crate::error::{Error, Result};
 use crate::eval::EvalResult;
 use crate::io::{read_bounded, write_atomically};
 
@@ -63,32 +64,43 @@ pub struct Best {
     pub sigma: f64,
 }
 
-/// An error about `path`: its name, then what was wrong.
-pub(crate) fn state_error(path: &Path) -> impl Fn(String) -> String + '_ {
-    move |e| format!("{}: {e}", path.display())
-}
-
 /// Reads an optimisation's `state.json`.
-pub fn load_run(dir: &Path) -> Result<OptimizeRun, String> {
+pub fn load_run(dir: &Path) -> Result<OptimizeRun> {
     let path = dir.join(STATE);
-    let bytes = read_bounded(&path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
-    serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))
+    let bytes = read_bounded(&path, 256 << 20, "optimisation state")?;
+    let run: OptimizeRun = serde_json::from_slice(&bytes).map_err(|e| Error::file(&path, e))?;
+    run.task_id()
+        .map_err(|e| Error::file(&path, e))
+        .map(|_| run)
 }
 
 /// Reads an optimisation's `best.json`.
-pub fn load_best(dir: &Path) -> Result<Best, String> {
+pub fn load_best(dir: &Path) -> Result<Best> {
     let path = dir.join(BEST);
-    let bytes = read_bounded(&path, 1 << 20, "optimisation result").map_err(|e| e.to_string())?;
-    let best: Best =
-        serde_json::from_slice(&bytes).map_err(|e| state_error(&path)(e.to_string()))?;
+    let bytes = read_bounded(&path, 1 << 20, "optimisation result")?;
+    let best: Best = serde_json::from_slice(&bytes).map_err(|e| Error::file(&path, e))?;
     let task: TaskId = best
         .task
         .parse()
-        .map_err(|_| state_error(&path)(format!("field task: unknown task '{}'", best.task)))?;
+        .map_err(|_| Error::file(&path, format!("field task: unknown task '{}'", best.task)))?;
     Morphology::new(task, &best.morphology)
-        .map_err(|e| state_error(&path)(format!("field morphology: {e}")))?;
+        .map_err(|e| Error::file(&path, format!("field morphology: {e}")))?;
     Ok(best)
 }
+
+impl OptimizeRun {
+    /// The task the run is for, or what is wrong with its `task` field.
+    pub fn task_id(&self) -> Result<TaskId, UnknownTaskField> {
+        self.task
+            .parse()
+            .map_err(|_| UnknownTaskField(self.task.clone()))
+    }
+}
+
+/// A run file's `task` field that names no task.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("field task: unknown task '{0}'")]
+pub struct UnknownTaskField(pub String);
 
 /// `history.csv`: one row per query.
 pub fn history_csv(task: TaskId, state: &OptState) -> String {
@@ -130,14 +142,15 @@ pub fn history_csv(task: TaskId, state: &OptState) -> String {
 }
 
 /// Writes `state.json` and `history.csv` of `run` into `dir`, each atomically.
-pub fn save(dir: &Path, task: TaskId, run: &OptimizeRun) -> Result<(), String> {
-    let json = serde_json::to_vec(run).map_err(|e| e.to_string())?;
-    write_atomically(&dir.join(STATE), &json).map_err(|e| e.to_string())?;
+pub fn save(dir: &Path, task: TaskId, run: &OptimizeRun) -> Result<()> {
+    let path = dir.join(STATE);
+    let json = serde_json::to_vec(run).map_err(|e| Error::file(&path, e))?;
+    write_atomically(&path, &json)?;
     write_atomically(
         &dir.join(HISTORY),
         history_csv(task, &run.search).as_bytes(),
-    )
-    .map_err(|e| e.to_string())
+    )?;
+    Ok(())
 }
 
 /// What `optimize --shard I/N` prints: one shard of one GA generation, evaluated.

@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::bo::Method;
+use crate::error::{Error, Result};
 use crate::io::read_bounded;
 
 /// The whole table ([`Table`]).
@@ -81,10 +82,10 @@ pub struct Table {
 }
 
 /// Reads a table folder's `table.json`, naming the file (and serde the field) in errors.
-pub fn load_table(dir: &Path) -> Result<Table, String> {
+pub fn load_table(dir: &Path) -> Result<Table> {
     let path = dir.join(TABLE_JSON);
-    let bytes = read_bounded(&path, 64 << 20, "table").map_err(|e| e.to_string())?;
-    serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    let bytes = read_bounded(&path, 64 << 20, "table")?;
+    serde_json::from_slice(&bytes).map_err(|e| Error::file(&path, e))
 }
 
 /// The table as Markdown, ours beside the paper's.

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::io::read_bounded;
 use crate::ppo::checkpoint::{self, Checkpoint};
 use crate::ppo::train::UpdateMetrics;
@@ -18,9 +19,9 @@ pub const CONFIG: &str = "config.json";
 pub const METRICS_HEADER: &str = "update,steps,episodes,success_rate,mean_return,mean_mee,policy_loss,value_loss,entropy,approx_kl,clip_fraction,learning_rate,fps\n";
 
 /// Reads a checkpoint file, naming it in every error.
-pub fn load_checkpoint(path: &Path) -> Result<Checkpoint, String> {
-    let bytes = read_bounded(path, checkpoint::MAX_LEN, "checkpoint").map_err(|e| e.to_string())?;
-    Checkpoint::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+pub fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
+    let bytes = read_bounded(path, checkpoint::MAX_LEN, "checkpoint")?;
+    Checkpoint::decode(&bytes).map_err(|e| Error::file(path, e))
 }
 
 /// One row of `metrics.csv`: an update's metrics and its throughput, steps per second.

@@ -10,6 +10,7 @@ use shared::blob::{self, MAX_BLOB_LEN};
 use shared::task::TaskId;
 
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{
     EpisodeOutcome, EvalResult, FloatPolicy, controller_episodes, episodes, summarise,
 };
@@ -72,9 +73,9 @@ impl Evaluated {
 }
 
 /// Runs the episodes (all of them, or the spec's shard's) and returns what they measured.
-pub fn run(a: &Evaluation) -> Result<Evaluated, String> {
+pub fn run(a: &Evaluation) -> Result<Evaluated> {
     if a.episodes == 0 {
-        return Err("--episodes must be at least 1".into());
+        return Err(Error::setting("--episodes", " must be at least 1"));
     }
     let arm = a.fidelity == Fidelity::Arm;
     let mut cfg = TaskEnvConfig::new(a.task);
@@ -86,12 +87,11 @@ pub fn run(a: &Evaluation) -> Result<Evaluated, String> {
     let (outcomes, source) = match (&a.policy, &a.blob) {
         (Some(path), None) => {
             let c = load_checkpoint(path)?;
-            let task = c.task().map_err(|e| e.to_string())?;
+            let task = c.task().map_err(|e| Error::file(path, e))?;
             if task != a.task {
-                return Err(format!(
-                    "{}: the policy is for {task}, not {}",
-                    path.display(),
-                    a.task
+                return Err(Error::mismatch(
+                    path,
+                    format!("the policy is for {task}, not {}", a.task),
                 ));
             }
             cfg.mee_weight = c.env.mee_weight;
@@ -108,24 +108,23 @@ pub fn run(a: &Evaluation) -> Result<Evaluated, String> {
             (episodes(&policy, &cfg, &indices, a.seed), path)
         }
         (None, Some(path)) => {
-            let bytes =
-                read_bounded(path, MAX_BLOB_LEN, "policy blob").map_err(|e| e.to_string())?;
-            let blob = blob::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            let bytes = read_bounded(path, MAX_BLOB_LEN, "policy blob")?;
+            let blob = blob::decode(&bytes).map_err(|e| Error::file(path, e))?;
             if blob.task() != a.task {
-                return Err(format!(
-                    "{}: the blob is for {}, not {}",
-                    path.display(),
-                    blob.task(),
-                    a.task
+                return Err(Error::mismatch(
+                    path,
+                    format!("the blob is for {}, not {}", blob.task(), a.task),
                 ));
             }
             if let Some(m) = crate::inputs::morphology(a.task, a.morphology.as_deref())?
                 && m != blob.morphology
             {
-                return Err(format!(
-                    "{}: the blob runs with the design {:?}; --morphology cannot change it",
-                    path.display(),
-                    blob.morphology.values()
+                return Err(Error::mismatch(
+                    path,
+                    format!(
+                        "the blob runs with the design {:?}; --morphology cannot change it",
+                        blob.morphology.values()
+                    ),
                 ));
             }
             cfg.sigma = match a.sigma {
@@ -140,7 +139,11 @@ pub fn run(a: &Evaluation) -> Result<Evaluated, String> {
             };
             (r, path)
         }
-        _ => return Err("give --policy CHECKPOINT or --blob FILE".into()),
+        _ => {
+            return Err(Error::Request(
+                "give --policy CHECKPOINT or --blob FILE".into(),
+            ));
+        }
     };
     let task = a.task;
     let path_of = source.display().to_string();

@@ -9,6 +9,7 @@ use shared::blob::{Provenance, decode};
 use shared::task::TaskId;
 
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{EvalResult, FloatPolicy, evaluate, rollout_states};
 use crate::export::{Int8Policy, action_error, quantise};
 use crate::io::write_atomically;
@@ -78,34 +79,40 @@ impl Exported {
 }
 
 /// Quantises, verifies and writes the blob; returns what it verified.
-pub fn run(a: &Export) -> Result<Exported, String> {
+pub fn run(a: &Export) -> Result<Exported> {
     let c = load_checkpoint(&a.policy)?;
-    let task = c.task().map_err(|e| e.to_string())?;
+    let task = c.task().map_err(|e| Error::file(&a.policy, e))?;
     let values = match (&a.morphology, &a.from_optimize) {
-        (Some(_), Some(_)) => return Err("give --morphology or --from-optimize, not both".into()),
+        (Some(_), Some(_)) => {
+            return Err(Error::Request(
+                "give --morphology or --from-optimize, not both".into(),
+            ));
+        }
         (Some(v), None) => v.clone(),
         (None, Some(dir)) => {
             let best = crate::runs::optimize::load_best(dir)?;
             if best.task != task.name() {
-                return Err(format!(
-                    "{}: the search is for {}, the policy for {task}",
-                    dir.join(crate::runs::optimize::BEST).display(),
-                    best.task
+                return Err(Error::mismatch(
+                    dir.join(crate::runs::optimize::BEST),
+                    format!("the search is for {}, the policy for {task}", best.task),
                 ));
             }
             best.morphology
         }
         (None, None) => {
-            return Err(
+            return Err(Error::Request(
                 "the design the blob runs with: --morphology v1,v2,... or --from-optimize DIR"
                     .into(),
-            );
+            ));
         }
     };
-    let morphology =
-        crate::inputs::morphology(task, Some(&values))?.ok_or("--morphology is empty")?;
+    let morphology = crate::inputs::morphology(task, Some(&values))?
+        .ok_or_else(|| Error::setting("--morphology", " is empty"))?;
     if a.states < 100 || a.episodes == 0 {
-        return Err("--states must be at least 100 and --episodes at least 1".into());
+        return Err(Error::setting(
+            "--states",
+            " must be at least 100 and --episodes at least 1",
+        ));
     }
     let mut cfg = TaskEnvConfig::new(task);
     cfg.sigma = c.env.sigma;
@@ -119,8 +126,8 @@ pub fn run(a: &Export) -> Result<Exported, String> {
     // Calibrate on one set of rollout states, verify on another.
     let calib = rollout_states(&float, &cfg, a.states, a.seed);
     let verify = rollout_states(&float, &cfg, a.states, a.seed ^ 0x5eed);
-    let q = quantise(&c.state.agent, &c.state.obs_stats, &calib).map_err(|e| e.to_string())?;
-    let net = q.network().map_err(|e| e.to_string())?;
+    let q = quantise(&c.state.agent, &c.state.obs_stats, &calib)?;
+    let net = q.network().map_err(Error::Network)?;
     let int8 = Int8Policy(&net);
     let (max_err, p99_err) = action_error(&float, &int8, &verify);
     let f = evaluate(&float, &cfg, a.episodes, a.seed);
@@ -130,11 +137,14 @@ pub fn run(a: &Export) -> Result<Exported, String> {
         training_steps: c.state.global_step,
         success_rate: i.success_rate as f32,
     };
-    let bytes = q
-        .encode(&morphology, provenance)
-        .map_err(|e| e.to_string())?;
+    let bytes = q.encode(&morphology, provenance)?;
     // The bytes as the runtime will read them must give exactly the actions verified above.
-    let blob = decode(&bytes).map_err(|e| format!("the encoded blob does not decode: {e}"))?;
+    let blob = decode(&bytes).map_err(|e| {
+        Error::mismatch(
+            &a.out,
+            format!("the encoded blob does not decode: {e}; not written"),
+        )
+    })?;
     let decoded = Int8Policy(&blob.network);
     let (mut x, mut y) = (Vec::new(), Vec::new());
     use crate::eval::Policy;
@@ -142,12 +152,13 @@ pub fn run(a: &Export) -> Result<Exported, String> {
         int8.act(s, &mut x);
         decoded.act(s, &mut y);
         if x.iter().zip(&y).any(|(a, b)| a.to_bits() != b.to_bits()) {
-            return Err(
-                "the decoded blob's actions differ from the verified network's: not written".into(),
-            );
+            return Err(Error::mismatch(
+                &a.out,
+                "the decoded blob's actions differ from the verified network's: not written",
+            ));
         }
     }
-    write_atomically(&a.out, &bytes).map_err(|e| e.to_string())?;
+    write_atomically(&a.out, &bytes)?;
     Ok(Exported {
         task,
         path: a.out.clone(),

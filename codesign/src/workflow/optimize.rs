@@ -14,9 +14,10 @@ use shared::task::{Morphology, TaskId};
 use crate::bo::rollouts::{RolloutObjective, design_values};
 use crate::bo::{Method, OptConfig, OptState};
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, evaluate};
 use crate::io::{create_dir, read_bounded, write_atomically};
-use crate::runs::optimize::{BEST, Best, GaShard, OptimizeRun, STATE, load_run, save, state_error};
+use crate::runs::optimize::{BEST, Best, GaShard, OptimizeRun, STATE, load_run, save};
 
 /// One search: what it runs on, how, and where its folder is.
 #[derive(Clone, Debug)]
@@ -66,23 +67,21 @@ fn load_policy(
     path: &Path,
     task: Option<TaskId>,
     crc: Option<u32>,
-) -> Result<(crate::ppo::checkpoint::Checkpoint, TaskId, u32), String> {
-    let bytes = read_bounded(path, crate::ppo::checkpoint::MAX_LEN, "checkpoint")
-        .map_err(|e| e.to_string())?;
+) -> Result<(crate::ppo::checkpoint::Checkpoint, TaskId, u32)> {
+    let bytes = read_bounded(path, crate::ppo::checkpoint::MAX_LEN, "checkpoint")?;
     let policy_crc32 = shared::blob::crc32(&bytes);
     if crc.is_some_and(|c| c != policy_crc32) {
-        return Err(format!(
-            "{}: not the checkpoint the search was started with (its CRC-32 differs)",
-            path.display()
+        return Err(Error::mismatch(
+            path,
+            "not the checkpoint the search was started with (its CRC-32 differs)",
         ));
     }
-    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let found = c.task().map_err(|e| e.to_string())?;
+    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).map_err(|e| Error::file(path, e))?;
+    let found = c.task().map_err(|e| Error::file(path, e))?;
     if let Some(t) = task.filter(|t| *t != found) {
-        return Err(format!(
-            "{}: the policy is for {found}, not {t}",
-            path.display()
+        return Err(Error::mismatch(
+            path,
+            format!("the policy is for {found}, not {t}"),
         ));
     }
     Ok((c, found, policy_crc32))
@@ -102,23 +101,28 @@ fn rollout_world(
 }
 
 /// Checks the arguments, and makes the search (or reads it from `--out` when `resume`).
-fn setup(a: &Search, resume: bool) -> Result<Setup, String> {
+fn setup(a: &Search, resume: bool) -> Result<Setup> {
     let (c, task, policy_crc32) = load_policy(&a.policy, Some(a.task), None)?;
     if a.episodes == 0 || a.test_episodes == 0 {
-        return Err("--episodes and --test-episodes must be at least 1".into());
+        return Err(Error::setting(
+            "--episodes and --test-episodes",
+            " must be at least 1",
+        ));
     }
     let sigma = match a.sigma {
         Some(s) => crate::inputs::sigma(s)?,
         None => c.env.sigma,
     };
-    create_dir(&a.out).map_err(|e| e.to_string())?;
+    create_dir(&a.out)?;
     let state_path = a.out.join(STATE);
     let run = if resume {
         let run = load_run(&a.out)?;
         let mismatch = |what: &str| {
-            format!(
-                "{}: the saved search has another {what}; rerun without --resume into a new --out",
-                state_path.display()
+            Error::mismatch(
+                &state_path,
+                format!(
+                    "the saved search has another {what}; rerun without --resume into a new --out"
+                ),
             )
         };
         if run.task != task.name() {
@@ -140,9 +144,9 @@ fn setup(a: &Search, resume: bool) -> Result<Setup, String> {
         run
     } else {
         if state_path.exists() {
-            return Err(format!(
-                "{} already holds a search: pass --resume to continue it, or choose another --out",
-                a.out.display()
+            return Err(Error::mismatch(
+                &a.out,
+                "already holds a search: pass --resume to continue it, or choose another --out",
             ));
         }
         let iterations = a
@@ -175,12 +179,17 @@ fn setup(a: &Search, resume: bool) -> Result<Setup, String> {
 
 /// `optimize --shard I/N`: evaluates one shard of the current GA generation (creating the
 /// search when absent, continuing it when present).
-pub fn run_shard(a: &Search) -> Result<GaShard, String> {
-    let shard = a.shard.ok_or("run_shard needs --shard")?;
+pub fn run_shard(a: &Search) -> Result<GaShard> {
+    let shard = a
+        .shard
+        .ok_or_else(|| Error::Request("run_shard needs --shard".into()))?;
     if a.method != Method::Ga {
-        return Err(format!(
-            "--shard splits a GA generation's population; {} runs one query per iteration",
-            a.method
+        return Err(Error::setting(
+            "--shard",
+            format!(
+                " splits a GA generation's population; {} runs one query per iteration",
+                a.method
+            ),
         ));
     }
     let state_path = a.out.join(STATE);
@@ -191,17 +200,16 @@ pub fn run_shard(a: &Search) -> Result<GaShard, String> {
         r => r?,
     };
     if s.run.search.finished() {
-        return Err(format!(
+        return Err(Error::Request(format!(
             "{}: all {} generations are done; run optimize with --resume and without --shard to re-evaluate the best design",
             state_path.display(),
             s.run.search.config.iterations
-        ));
+        )));
     }
     if s.created {
         save(&a.out, s.task, &s.run)?;
     }
-    let state =
-        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
+    let state = read_bounded(&state_path, 256 << 20, "optimisation state")?;
     let policy = FloatPolicy {
         agent: &s.checkpoint.state.agent,
         obs_stats: &s.checkpoint.state.obs_stats,
@@ -222,48 +230,51 @@ pub fn run_shard(a: &Search) -> Result<GaShard, String> {
 /// the state, as an unsharded `optimize` would have after that generation. Returns a summary:
 /// task, generation (0-based), generations, shards, best_design, best_value, rollouts_total,
 /// finished.
-pub fn merge_generation(
-    dir: &Path,
-    shards: &[(&Path, GaShard)],
-) -> Result<serde_json::Value, String> {
+pub fn merge_generation(dir: &Path, shards: &[(&Path, GaShard)]) -> Result<serde_json::Value> {
     let state_path = dir.join(STATE);
-    let state =
-        read_bounded(&state_path, 256 << 20, "optimisation state").map_err(|e| e.to_string())?;
+    let state = read_bounded(&state_path, 256 << 20, "optimisation state")?;
     let crc = shared::blob::crc32(&state);
     let mut run = load_run(dir)?;
     let generation = run.search.iterations.len();
-    let n = shards.first().ok_or("no GA shards given")?.1.shard.1;
+    let n = shards
+        .first()
+        .ok_or_else(|| Error::Shards("no GA shards given".into()))?
+        .1
+        .shard
+        .1;
     let mut queries: Vec<Option<crate::bo::Query>> = vec![None; run.search.pending.len()];
     let mut seen = std::collections::BTreeSet::new();
     for (path, s) in shards {
         if s.ga_generation != generation || s.state_crc32 != crc {
-            return Err(format!(
+            return Err(Error::Shards(format!(
                 "{}: a shard of generation {} of another state than {} (at generation {generation}); was it merged already?",
                 path.display(),
                 s.ga_generation,
                 state_path.display()
-            ));
+            )));
         }
         if s.shard.1 != n {
-            return Err(format!(
+            return Err(Error::Shards(format!(
                 "{}: a shard of {} shards, not {n}",
                 path.display(),
                 s.shard.1
-            ));
+            )));
         }
         if !seen.insert(s.shard.0) {
-            return Err(format!(
+            return Err(Error::Shards(format!(
                 "{}: shard {}/{n} given twice",
                 path.display(),
                 s.shard.0
-            ));
+            )));
         }
         for (q, query) in &s.queries {
             if q % n != s.shard.0 || *q >= queries.len() || queries[*q].is_some() {
-                return Err(format!(
-                    "{}: field queries: query {q} is not one of shard {}/{n}",
-                    path.display(),
-                    s.shard.0
+                return Err(Error::file(
+                    *path,
+                    format!(
+                        "field queries: query {q} is not one of shard {}/{n}",
+                        s.shard.0
+                    ),
                 ));
             }
             queries[*q] = Some(query.clone());
@@ -273,11 +284,9 @@ pub fn merge_generation(
     let queries: Vec<crate::bo::Query> = queries
         .into_iter()
         .enumerate()
-        .map(|(q, x)| x.ok_or(format!("query {q} is in no shard")))
-        .collect::<Result<_, _>>()?;
-    let task: TaskId = run.task.parse().map_err(|_| {
-        state_error(&state_path)(format!("field task: unknown task '{}'", run.task))
-    })?;
+        .map(|(q, x)| x.ok_or_else(|| Error::Shards(format!("query {q} is in no shard"))))
+        .collect::<Result<_>>()?;
+    let task: TaskId = run.task_id().map_err(|e| Error::file(&state_path, e))?;
     let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
     let policy = FloatPolicy {
         agent: &c.state.agent,
@@ -307,9 +316,11 @@ pub fn merge_generation(
 
 /// Runs (or resumes) a search to its end, re-evaluates the recommended design, writes
 /// `best.json` and returns it.
-pub fn run(a: &Search) -> Result<Best, String> {
+pub fn run(a: &Search) -> Result<Best> {
     if a.shard.is_some() {
-        return Err("--shard prints a shard, not a result: use run_shard".into());
+        return Err(Error::Request(
+            "--shard prints a shard, not a result: use run_shard".into(),
+        ));
     }
     let Setup {
         task,
@@ -345,11 +356,15 @@ pub fn run(a: &Search) -> Result<Best, String> {
         save(&a.out, task, &run)?;
     }
     bar.finish_and_clear();
-    let last = run.search.best().ok_or("the search ran no iteration")?;
+    let last = run
+        .search
+        .best()
+        .ok_or_else(|| Error::Request("the search ran no iteration".into()))?;
     let morphology = design_values(task, &last.best_design);
     let mut test_world = world;
     test_world.morphology = Some(
-        Morphology::new(task, &morphology).map_err(|e| format!("the recommended design: {e}"))?,
+        Morphology::new(task, &morphology)
+            .map_err(|e| Error::file(a.out.join(STATE), format!("the recommended design: {e}")))?,
     );
     let test = evaluate(
         &policy,
@@ -373,7 +388,7 @@ pub fn run(a: &Search) -> Result<Best, String> {
         test,
         sigma,
     };
-    let json = serde_json::to_vec_pretty(&best).map_err(|e| e.to_string())?;
-    write_atomically(&a.out.join(BEST), &json).map_err(|e| e.to_string())?;
+    let json = serde_json::to_vec_pretty(&best).map_err(|e| Error::file(a.out.join(BEST), e))?;
+    write_atomically(&a.out.join(BEST), &json)?;
     Ok(best)
 }

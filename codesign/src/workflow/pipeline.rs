@@ -19,6 +19,7 @@ use shared::task::{Morphology, TaskId};
 use crate::bo::Method;
 use crate::bo::rollouts::EPISODES_PER_QUERY;
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{RandomPolicy, evaluate as evaluate_policy};
 use crate::io::{read_bounded, write_atomically};
 use crate::runs::optimize::STATE;
@@ -90,15 +91,15 @@ fn blob_is(path: &Path, task: TaskId, design: &[f64]) -> bool {
 }
 
 /// Runs `s` and writes its CSV to `path` atomically; returns the points.
-fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>, String> {
+fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>> {
     let points = sweep::points(&sweep::run(s)?);
-    write_atomically(path, csv(&points).as_bytes()).map_err(|e| e.to_string())?;
+    write_atomically(path, csv(&points).as_bytes())?;
     Ok(points)
 }
 
 /// Runs (or continues) the pipeline; each stage's name goes to `log` as it starts (unless
 /// quiet). Returns the summary it wrote.
-pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary, String> {
+pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     let task = a.task;
     let quick = a.budget == Budget::Quick;
     let (iterations, sweep_episodes) = if quick {
@@ -106,7 +107,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary, String> {
     } else {
         (task.spec().design_iterations as usize, 250)
     };
-    crate::io::create_dir(&a.out).map_err(|e| e.to_string())?;
+    crate::io::create_dir(&a.out)?;
 
     let train_dir = a.out.join(pipeline::TRAIN);
     let checkpoint = train_dir.join(CHECKPOINT);
@@ -183,8 +184,12 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary, String> {
     })?
     .result;
     let mut world = TaskEnvConfig::new(task);
-    world.morphology =
-        Some(Morphology::new(task, &best.morphology).map_err(|e| format!("chosen design: {e}"))?);
+    world.morphology = Some(Morphology::new(task, &best.morphology).map_err(|e| {
+        Error::file(
+            search_dir.join(crate::runs::optimize::BEST),
+            format!("chosen design: {e}"),
+        )
+    })?);
     let random_policy = evaluate_policy(
         &RandomPolicy {
             actions: task.spec().actions.len(),
@@ -262,13 +267,13 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary, String> {
         blob_path: blob_path.display().to_string(),
         report_path: report_path.display().to_string(),
     };
-    let json = serde_json::to_vec_pretty(&summary).map_err(|e| e.to_string())?;
-    write_atomically(&a.out.join(pipeline::SUMMARY), &json).map_err(|e| e.to_string())?;
+    let json = serde_json::to_vec_pretty(&summary)
+        .map_err(|e| Error::file(a.out.join(pipeline::SUMMARY), e))?;
+    write_atomically(&a.out.join(pipeline::SUMMARY), &json)?;
     write_atomically(
         &a.out.join(pipeline::REPORT_MD),
         markdown(&summary).as_bytes(),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     stage(log, a.quiet, "report");
     report::run(&Report {
         dir: a.out.clone(),

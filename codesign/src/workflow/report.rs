@@ -13,10 +13,11 @@ use plotters::prelude::*;
 use shared::task::{DisturbanceKind, TaskId};
 
 use crate::bo::rollouts::design_values;
+use crate::error::{Error, Result};
 use crate::io::{read_bounded, write_atomically};
 use crate::plot::{
-    LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, draw_lines, range,
-    register_font,
+    DrawError, LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, draw_lines,
+    range, register_font,
 };
 use crate::runs::pipeline;
 use crate::runs::train::{CONFIG, METRICS};
@@ -37,20 +38,19 @@ pub struct Report {
 }
 
 /// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
-fn run_condition(dir: &Path) -> Result<(bool, f64), String> {
+fn run_condition(dir: &Path) -> Result<(bool, f64)> {
     let path = dir.join(CONFIG);
     let text = read_text(&path)?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::file(&path, e))?;
     let field = |name: &str| {
         v[name]
             .as_f64()
-            .ok_or_else(|| format!("{}: no number '{name}'", path.display()))
+            .ok_or_else(|| Error::file(&path, format!("no number '{name}'")))
     };
     Ok((field("mee_weight")? > 0.0, field("sigma")?))
 }
 
-fn run_label(dir: &Path) -> Result<String, String> {
+fn run_label(dir: &Path) -> Result<String> {
     let (mee, sigma) = run_condition(dir)?;
     Ok(format!(
         "{}, {}",
@@ -64,7 +64,7 @@ fn run_label(dir: &Path) -> Result<String, String> {
 }
 
 /// The colour of a run's curves, by what it was trained with.
-fn run_color(dir: &Path) -> Result<RGBColor, String> {
+fn run_color(dir: &Path) -> Result<RGBColor> {
     let (mee, sigma) = run_condition(dir)?;
     Ok(condition_color(mee, sigma > 0.0))
 }
@@ -84,11 +84,11 @@ fn draw_table<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     task: TaskId,
     rows: &[TableRow],
-) -> Result<(), String>
+) -> std::result::Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let n = rows.len();
     let mut chart = ChartBuilder::on(&root)
@@ -173,7 +173,7 @@ where
 }
 
 /// The rows of a `codesign table` folder's table.json.
-fn table_rows(dir: &Path) -> Result<Vec<TableRow>, String> {
+fn table_rows(dir: &Path) -> Result<Vec<TableRow>> {
     let table = crate::runs::table::load_table(dir)?;
     Ok(table
         .rows
@@ -191,13 +191,13 @@ fn table_rows(dir: &Path) -> Result<Vec<TableRow>, String> {
         .collect())
 }
 
-fn read_text(path: &Path) -> Result<String, String> {
-    let bytes = read_bounded(path, 64 << 20, "report input").map_err(|e| e.to_string())?;
-    String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))
+fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bounded(path, 64 << 20, "report input")?;
+    String::from_utf8(bytes).map_err(|_| Error::file(path, "not UTF-8 text"))
 }
 
 /// `(x, y)` columns of a CSV with a header, by name; rows that do not parse are errors.
-fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String> {
+fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
     let text = read_text(path)?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
@@ -205,7 +205,7 @@ fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String>
         header
             .iter()
             .position(|h| *h == name)
-            .ok_or_else(|| format!("{}: no column '{name}'", path.display()))
+            .ok_or_else(|| Error::file(path, format!("no column '{name}'")))
     };
     let (ix, iy) = (col(x)?, col(y)?);
     lines
@@ -215,7 +215,7 @@ fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String>
             let get = |i: usize| {
                 f.get(i)
                     .and_then(|v| v.parse::<f64>().ok())
-                    .ok_or_else(|| format!("{}: line {}: bad value", path.display(), k + 2))
+                    .ok_or_else(|| Error::file(path, format!("line {}: bad value", k + 2)))
             };
             Ok((get(ix)?, get(iy)?))
         })
@@ -223,15 +223,15 @@ fn csv_columns(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String>
 }
 
 /// Draws the figures and writes `report.html`; returns the page's path.
-pub fn run(a: &Report) -> Result<PathBuf, String> {
-    let run = crate::runs::optimize::load_run(&a.dir.join(pipeline::SEARCH))?;
+pub fn run(a: &Report) -> Result<PathBuf> {
+    let search = a.dir.join(pipeline::SEARCH);
+    let run = crate::runs::optimize::load_run(&search)?;
     let task: TaskId = run
-        .task
-        .parse()
-        .map_err(|_| format!("{}: unknown task '{}'", a.dir.display(), run.task))?;
+        .task_id()
+        .map_err(|e| Error::file(search.join(crate::runs::optimize::STATE), e))?;
     let png = register_font();
     let figures = a.dir.join(pipeline::FIGURES);
-    crate::io::create_dir(&figures).map_err(|e| e.to_string())?;
+    crate::io::create_dir(&figures)?;
 
     // Training success against steps.
     let train = csv_columns(
@@ -314,7 +314,7 @@ pub fn run(a: &Report) -> Result<PathBuf, String> {
             });
         }
     }
-    let paper = crate::paper::PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
+    let paper = crate::paper::PaperFigures::load(a.paper.as_deref())?;
     for (label, c) in paper.sweeps(task) {
         series.push(Series {
             label: format!("paper: {label}"),
@@ -400,7 +400,7 @@ pub fn run(a: &Report) -> Result<PathBuf, String> {
     if let Err(why) = &png {
         html.push_str(&format!(
             "<p><em>PNG figures not drawn: {}</em></p>\n",
-            escape(why)
+            escape(&why.to_string())
         ));
     }
     html.push_str("<h2>Training</h2>\n");
@@ -420,7 +420,7 @@ pub fn run(a: &Report) -> Result<PathBuf, String> {
     }
     html.push_str("</body></html>\n");
     let page = a.dir.join(pipeline::REPORT_HTML);
-    write_atomically(&page, html.as_bytes()).map_err(|e| e.to_string())?;
+    write_atomically(&page, html.as_bytes())?;
     Ok(page)
 }
 
@@ -458,6 +458,7 @@ mod tests {
         assert_eq!(run_label(&d).unwrap(), "w/ MEE, no disturbance");
         std::fs::write(d.join("config.json"), r#"{"sigma": 0}"#).unwrap();
         let e = run_label(&d).unwrap_err();
+        let e = e.to_string();
         assert!(e.contains("config.json") && e.contains("mee_weight"), "{e}");
     }
 
@@ -497,6 +498,7 @@ mod tests {
         // A table.json that is not a table is refused, naming the file and the missing field.
         std::fs::write(d.join(TABLE_JSON), r#"{"rows": [{"method": "bo"}]}"#).unwrap();
         let e = table_rows(&d).unwrap_err();
+        let e = e.to_string();
         assert!(e.contains(TABLE_JSON) && e.contains("with_mee"), "{e}");
     }
 }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use firmware_sim::Fidelity;
 use shared::task::TaskId;
 
+use crate::error::{Error, Result};
 use crate::runs::sweep::SweepPoint;
 use crate::workflow::evaluate::{self, Evaluated, Evaluation};
 
@@ -34,7 +35,7 @@ pub struct Sweep {
 }
 
 /// Evaluates every sigma of the sweep: (sigma, what its episodes measured), in order.
-pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>, String> {
+pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
     let spec = a.task.spec();
     let sigmas = a.sigmas.clone().unwrap_or_else(|| {
         (0..spec.disturbance.sweep_points)
@@ -42,7 +43,7 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>, String> {
             .collect()
     });
     if sigmas.is_empty() {
-        return Err("--sigmas is empty".into());
+        return Err(Error::setting("--sigmas", " is empty"));
     }
     sigmas
         .into_iter()

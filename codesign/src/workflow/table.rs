@@ -17,6 +17,7 @@ use shared::task::{Morphology, TaskId};
 use crate::bo::Method;
 use crate::bo::rollouts::design_values;
 use crate::env::task::TaskEnvConfig;
+use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, evaluate};
 use crate::io::{read_bounded, write_atomically};
 use crate::paper::PaperFigures;
@@ -64,7 +65,7 @@ fn search_q(
     test_episodes: usize,
     sigma: f64,
     seed: u64,
-) -> Result<SearchQ, String> {
+) -> Result<SearchQ> {
     let run = load_run(dir)?;
     let key = (run.search.iterations.len(), test_episodes, sigma);
     let cache = dir.join(Q_CACHE);
@@ -89,8 +90,9 @@ fn search_q(
     for (k, it) in last.iter().enumerate() {
         let mut w = world.clone();
         w.morphology = Some(
-            Morphology::new(task, &design_values(task, &it.best_design))
-                .map_err(|e| format!("{}: iteration {}: {e}", dir.display(), it.index))?,
+            Morphology::new(task, &design_values(task, &it.best_design)).map_err(|e| {
+                Error::file(dir.join(STATE), format!("iteration {}: {e}", it.index))
+            })?,
         );
         success.push(
             evaluate(&policy, &w, test_episodes, derive_seed(seed, 7, k as u64)).success_rate,
@@ -104,22 +106,27 @@ fn search_q(
         rollouts: run.search.rollouts(),
         key,
     };
-    let json = serde_json::to_vec_pretty(&q).map_err(|e| e.to_string())?;
-    write_atomically(&cache, &json).map_err(|e| e.to_string())?;
+    let json = serde_json::to_vec_pretty(&q).map_err(|e| Error::file(&cache, e))?;
+    write_atomically(&cache, &json)?;
     Ok(q)
 }
 
 /// Runs (or resumes) every search of the table, writes `table.json` and `table.md` into its
 /// folder, and returns it; each search's result line goes to `log` as it ends.
-pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table, String> {
+pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
     if a.mee_policies.is_empty() && a.no_mee_policies.is_empty() {
-        return Err("give at least one policy: --mee-policies and/or --no-mee-policies".into());
+        return Err(Error::Request(
+            "give at least one policy: --mee-policies and/or --no-mee-policies".into(),
+        ));
     }
     if a.methods.is_empty() {
-        return Err("--methods must name at least one method".into());
+        return Err(Error::setting(
+            "--methods",
+            " must name at least one method",
+        ));
     }
-    let paper = PaperFigures::load(a.paper.as_deref()).map_err(|e| e.to_string())?;
-    crate::io::create_dir(&a.out).map_err(|e| e.to_string())?;
+    let paper = PaperFigures::load(a.paper.as_deref())?;
+    crate::io::create_dir(&a.out)?;
     let mut rows = Vec::new();
     for &method in &a.methods {
         for (with_mee, policies) in [(true, &a.mee_policies), (false, &a.no_mee_policies)] {
@@ -200,8 +207,9 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table, String> {
         test_episodes: a.test_episodes,
     };
     let md = markdown(&table);
-    write_atomically(&a.out.join(TABLE_MD), md.as_bytes()).map_err(|e| e.to_string())?;
-    let json = serde_json::to_vec_pretty(&table).map_err(|e| e.to_string())?;
-    write_atomically(&a.out.join(TABLE_JSON), &json).map_err(|e| e.to_string())?;
+    write_atomically(&a.out.join(TABLE_MD), md.as_bytes())?;
+    let json =
+        serde_json::to_vec_pretty(&table).map_err(|e| Error::file(a.out.join(TABLE_JSON), e))?;
+    write_atomically(&a.out.join(TABLE_JSON), &json)?;
     Ok(table)
 }

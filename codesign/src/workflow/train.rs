@@ -13,6 +13,7 @@ use shared::task::TaskId;
 use crate::config::TrainConfig;
 use crate::env::task::{TaskEnv, TaskEnvConfig};
 use crate::env::{Env, VecEnv};
+use crate::error::{Error, Result};
 use crate::io::{create_dir, write_atomically};
 use crate::ppo::checkpoint::{Checkpoint, EnvSettings};
 use crate::ppo::train::Trainer;
@@ -48,9 +49,9 @@ pub struct Training {
 }
 
 /// The environments of a run.
-pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv, String> {
-    let task =
-        TaskId::from_code(env.task).ok_or_else(|| format!("unknown task code {}", env.task))?;
+pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv> {
+    let task = TaskId::from_code(env.task)
+        .ok_or_else(|| Error::Request(format!("unknown task code {}", env.task)))?;
     let mut cfg = TaskEnvConfig::new(task);
     cfg.sigma = env.sigma;
     cfg.mee_weight = env.mee_weight;
@@ -62,18 +63,17 @@ pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv
 }
 
 /// Runs `train`; returns the final checkpoint.
-pub fn run(a: &Training) -> Result<Checkpoint, String> {
-    create_dir(&a.out).map_err(|e| e.to_string())?;
+pub fn run(a: &Training) -> Result<Checkpoint> {
+    create_dir(&a.out)?;
     let ckpt_path = a.out.join(CHECKPOINT);
     let metrics_path = a.out.join(METRICS);
     let (mut trainer, mut metrics) = if a.resume {
         let c = load_checkpoint(&ckpt_path)?;
-        if c.task().map_err(|e| e.to_string())? != a.task {
-            return Err(format!(
-                "{}: the run is for {}, not {}",
-                ckpt_path.display(),
-                c.task().map_err(|e| e.to_string())?,
-                a.task
+        let found = c.task().map_err(|e| Error::file(&ckpt_path, e))?;
+        if found != a.task {
+            return Err(Error::mismatch(
+                &ckpt_path,
+                format!("the run is for {found}, not {}", a.task),
             ));
         }
         // Keep the metrics rows up to the checkpoint; later ones are redone.
@@ -95,9 +95,9 @@ pub fn run(a: &Training) -> Result<Checkpoint, String> {
         (Trainer::resume(c.state, envs), (kept, env))
     } else {
         if ckpt_path.exists() {
-            return Err(format!(
-                "{} already holds a run: pass --resume to continue it, or choose another --out",
-                a.out.display()
+            return Err(Error::mismatch(
+                &a.out,
+                "already holds a run: pass --resume to continue it, or choose another --out",
             ));
         }
         let mut cfg = match &a.config {
@@ -120,8 +120,9 @@ pub fn run(a: &Training) -> Result<Checkpoint, String> {
             cfg.ppo.segment_updates = (k / cfg.ppo.batch_size() as u64).max(1);
         }
         cfg.check()?;
-        let json = serde_json::to_string_pretty(&cfg).map_err(|e| e.to_string())?;
-        write_atomically(&a.out.join(CONFIG), json.as_bytes()).map_err(|e| e.to_string())?;
+        let json =
+            serde_json::to_string_pretty(&cfg).map_err(|e| Error::file(a.out.join(CONFIG), e))?;
+        write_atomically(&a.out.join(CONFIG), json.as_bytes())?;
         let env = EnvSettings {
             task: a.task as u8,
             sigma: cfg.sigma,
@@ -146,13 +147,13 @@ pub fn run(a: &Training) -> Result<Checkpoint, String> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_position(trainer.state.global_step);
-    let save = |trainer: &Trainer, csv: &str| -> Result<Checkpoint, String> {
+    let save = |trainer: &Trainer, csv: &str| -> Result<Checkpoint> {
         let c = Checkpoint {
             env: env.clone(),
             state: trainer.state.clone(),
         };
-        write_atomically(&ckpt_path, &c.encode()).map_err(|e| e.to_string())?;
-        write_atomically(&metrics_path, csv.as_bytes()).map_err(|e| e.to_string())?;
+        write_atomically(&ckpt_path, &c.encode())?;
+        write_atomically(&metrics_path, csv.as_bytes())?;
         Ok(c)
     };
     let mut last = save(&trainer, csv)?;
