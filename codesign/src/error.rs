@@ -55,12 +55,9 @@ pub enum Error {
     /// The int8 network could not be read back from the quantised weights.
     #[error("the quantised network: {0}")]
     Network(shared::policy::NetworkError),
-    /// A simulated world could not be built.
+    /// The hardware-in-the-loop control path could not run an episode.
     #[error(transparent)]
-    Scene(#[from] firmware_sim::SceneError),
-    /// The 1 ms controller refused the blob.
-    #[error("the controller: {0}")]
-    Controller(shared::control::ControllerError),
+    ControlPath(#[from] crate::eval::PathError),
     /// The paper's figures could not be read.
     #[error(transparent)]
     Paper(#[from] crate::paper::PaperError),

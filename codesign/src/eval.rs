@@ -17,6 +17,17 @@ use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
 use shared::rng::derive_seed;
 
+/// Why the hardware-in-the-loop control path could not run an episode.
+#[derive(Debug, thiserror::Error)]
+pub enum PathError {
+    /// The simulated robot's world could not be built.
+    #[error(transparent)]
+    Scene(firmware_sim::SceneError),
+    /// The 1 ms controller refused the blob.
+    #[error("the controller: {0}")]
+    Controller(shared::control::ControllerError),
+}
+
 /// A deterministic policy: raw observation in, action out.
 pub trait Policy: Sync {
     /// The action for observation `obs` (as the environment gives it).
@@ -203,13 +214,13 @@ pub fn controller_episode(
     blob: &PolicyBlob<'_>,
     config: &TaskEnvConfig,
     seed: u64,
-) -> Result<ControllerEpisode, crate::error::Error> {
+) -> Result<ControllerEpisode, PathError> {
     let mut config = config.clone();
     config.morphology = Some(blob.morphology.clone());
     let (morphology, shape, scene) = episode_scene(&config, seed);
-    let mut robot = Robot::new(scene)?;
-    let mut controller = Controller::new(blob, ControllerConfig::new(shape))
-        .map_err(crate::error::Error::Controller)?;
+    let mut robot = Robot::new(scene).map_err(PathError::Scene)?;
+    let mut controller =
+        Controller::new(blob, ControllerConfig::new(shape)).map_err(PathError::Controller)?;
     let period = u64::from(blob.period_cycles.max(1));
     let mut state = robot.state();
     let mut judge = Judge::new(
@@ -254,7 +265,7 @@ pub fn controller_episodes(
     config: &TaskEnvConfig,
     indices: &[u64],
     seed: u64,
-) -> Result<Vec<EpisodeOutcome>, crate::error::Error> {
+) -> Result<Vec<EpisodeOutcome>, PathError> {
     indices
         .par_iter()
         .map(|&index| {
@@ -275,7 +286,7 @@ pub fn evaluate_controller(
     config: &TaskEnvConfig,
     episodes: usize,
     seed: u64,
-) -> Result<EvalResult, crate::error::Error> {
+) -> Result<EvalResult, PathError> {
     let all: Vec<u64> = (0..episodes as u64).collect();
     Ok(summarise(&controller_episodes(blob, config, &all, seed)?))
 }
