@@ -61,16 +61,7 @@ pub fn read_bounded(path: &Path, max: usize, what: &'static str) -> Result<Vec<u
 
 /// Writes `bytes` to `path` atomically (temporary file, then rename).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp.{}", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(os(path))
+    firmware_sim::files::write_atomically(path, bytes).map_err(os(path))
 }
 
 /// Creates a folder and its parents.

@@ -13,12 +13,14 @@
 //!   and the scoop gripper's joints;
 //! - [`serve`]: the robot over iceoryx2, lock-step or free-run, with the communication reflex and
 //!   fault injection;
+//! - [`files`]: atomic file writes, for every binary of the workspace;
 //! - everything random comes from `shared::rng`.
 //!
 //! Nothing here runs in parallel: a scene is one thread's work, and parallel training runs one
 //! scene per environment, so results cannot depend on a thread count.
 
 pub mod arm;
+pub mod files;
 pub mod scene;
 pub mod serve;
 

@@ -1,7 +1,7 @@
 //! `firmware-sim`: the simulated robot's command line: `serve` a scene over iceoryx2, or `bench`
 //! raw scene stepping.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -162,18 +162,6 @@ impl SceneArgs {
     }
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder and a rename, so a reader
-/// never sees half a file and an old file is replaced only by a whole new one.
-fn write_atomically(path: &Path, text: &str) -> Result<(), String> {
-    let tmp = path.with_extension(format!("tmp.{}", std::process::id()));
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{}: {e}", path.display())
-        })
-}
-
 fn state_json(summary: &serve::ServeSummary) -> String {
     let s = summary.last_state.unwrap_or(shared::wire::RobotState::ZERO);
     serde_json::json!({
@@ -262,7 +250,8 @@ fn run_serve(cmd: Command) -> Result<(), String> {
         summary.overruns
     );
     if let Some(path) = final_state {
-        write_atomically(&path, &state_json(&summary))?;
+        firmware_sim::files::write_atomically(&path, state_json(&summary).as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(())
 }

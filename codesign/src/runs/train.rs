@@ -20,8 +20,15 @@ pub const METRICS_HEADER: &str = "update,steps,episodes,success_rate,mean_return
 
 /// Reads a checkpoint file, naming it in every error.
 pub fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
+    load_checkpoint_with_crc(path).map(|(c, _)| c)
+}
+
+/// Reads a checkpoint file and the CRC-32 of its bytes (what a search records so that a resume
+/// cannot switch policies), naming the file in every error.
+pub fn load_checkpoint_with_crc(path: &Path) -> Result<(Checkpoint, u32)> {
     let bytes = read_bounded(path, checkpoint::MAX_LEN, "checkpoint")?;
-    Checkpoint::decode(&bytes).map_err(|e| Error::file(path, e))
+    let c = Checkpoint::decode(&bytes).map_err(|e| Error::file(path, e))?;
+    Ok((c, shared::blob::crc32(&bytes)))
 }
 
 /// One row of `metrics.csv`: an update's metrics and its throughput, steps per second.

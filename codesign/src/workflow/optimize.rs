@@ -68,15 +68,13 @@ fn load_policy(
     task: Option<TaskId>,
     crc: Option<u32>,
 ) -> Result<(crate::ppo::checkpoint::Checkpoint, TaskId, u32)> {
-    let bytes = read_bounded(path, crate::ppo::checkpoint::MAX_LEN, "checkpoint")?;
-    let policy_crc32 = shared::blob::crc32(&bytes);
+    let (c, policy_crc32) = crate::runs::train::load_checkpoint_with_crc(path)?;
     if crc.is_some_and(|c| c != policy_crc32) {
         return Err(Error::mismatch(
             path,
             "not the checkpoint the search was started with (its CRC-32 differs)",
         ));
     }
-    let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).map_err(|e| Error::file(path, e))?;
     let found = c.task().map_err(|e| Error::file(path, e))?;
     if let Some(t) = task.filter(|t| *t != found) {
         return Err(Error::mismatch(
