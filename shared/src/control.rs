@@ -448,10 +448,23 @@ mod tests {
                 c.step(Some(&state(task, seq)), now(seq));
                 seq += 1;
             }
+            // The tool was moving when the robot went quiet: a stop that ramps from rest would
+            // show nothing about the ramp.
+            let moving = c.velocity();
+            let actions = task.spec().actions;
+            assert!(
+                moving
+                    .iter()
+                    .zip(actions)
+                    .any(|(v, a)| v.abs() > 0.05 * a.scale),
+                "the tool was not moving before the freeze: {moving:?}"
+            );
             // The robot stops publishing: the same (old) state, then nothing.
             let old = state(task, seq - 1);
             let mut stopped_at = None;
             let mut prev = c.velocity();
+            let mut prev_acc = [0.0; MAX_ACTION];
+            let dt = CONTROL_PERIOD_NS as f64 * 1e-9;
             let mut t = now(seq);
             for k in 1..=400 {
                 t += CONTROL_PERIOD_NS;
@@ -464,11 +477,21 @@ mod tests {
                 if cmd.flags & command_flags::SAFE_STOP != 0 && stopped_at.is_none() {
                     stopped_at = Some(k);
                 }
-                // Deceleration within the acceleration limits.
-                for (j, a) in task.spec().actions.iter().enumerate() {
-                    assert!(
-                        (cmd.velocity[j] - prev[j]).abs() <= a.limits.acceleration * 1e-3 + 1e-12
-                    );
+                // The ramp keeps the acceleration and the jerk limits (after the first cycle,
+                // whose acceleration the running phase set).
+                for (j, a) in actions.iter().enumerate() {
+                    let acc = (cmd.velocity[j] - prev[j]) / dt;
+                    let tol = 1e-6 * a.limits.acceleration;
+                    assert!(acc.abs() <= a.limits.acceleration + tol, "{k} {j}: {acc}");
+                    if k > 1 {
+                        let jerk = (acc - prev_acc[j]) / dt;
+                        assert!(
+                            jerk.abs() <= a.limits.jerk * (1.0 + 1e-6) + tol / dt,
+                            "{k} {j}: jerk {jerk} over {}",
+                            a.limits.jerk
+                        );
+                    }
+                    prev_acc[j] = acc;
                 }
                 prev = cmd.velocity;
             }

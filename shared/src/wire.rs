@@ -286,13 +286,26 @@ mod tests {
     #[test]
     fn non_finite_values_are_seen_in_every_field() {
         assert!(RobotState::ZERO.is_finite());
-        for i in 0..6 {
-            let mut s = RobotState::ZERO;
-            s.object_twist[i] = f64::NAN;
-            assert!(!s.is_finite());
+        // Every entry of every floating-point array, with NaN and with both infinities.
+        type Field = fn(&mut RobotState) -> &mut [f64];
+        let fields: [(&str, Field); 7] = [
+            ("tool_pose", |s| &mut s.tool_pose),
+            ("tool_twist", |s| &mut s.tool_twist),
+            ("object_pose", |s| &mut s.object_pose),
+            ("object_twist", |s| &mut s.object_twist),
+            ("goal", |s| &mut s.goal),
+            ("joints", |s| &mut s.joints),
+            ("joint_velocities", |s| &mut s.joint_velocities),
+        ];
+        for (name, field) in fields {
+            let len = field(&mut RobotState::ZERO).len();
+            for i in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut s = RobotState::ZERO;
+                    field(&mut s)[i] = bad;
+                    assert!(!s.is_finite(), "{name}[{i}] = {bad}");
+                }
+            }
         }
-        let mut s = RobotState::ZERO;
-        s.joint_velocities[6] = f64::INFINITY;
-        assert!(!s.is_finite());
     }
 }
