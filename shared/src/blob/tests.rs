@@ -174,6 +174,7 @@ fn a_hundred_thousand_payload_mutations_with_valid_crc_never_panic() {
     let payload = base[HEADER_LEN..base.len() - CRC_LEN].to_vec();
     let mut rng = Rng(99);
     let mut buf = std::vec![0u8; MAX_BLOB_LEN];
+    let mut out = std::vec![0u8; MAX_BLOB_LEN];
     let (mut accepted, mut refused) = (0u32, 0u32);
     for _ in 0..100_000 {
         let mut p = payload.clone();
@@ -199,7 +200,20 @@ fn a_hundred_thousand_payload_mutations_with_valid_crc_never_panic() {
         buf[HEADER_LEN..HEADER_LEN + p.len()].copy_from_slice(&p);
         let n = frame(&mut buf, HEADER_LEN + p.len()).unwrap();
         match decode(&buf[..n]) {
-            Ok(_) => accepted += 1,
+            Ok(blob) => {
+                accepted += 1;
+                // What is accepted is a whole blob: it encodes back to the very bytes read,
+                // and its network gives finite actions.
+                let m = encode(&blob, &mut out).expect("an accepted blob re-encodes");
+                assert_eq!(&out[..m], &buf[..n], "an accepted blob re-encodes to other bytes");
+                let obs = [0.5f32; crate::task::MAX_OBSERVATION];
+                let mut act = [0.0f32; crate::task::MAX_ACTION];
+                let dims = blob.network.input_width();
+                blob.network
+                    .infer(&obs[..dims], &mut act)
+                    .expect("an accepted blob infers");
+                assert!(act.iter().all(|a| a.is_finite()), "{act:?}");
+            }
             Err(e) => {
                 // Every error has a message.
                 let _ = std::format!("{e}");
@@ -208,6 +222,8 @@ fn a_hundred_thousand_payload_mutations_with_valid_crc_never_panic() {
         }
     }
     assert!(refused > 50_000, "accepted {accepted}, refused {refused}");
+    // Weight bytes may take any value: many mutations are valid blobs, and each was checked.
+    assert!(accepted > 10_000, "accepted {accepted}, refused {refused}");
 }
 
 #[test]
