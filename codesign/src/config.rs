@@ -140,6 +140,26 @@ impl TrainConfig {
                 format!(" must be a finite number >= 0, got {}", self.mee_weight),
             ));
         }
+        let l = &p.loss;
+        if !(l.clip.is_finite() && l.clip > 0.0) {
+            return Err(Error::setting(
+                "ppo.loss.clip",
+                format!(" must be a finite number > 0, got {}", l.clip),
+            ));
+        }
+        if !(l.value_coef.is_finite() && l.value_coef >= 0.0) {
+            return Err(Error::setting(
+                "ppo.loss.value_coef",
+                format!(" must be a finite number >= 0, got {}", l.value_coef),
+            ));
+        }
+        // A negative entropy coefficient is a penalty (BENCHMARKS.md tried one): allowed.
+        if !l.entropy_coef.is_finite() {
+            return Err(Error::setting(
+                "ppo.loss.entropy_coef",
+                format!(" must be a finite number, got {}", l.entropy_coef),
+            ));
+        }
         if p.total_steps < p.batch_size() as u64 {
             return Err(Error::setting(
                 "ppo.total_steps",
@@ -199,5 +219,72 @@ mod tests {
         for t in TaskId::ALL {
             TrainConfig::defaults(t).check().unwrap();
         }
+    }
+
+    /// The setting `check` refuses `json` for, or None when it accepts it.
+    fn refused(json: &str) -> Option<&'static str> {
+        match TrainConfig::with_overrides(TaskId::VPush, json) {
+            Ok(_) => None,
+            Err(Error::Setting { setting, .. }) => Some(setting),
+            Err(e) => panic!("{json}: not a setting error: {e}"),
+        }
+    }
+
+    #[test]
+    fn every_limit_is_refused_just_outside_and_accepted_just_inside() {
+        let cases: [(&str, &str, &str); 10] = [
+            (
+                r#"{"ppo": {"hidden": [64, 64, 64]}}"#,
+                r#"{"ppo": {"hidden": [64, 64, 64, 64]}}"#,
+                "ppo.hidden",
+            ),
+            (
+                r#"{"ppo": {"hidden": [256]}}"#,
+                r#"{"ppo": {"hidden": [257]}}"#,
+                "ppo.hidden",
+            ),
+            (
+                r#"{"ppo": {"hidden": [1]}}"#,
+                r#"{"ppo": {"hidden": []}}"#,
+                "ppo.hidden",
+            ),
+            (
+                r#"{"ppo": {"minibatches": 2048}}"#,
+                r#"{"ppo": {"minibatches": 2049}}"#,
+                "ppo.minibatches",
+            ),
+            (
+                r#"{"ppo": {"total_steps": 2048}}"#,
+                r#"{"ppo": {"total_steps": 2047}}"#,
+                "ppo.total_steps",
+            ),
+            (r#"{"sigma": 0}"#, r#"{"sigma": -0.001}"#, "sigma"),
+            (
+                r#"{"mee_weight": 0}"#,
+                r#"{"mee_weight": -0.001}"#,
+                "mee_weight",
+            ),
+            (
+                r#"{"ppo": {"gamma": 1}}"#,
+                r#"{"ppo": {"gamma": 1.001}}"#,
+                "ppo.gamma",
+            ),
+            (
+                r#"{"ppo": {"loss": {"clip": 0.001, "clip_value": true, "entropy_coef": 0, "value_coef": 0}}}"#,
+                r#"{"ppo": {"loss": {"clip": 0, "clip_value": true, "entropy_coef": 0, "value_coef": 0}}}"#,
+                "ppo.loss.clip",
+            ),
+            (
+                r#"{"ppo": {"loss": {"clip": 0.2, "clip_value": true, "entropy_coef": -0.01, "value_coef": 0}}}"#,
+                r#"{"ppo": {"loss": {"clip": 0.2, "clip_value": true, "entropy_coef": 0, "value_coef": -0.001}}}"#,
+                "ppo.loss.value_coef",
+            ),
+        ];
+        for (inside, outside, setting) in cases {
+            assert_eq!(refused(inside), None, "{inside}");
+            assert_eq!(refused(outside), Some(setting), "{outside}");
+        }
+        assert_eq!(refused(r#"{"ppo": {"epochs": 0}}"#), Some("ppo.epochs"));
+        assert_eq!(refused(r#"{"ppo": {"num_envs": 0}}"#), Some("ppo.num_envs"));
     }
 }

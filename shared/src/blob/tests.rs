@@ -205,7 +205,11 @@ fn a_hundred_thousand_payload_mutations_with_valid_crc_never_panic() {
                 // What is accepted is a whole blob: it encodes back to the very bytes read,
                 // and its network gives finite actions.
                 let m = encode(&blob, &mut out).expect("an accepted blob re-encodes");
-                assert_eq!(&out[..m], &buf[..n], "an accepted blob re-encodes to other bytes");
+                assert_eq!(
+                    &out[..m],
+                    &buf[..n],
+                    "an accepted blob re-encodes to other bytes"
+                );
                 let obs = [0.5f32; crate::task::MAX_OBSERVATION];
                 let mut act = [0.0f32; crate::task::MAX_ACTION];
                 let dims = blob.network.input_width();
