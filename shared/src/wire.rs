@@ -298,7 +298,8 @@ mod tests {
             ("joint_velocities", |s| &mut s.joint_velocities),
         ];
         for (name, field) in fields {
-            let len = field(&mut RobotState::ZERO).len();
+            let mut zero = RobotState::ZERO;
+            let len = field(&mut zero).len();
             for i in 0..len {
                 for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                     let mut s = RobotState::ZERO;

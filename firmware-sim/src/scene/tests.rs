@@ -58,25 +58,32 @@ fn run(config: SceneConfig, steps: u32) -> RobotState {
 
 #[test]
 fn same_config_and_commands_give_bit_identical_states() {
-    for task in [TaskId::Catch, TaskId::VPush, TaskId::Scoop] {
-        for seed in 0..3 {
-            let mut rng = Rng::new(seed);
-            let config = SceneConfig::new(
-                random_morphology(task, &mut rng),
-                ShapeId(seed as u8 % 2),
-                seed,
-            );
-            let a = run(config.clone(), 600);
-            let b = run(config.clone(), 600);
-            assert_eq!(bits(&a), bits(&b), "{task} seed {seed}");
-            let other = run(
-                SceneConfig {
-                    seed: seed + 100,
-                    ..config
-                },
-                600,
-            );
-            assert_ne!(bits(&a), bits(&other), "{task}: the seed must matter");
+    for task in TaskId::ALL {
+        for fidelity in [Fidelity::Kinematic, Fidelity::Arm] {
+            for seed in 0..3 {
+                let mut rng = Rng::new(seed);
+                let mut config = SceneConfig::new(
+                    random_morphology(task, &mut rng),
+                    ShapeId(seed as u8 % 2),
+                    seed,
+                );
+                config.fidelity = fidelity;
+                let a = run(config.clone(), 600);
+                let b = run(config.clone(), 600);
+                assert_eq!(bits(&a), bits(&b), "{task} {fidelity} seed {seed}");
+                let other = run(
+                    SceneConfig {
+                        seed: seed + 100,
+                        ..config
+                    },
+                    600,
+                );
+                assert_ne!(
+                    bits(&a),
+                    bits(&other),
+                    "{task} {fidelity}: the seed must matter"
+                );
+            }
         }
     }
 }
@@ -388,9 +395,12 @@ fn a_scripted_scoop_lifts_the_cube() {
     scene.set_command(&[0.2, 0.0, 0.0, 0.0]);
     scene.step_n(400);
     let after = scene.state().object_pose[2];
+    // The task's own threshold: a world in which a scripted scoop cannot reach it could not
+    // show a learnt one reaching it either.
+    let lift = shared::task::scoop::SUCCESS_LIFT;
     assert!(
-        after - before > 0.04,
-        "cube rose only {} m (from {before})",
+        after - before >= lift,
+        "cube rose only {} m (from {before}), the task needs {lift} m",
         after - before
     );
 }

@@ -15,7 +15,7 @@ pub mod geometry;
 pub mod joints;
 pub mod morphology;
 pub mod observation;
-mod scoop;
+pub mod scoop;
 pub mod shape;
 mod upush;
 mod vpush;

@@ -14,6 +14,9 @@ use super::shape::{ShapeKind, ShapeSpec, shape};
 use super::{Disturbance, DisturbanceKind, TaskId, TaskSpec, Timing};
 use crate::wire::pose::{PITCH, Z};
 
+/// The lift that counts as success *(paper)*: at least 0.06 m within the 1.0 s episode, m.
+pub const SUCCESS_LIFT: f64 = 0.06;
+
 pub(super) static SPEC: TaskSpec = TaskSpec {
     id: TaskId::Scoop,
     name: "scoop",

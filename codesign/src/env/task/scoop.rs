@@ -7,7 +7,7 @@ use shared::wire::RobotState;
 use super::{Episode, JudgeState, Progress, Rules, Verdict};
 
 /// The lift that counts as success *(paper)*, m.
-pub const SCOOP_LIFT: f64 = 0.06;
+pub const SCOOP_LIFT: f64 = shared::task::scoop::SUCCESS_LIFT;
 /// Weight of the lift progress (term a), per m (ours): the 0.06 m of a success are worth 60,
 /// the size of the caging term over an episode (w_E MEE, about 100 x 0.01-0.03 J per step);
 /// at 10 per m a 1 M-step run learnt to cage and never to lift.
