@@ -89,49 +89,75 @@ fn lockstep_hil_is_allocation_free_deterministic_and_equal_to_the_in_process_pat
 
 #[test]
 fn a_frozen_robot_brings_a_safe_stop_and_resumes_when_allowed() {
-    let task = TaskId::PandaUPush;
-    let dir = temp_dir("freeze");
-    let blob = dir.join("policy.blob");
-    std::fs::write(&blob, blob_bytes(task, 2)).unwrap();
-    let service = unique_service("freeze");
-    let rs = dir.join("rt.json");
-    // The robot freezes for 1.5 s at cycle 300; the runtime times out every 20 ms.
-    let sim = spawn_sim(
-        task,
-        &service,
-        &[
-            "--cycles",
-            "800",
-            "--freeze-at",
-            "300",
-            "--freeze-ms",
-            "1500",
-        ],
-    );
-    let rt = spawn_runtime(
-        &blob,
-        &service,
-        &[
+    /// The freeze run, with or without resuming: (runtime summary, the robot's final state).
+    fn frozen(resume: bool) -> (serde_json::Value, serde_json::Value) {
+        let task = TaskId::PandaUPush;
+        let dir = temp_dir("freeze");
+        let blob = dir.join("policy.blob");
+        std::fs::write(&blob, blob_bytes(task, 2)).unwrap();
+        let service = unique_service("freeze");
+        let (rs, fs) = (dir.join("rt.json"), dir.join("sim.json"));
+        // The robot freezes for 1.5 s at cycle 300; the runtime times out every 20 ms.
+        let sim = spawn_sim(
+            task,
+            &service,
+            &[
+                "--cycles",
+                "800",
+                "--freeze-at",
+                "300",
+                "--freeze-ms",
+                "1500",
+                "--final-state",
+                fs.to_str().unwrap(),
+            ],
+        );
+        let mut args = vec![
             "--cycles",
             "800",
             "--state-timeout-ms",
             "20",
-            "--resume-after-stop",
             "--give-up-after",
             "1000",
             "--summary-json",
             rs.to_str().unwrap(),
-        ],
-    );
-    let (ok, err) = finish(sim);
-    assert!(ok, "{err}");
-    let (ok, err) = finish(rt);
-    assert!(ok, "{err}");
-    let r = read_json(&rs);
-    assert!(r["safe_stops"].as_u64().unwrap() >= 1, "{r}");
-    assert!(r["stale_cycles"].as_u64().unwrap() >= 20, "{r}");
-    // Resumed: the last state used is the robot's last.
-    assert_eq!(r["last_state"]["seq"], 800, "{r}");
+        ];
+        if resume {
+            args.push("--resume-after-stop");
+        }
+        let rt = spawn_runtime(&blob, &service, &args);
+        let (ok, err) = finish(sim);
+        assert!(ok, "{err}");
+        let (ok, err) = finish(rt);
+        assert!(ok, "{err}");
+        (read_json(&rs), read_json(&fs))
+    }
+    let speed = |sim: &serde_json::Value| {
+        sim["last_state"]["tool_twist"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .take(3)
+            .map(|v| v.as_f64().unwrap().powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    for resume in [true, false] {
+        let (r, sim) = frozen(resume);
+        assert!(r["safe_stops"].as_u64().unwrap() >= 1, "{r}");
+        assert!(r["stale_cycles"].as_u64().unwrap() >= 20, "{r}");
+        // Every robot cycle was answered to the end: the last state used is the robot's last.
+        assert_eq!(r["last_state"]["seq"], 800, "{r}");
+        let v = speed(&sim);
+        if resume {
+            // The policy drives the tool again after the freeze.
+            assert!(v > 1e-2, "resumed, yet the tool ends at {v} m/s: {sim}");
+        } else {
+            // Without the operator's leave the tool stays at rest after its stop (the arm's
+            // joint servo leaves micrometres per second).
+            assert!(v < 1e-4, "not resumed, yet the tool ends at {v} m/s: {sim}");
+        }
+    }
 }
 
 #[test]
@@ -162,18 +188,35 @@ fn a_killed_runtime_leaves_the_robot_stopped_by_its_reflex_and_a_new_one_can_tak
     let _ = rt.wait();
     std::thread::sleep(std::time::Duration::from_millis(300));
     // A new runtime on the same service starts without manual cleanup and drives the rest.
+    let rs = dir.join("rt2.json");
     let rt2 = spawn_runtime(
         &blob,
         &service,
-        &["--give-up-after", "50", "--state-timeout-ms", "50"],
+        &[
+            "--give-up-after",
+            "50",
+            "--state-timeout-ms",
+            "50",
+            "--summary-json",
+            rs.to_str().unwrap(),
+        ],
     );
     let (ok, err) = finish(sim);
     assert!(ok, "{err}");
     let (ok, err) = finish(rt2);
     assert!(ok, "second runtime: {err}");
-    let s = read_json(&fs);
+    let (s, r2) = (read_json(&fs), read_json(&rs));
     assert!(s["reflex_stops"].as_u64().unwrap() >= 1, "{s}");
-    assert!(s["commands"].as_u64().unwrap() > 0);
+    // The second runtime drove the robot to its last cycle, and the reflex cleared once its
+    // commands came.
+    assert!(r2["robot_cycles"].as_u64().unwrap() >= 100, "{r2}");
+    assert_eq!(r2["last_state"]["seq"], 2000, "{r2}");
+    let flags = s["last_state"]["flags"].as_u64().unwrap() as u32;
+    assert_eq!(
+        flags & shared::wire::state_flags::REFLEX_STOP,
+        0,
+        "the reflex did not clear: {s}"
+    );
 }
 
 #[test]
