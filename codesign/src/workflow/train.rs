@@ -152,8 +152,10 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
             env: env.clone(),
             state: trainer.state.clone(),
         };
-        write_atomically(&ckpt_path, &c.encode())?;
+        // Metrics first: a kill between the two writes leaves rows past the checkpoint, which a
+        // resume drops and redoes; the other order would lose the rows up to it for good.
         write_atomically(&metrics_path, csv.as_bytes())?;
+        write_atomically(&ckpt_path, &c.encode())?;
         Ok(c)
     };
     let mut last = save(&trainer, csv)?;

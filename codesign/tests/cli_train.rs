@@ -1,0 +1,87 @@
+//! `codesign train` killed with SIGKILL at several points and continued with `--resume` ends
+//! with the checkpoint and the metrics of a run never stopped: no row lost, none doubled.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::*;
+
+fn train_args(out: &Path, resume: bool) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "train",
+        "--task",
+        "vpush",
+        "--steps",
+        "40960",
+        "--seed",
+        "3",
+        "--checkpoint-every",
+        "2048",
+        "--out",
+        s(out),
+        "--quiet",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    if resume {
+        a.push("--resume".into());
+    }
+    a
+}
+
+/// metrics.csv without its last column (fps, the only wall-clock figure).
+fn metrics_without_fps(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string())
+        .collect()
+}
+
+#[test]
+fn a_training_killed_anywhere_and_resumed_ends_as_one_never_stopped() {
+    let dir = fresh_dir("train-kill");
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    let args = train_args(&whole, false);
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    // Kill after a few different delays; each restart resumes from the last checkpoint (or
+    // starts anew when none was written yet).
+    let mut kills = 0;
+    for delay_ms in [150u64, 700, 1300, 400, 2100] {
+        let resume = killed.join("checkpoint.bin").exists();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_codesign"))
+            .args(train_args(&killed, resume))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn codesign train");
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        if child.try_wait().expect("poll").is_none() {
+            child.kill().expect("SIGKILL");
+            kills += 1;
+        }
+        let _ = child.wait();
+    }
+    assert!(
+        kills >= 2,
+        "only {kills} of the runs were still going when killed"
+    );
+    let resume = killed.join("checkpoint.bin").exists();
+    ok(&train_args(&killed, resume)
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    assert_eq!(
+        std::fs::read(whole.join("checkpoint.bin")).unwrap(),
+        std::fs::read(killed.join("checkpoint.bin")).unwrap(),
+        "the checkpoints differ"
+    );
+    let (a, b) = (metrics_without_fps(&whole), metrics_without_fps(&killed));
+    assert_eq!(a.len(), 21, "a header and one row per update");
+    assert_eq!(a, b, "the metrics differ");
+    let _ = std::fs::remove_dir_all(&dir);
+}
