@@ -83,5 +83,13 @@ fn a_training_killed_anywhere_and_resumed_ends_as_one_never_stopped() {
     let (a, b) = (metrics_without_fps(&whole), metrics_without_fps(&killed));
     assert_eq!(a.len(), 21, "a header and one row per update");
     assert_eq!(a, b, "the metrics differ");
+    // A finished run is not overwritten by a new one.
+    let e = fails(
+        &train_args(&whole, false)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(e.contains("already holds a run"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
