@@ -454,3 +454,98 @@ fn late_out_of_order_states_are_skipped_without_a_safe_stop() {
         "{sim}"
     );
 }
+
+#[test]
+fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
+    let task = TaskId::VPush;
+    let dir = temp_dir("norobot");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 6)).unwrap();
+    // Nobody serves this service: the runtime waits --connect-timeout, then names it.
+    let service = unique_service("nobody");
+    let (ok, err) = finish(spawn_runtime(
+        &blob,
+        &service,
+        &["--connect-timeout", "0.3", "--cycles", "10"],
+    ));
+    assert!(!ok, "a runtime without a robot succeeded");
+    assert!(err.contains(&service), "{err}");
+    // A robot that serves 300 cycles and exits: the runtime (no --cycles) gives up after 20
+    // stale cycles and says the robot was lost, in its summary and its last line.
+    let service = unique_service("goes-away");
+    let rs = dir.join("rt.json");
+    let sim = spawn_sim(task, &service, &["--cycles", "300"]);
+    let rt = spawn_runtime(
+        &blob,
+        &service,
+        &[
+            "--give-up-after",
+            "20",
+            "--state-timeout-ms",
+            "10",
+            "--summary-json",
+            rs.to_str().unwrap(),
+        ],
+    );
+    let (ok, err) = finish(sim);
+    assert!(ok, "{err}");
+    let (ok, err) = finish(rt);
+    assert!(ok, "{err}");
+    let r = read_json(&rs);
+    assert_eq!(r["robot_lost"], true, "{r}");
+    assert_eq!(r["robot_cycles"], 300, "{r}");
+    assert!(err.contains("the robot stopped answering"), "{err}");
+}
+
+#[test]
+fn dropped_states_cost_stale_cycles_and_missed_commands_but_no_stop() {
+    let task = TaskId::PandaUPush;
+    let dir = temp_dir("drop");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 7)).unwrap();
+    let service = unique_service("drop");
+    let (fs, rs) = (dir.join("sim.json"), dir.join("rt.json"));
+    // 5 % of the states never reach the runtime; the robot waits 30 ms for each command, the
+    // runtime 10 ms for each state, so a drop costs the robot that cycle's command.
+    let sim = spawn_sim(
+        task,
+        &service,
+        &[
+            "--cycles",
+            "600",
+            "--drop",
+            "0.05",
+            "--fault-seed",
+            "3",
+            "--cycle-timeout-ms",
+            "30",
+            "--final-state",
+            fs.to_str().unwrap(),
+        ],
+    );
+    let rt = spawn_runtime(
+        &blob,
+        &service,
+        &[
+            "--cycles",
+            "600",
+            "--state-timeout-ms",
+            "10",
+            "--summary-json",
+            rs.to_str().unwrap(),
+        ],
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "{err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "{err}");
+    let (sim, r) = (read_json(&fs), read_json(&rs));
+    let dropped = sim["dropped"].as_u64().unwrap();
+    // 600 draws at 5 %: 30 expected, [10, 55] holds with odds of better than 1e-4 either side.
+    assert!((10..=55).contains(&dropped), "{sim}");
+    // Each drop costs the robot a command and the runtime stale turns, never a stop.
+    assert!(sim["missed"].as_u64().unwrap() >= dropped, "{sim}");
+    assert!(r["stale_cycles"].as_u64().unwrap() >= dropped, "{r}");
+    assert_eq!(sim["reflex_stops"], 0, "{sim}");
+    assert_eq!(r["safe_stops"], 0, "{r}");
+}
