@@ -26,7 +26,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
             "00e1df26c963758869a6e04a82af78b820ced5b535523d32a188801305c742f6",
             "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-            "ebe8f2202594ec18503956337698cb900b1aff3987aa90719b79c45af63b3ed3",
+            "336f141057c821eeacd24190d5a33fb463caf5ea7671dd48c78dbd4334715606",
         ],
     ),
     (
@@ -36,7 +36,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
             "c812e63c76f6234e07b56983f0ad3f0719f531a960de51f4322682fd38fd07f3",
             "901b6fdc16ffa1f99cc1f804a686bd62f62a8c29f9f762202138b6a74907842a",
-            "2b302459f29ec8fda6df925068d2e428f95073368b586bff3bb1f4871a89e97d",
+            "e9f2ec3ed3e23efd34daea99e74e0af9bd684b848712c03808d70123eff6e278",
         ],
     ),
     (
@@ -46,7 +46,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "566809f2f2eb88e5303c9a5a22a3b6a9c299823184077f59f6b296d0c880e7ea",
             "e47d9504123e7a94f9f4c7d2e9b9d629e71cd3f5bcaefcd45c78ab318ae08776",
             "89d02d318ea4f977a767da926291768420e4adcff5709bd1b54da222df0d4045",
-            "95d23e1a63cec33c5b37020b4b79ecd5885400bae57f8197218dde445a940ac9",
+            "2624072897cef0ec1e691a8228364b2e2c22595405d93bdada65fdc90112d05f",
         ],
     ),
     (

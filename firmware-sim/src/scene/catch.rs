@@ -10,6 +10,8 @@ use shared::wire::{RobotState, state_flags};
 use super::{Bodies, SceneConfig};
 use shared::rng::Rng;
 
+use super::disturbance::Applied;
+
 /// Depth of every body across the plane (z), world units: only contacts in the plane matter.
 const DEPTH_HALF: f32 = 2.0;
 /// The table's top surface, y *(ref)*.
@@ -126,13 +128,13 @@ impl Catch {
     }
 
     /// Basket velocity from `command[0]`, stopped at the world's bounds; the object's x velocity
-    /// kicked by `N(0, sigma)` *(ref)*.
+    /// kicked by the disturbance's kicks that fall in this step *(ref: `N(0, sigma)` every 1/60
+    /// s)*.
     pub fn before_step(
         &mut self,
         world: &mut PhysicsWorld,
         command: &[f64],
-        sigma: f64,
-        rng: &mut Rng,
+        applied: Applied,
     ) -> u32 {
         let mut flags = 0;
         let dt = world.integration_parameters.dt as f64;
@@ -145,10 +147,11 @@ impl Catch {
             flags |= state_flags::JOINT_LIMIT_CLIPPED;
         }
         basket.set_linvel(Vector::new(vx as f32, 0.0, 0.0), true);
-        let kick = rng.normal(0.0, sigma);
         let object = &mut world.bodies[self.bodies.object];
-        let v = object.linvel();
-        object.set_linvel(Vector::new(v.x + kick as f32, v.y, 0.0), true);
+        if let Applied::Kick(Some(kick)) = applied {
+            let v = object.linvel();
+            object.set_linvel(Vector::new(v.x + kick as f32, v.y, 0.0), true);
+        }
         let p = object.translation();
         if p.z != 0.0 {
             object.set_translation(Vector::new(p.x, p.y, 0.0), true);

@@ -8,6 +8,7 @@ mod catch;
 /// The Catch table's top surface, y *(ref)*.
 pub use catch::TABLE_TOP as CATCH_TABLE_TOP;
 mod convert;
+pub mod disturbance;
 pub mod geometry;
 mod scoop;
 mod upush;
@@ -18,6 +19,8 @@ use shared::task::{Morphology, MorphologyError, ShapeId, TaskId};
 use shared::wire::RobotState;
 
 use shared::rng::Rng;
+
+use disturbance::DisturbanceClock;
 
 /// An object shape standing on the table (vertical prism of half-height `h`) or lying in the
 /// plane (planar tasks pass their half-depth): the shape and its pose in the object's frame.
@@ -97,7 +100,8 @@ pub struct SceneConfig {
     pub shape: ShapeId,
     /// Seed of everything random: initial conditions and disturbances.
     pub seed: u64,
-    /// Standard deviation of the disturbance (N or m/s per physics step, see
+    /// Standard deviation of the disturbance (N for a force, m/s for Catch's kick, per draw;
+    /// a draw every `interval` s of simulated time, see
     /// [`shared::task::Disturbance`]); the task's training value by default.
     pub sigma: f64,
     /// How the tool is driven.
@@ -226,6 +230,8 @@ pub struct Scene {
     world: PhysicsWorld,
     task: Task,
     rng: Rng,
+    /// The disturbance's schedule in simulated time.
+    disturbance: DisturbanceClock,
     /// Commanded velocities in the task's action layout, SI.
     command: [f64; shared::task::MAX_ACTION],
     /// Rate limits of a tool without an arm model, at the arm fidelity.
@@ -263,11 +269,17 @@ impl Scene {
         let limiter = (config.fidelity == Fidelity::Arm
             && matches!(task_id, TaskId::Catch | TaskId::VPush))
         .then(ActionLimiter::default);
+        let disturbance = DisturbanceClock::new(
+            spec.disturbance.kind,
+            spec.disturbance.interval,
+            physics_dt(&config),
+        );
         Ok(Scene {
             config,
             world,
             task,
             rng,
+            disturbance,
             command: [0.0; shared::task::MAX_ACTION],
             limiter,
             flags: 0,
@@ -311,11 +323,18 @@ impl Scene {
         if let Some(limiter) = &mut self.limiter {
             flags |= limiter.apply(self.config.task(), dt, &mut command);
         }
-        let (world, rng) = (&mut self.world, &mut self.rng);
-        flags |= each_task!(&mut self.task, t => t.before_step(world, &command, sigma, rng));
+        let applied = self.disturbance.next(sigma, &mut self.rng);
+        let world = &mut self.world;
+        flags |= each_task!(&mut self.task, t => t.before_step(world, &command, applied));
         self.flags = flags;
         self.world.step();
         self.steps += 1;
+    }
+
+    /// The disturbance impulse applied to the object so far, N s per axis (Catch: the x
+    /// velocity added, m/s): the same at every fidelity for the same seed and time.
+    pub fn disturbance_impulse(&self) -> [f64; 3] {
+        self.disturbance.impulse()
     }
 
     /// The [`shared::wire::state_flags`] the last step raised (limit clips).

@@ -15,6 +15,8 @@ use super::{Bodies, Fidelity, SceneConfig};
 use crate::arm::gripper::Gripper;
 use shared::rng::Rng;
 
+use super::disturbance::Applied;
+
 /// Table friction.
 const TABLE_FRICTION: f32 = 0.8;
 /// Finger and tip friction.
@@ -237,8 +239,7 @@ impl Scoop {
         &mut self,
         world: &mut PhysicsWorld,
         command: &[f64],
-        sigma: f64,
-        rng: &mut Rng,
+        applied: Applied,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
         self.gripper.stalled = self.squeeze(world, dt) >= self.grip_force_limit;
@@ -246,14 +247,11 @@ impl Scoop {
         let cmd = [command[0], command[1], -command[2], command[3]];
         let flags = self.gripper.step(dt, cmd, self.rate_limited);
         self.place_parts(world, false);
-        let f = [
-            rng.normal(0.0, sigma),
-            rng.normal(0.0, sigma),
-            rng.normal(0.0, sigma),
-        ];
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
-        object.add_force(Vector::new(f[0] as f32, f[1] as f32, f[2] as f32), true);
+        if let Applied::Force(f) = applied {
+            object.add_force(Vector::new(f[0] as f32, f[1] as f32, f[2] as f32), true);
+        }
         flags
     }
 

@@ -233,6 +233,43 @@ fn disturbance_moves_a_resting_object_and_zero_sigma_does_not() {
 }
 
 #[test]
+fn both_fidelities_meet_the_same_disturbance_impulses_at_the_same_instants() {
+    // The training world steps at the task's physics step, the HIL world every 1 ms; the
+    // object's disturbance is a property of simulated time, so for the same seed both have
+    // applied the same impulse whenever both have simulated the same time.
+    for task in TaskId::ALL {
+        let m = Morphology::midpoint(task);
+        let interval = task.spec().disturbance.interval;
+        let mut scenes = [Fidelity::Kinematic, Fidelity::Arm].map(|f| {
+            let mut c = SceneConfig::new(m.clone(), ShapeId(0), 11);
+            c.fidelity = f;
+            Scene::new(c).unwrap()
+        });
+        let mut compared = 0;
+        // Checkpoints on whole multiples of 50 ms (of both step lengths for every task).
+        for checkpoint in 1..=10u32 {
+            let t = checkpoint as f64 * 0.05;
+            for s in &mut scenes {
+                let target = (t / s.dt()).round() as u64;
+                while s.steps < target {
+                    s.step();
+                }
+            }
+            let [a, b] = [&scenes[0], &scenes[1]].map(|s| s.disturbance_impulse());
+            for (x, y) in a.iter().zip(b) {
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+                    "{task} at {t} s ({interval} s draws): {a:?} vs {b:?}"
+                );
+            }
+            assert!(a[0] != 0.0, "{task}: no disturbance by {t} s");
+            compared += 1;
+        }
+        assert_eq!(compared, 10);
+    }
+}
+
+#[test]
 fn the_basket_stops_at_the_world_bounds() {
     let m = Morphology::midpoint(TaskId::Catch);
     let mut scene = Scene::new(SceneConfig::new(m, ShapeId(0), 1)).unwrap();

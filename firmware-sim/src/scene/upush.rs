@@ -12,6 +12,8 @@ use super::{Bodies, Fidelity, SceneConfig, SceneError};
 use crate::arm::panda::{self, Panda};
 use shared::rng::Rng;
 
+use super::disturbance::Applied;
+
 /// Table friction *(ref)*.
 pub const TABLE_FRICTION: f32 = 40.0 / 77.0;
 /// Tool plate friction *(ref)*.
@@ -151,8 +153,7 @@ impl UPush {
         &mut self,
         world: &mut PhysicsWorld,
         command: &[f64],
-        sigma: f64,
-        rng: &mut Rng,
+        applied: Applied,
     ) -> u32 {
         let dt = world.integration_parameters.dt as f64;
         let mut flags = 0;
@@ -167,10 +168,11 @@ impl UPush {
                 tool.set_next_kinematic_position(tool_pose_from_flange(&arm.flange()));
             }
         }
-        let (fx, fy) = (rng.normal(0.0, sigma), rng.normal(0.0, sigma));
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
-        object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
+        if let Applied::Force([fx, fy, _]) = applied {
+            object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
+        }
         flags
     }
 

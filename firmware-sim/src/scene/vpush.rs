@@ -10,6 +10,8 @@ use shared::wire::RobotState;
 use super::{Bodies, SceneConfig};
 use shared::rng::Rng;
 
+use super::disturbance::Applied;
+
 /// Friction of the plane *(ref)*.
 pub const PLANE_FRICTION: f32 = 40.0 / 77.0;
 /// Friction of the fingers *(ref)*.
@@ -117,16 +119,16 @@ impl VPush {
         &mut self,
         world: &mut PhysicsWorld,
         command: &[f64],
-        sigma: f64,
-        rng: &mut Rng,
+        applied: Applied,
     ) -> u32 {
         let tool = &mut world.bodies[self.bodies.tool];
         tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);
         tool.set_angvel(Vector::new(0.0, 0.0, command[2] as f32), true);
-        let (fx, fy) = (rng.normal(0.0, sigma), rng.normal(0.0, sigma));
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
-        object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
+        if let Applied::Force([fx, fy, _]) = applied {
+            object.add_force(Vector::new(fx as f32, fy as f32, 0.0), true);
+        }
         0
     }
 

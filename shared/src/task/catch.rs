@@ -27,6 +27,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     disturbance: Disturbance {
         kind: DisturbanceKind::VelocityKickX,
         train_sigma: 0.5,
+        interval: 1.0 / 60.0,
         sweep_max_sigma: 0.9,
         sweep_points: 10,
     },

@@ -102,7 +102,7 @@ impl FromStr for TaskId {
     }
 }
 
-/// How the object is disturbed every physics step.
+/// How the object is disturbed (a draw every [`Disturbance::interval`] of simulated time).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DisturbanceKind {
     /// A velocity kick `N(0, sigma^2)` on the object's x velocity, m/s (Catch *(ref)*).
@@ -120,6 +120,11 @@ pub struct Disturbance {
     pub kind: DisturbanceKind,
     /// Sigma during training *(ref)*.
     pub train_sigma: f64,
+    /// How often a new draw comes, s of simulated time, whatever the integrator's step: a kick
+    /// at every multiple of it, or a force held constant over each interval of it. The
+    /// authors' world step (*ref*), so the training world (whose physics step it is) and the
+    /// 1 ms hardware-in-the-loop world meet the same disturbance, draw for draw.
+    pub interval: f64,
     /// The largest sigma of the paper's disturbance sweep (the sweep starts at 0).
     pub sweep_max_sigma: f64,
     /// Evenly spaced sigmas of the sweep, 0 and the largest included (the paper's figure: 10 for

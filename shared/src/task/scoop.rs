@@ -30,6 +30,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     disturbance: Disturbance {
         kind: DisturbanceKind::ForceXYZ,
         train_sigma: 0.1,
+        interval: 1.0 / 1000.0,
         sweep_max_sigma: 2.4,
         sweep_points: 9,
     },

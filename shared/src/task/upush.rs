@@ -28,6 +28,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     disturbance: Disturbance {
         kind: DisturbanceKind::ForceXY,
         train_sigma: 1.8,
+        interval: 1.0 / 200.0,
         sweep_max_sigma: 3.6,
         sweep_points: 10,
     },
