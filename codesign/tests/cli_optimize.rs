@@ -50,7 +50,11 @@ fn optimize_writes_resumes_refuses_and_feeds_export() {
     let e = fails(&refs(&args(&opt, "ga", &["--resume"])));
     assert!(e.contains("another method"), "{e}");
     let e = fails(&refs(&args(&dir.join("x"), "annealing", &[])));
-    assert!(e.contains("unknown method"), "{e}");
+    // clap names the value and lists the methods.
+    assert!(
+        e.contains("'annealing'") && e.contains("mtbo, bo, ga, random"),
+        "{e}"
+    );
     let e = fails(&[
         "optimize",
         "--task",

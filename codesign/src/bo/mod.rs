@@ -149,8 +149,8 @@ fn config(field: &'static str, reason: impl Into<String>) -> SearchError {
     }
 }
 
-/// The search methods.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// The search methods. On the command line: mtbo, bo, ga, random (any case).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Multi-task BO over (design, shape).

@@ -24,7 +24,7 @@ pub struct OptimizeArgs {
     pub policy: PathBuf,
     /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),
     /// ga (a population of 4 designs, every shape).
-    #[arg(long, default_value = "mtbo", value_parser = str::parse::<Method>)]
+    #[arg(long, value_enum, ignore_case = true, default_value_t = Method::Mtbo)]
     pub method: Method,
     /// Iterations (GA: generations); default the task's (50, Scoop 30).
     #[arg(long)]

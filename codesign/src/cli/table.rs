@@ -24,7 +24,13 @@ pub struct TableArgs {
     #[arg(long, value_delimiter = ',')]
     pub no_mee_policies: Vec<PathBuf>,
     /// Methods to compare.
-    #[arg(long, value_delimiter = ',', default_value = "mtbo,bo,ga", value_parser = str::parse::<Method>)]
+    #[arg(
+        long,
+        value_enum,
+        ignore_case = true,
+        value_delimiter = ',',
+        default_value = "mtbo,bo,ga"
+    )]
     pub methods: Vec<Method>,
     /// Iterations per search (default: the task's).
     #[arg(long)]
