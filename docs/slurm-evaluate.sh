@@ -8,10 +8,13 @@
 #
 # Each array task runs episodes I, I+N, I+2N, ... of the same seeded evaluation (N = the array's
 # size), so the shards can run in any order, on any nodes, with any number of cores each.
+# Slurm opens the --output file before the script runs, in the folder sbatch was called from
+# (the repository's root): a folder the script would create, such as runs/shards/, does not
+# exist yet then, and every array task would fail to launch.
 #SBATCH --job-name=cagecoopt-eval
 #SBATCH --cpus-per-task=2
 #SBATCH --time=00:30:00
-#SBATCH --output=runs/shards/slurm-%A_%a.log
+#SBATCH --output=slurm-cagecoopt-eval-%A_%a.log
 set -euo pipefail
 
 BLOB=${1:?usage: sbatch --array=0-(N-1) docs/slurm-evaluate.sh BLOB TASK EPISODES [SEED]}
