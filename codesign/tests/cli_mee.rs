@@ -120,6 +120,55 @@ fn mee_validate_writes_its_statistics_and_is_repeatable() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("a/summary.json")).unwrap())
             .unwrap();
-    assert_eq!(summary["validation"]["states"], 12, "{summary}");
+    let v = &summary["validation"];
+    assert_eq!(
+        v["states"].as_u64().unwrap() + v["skipped"].as_u64().unwrap(),
+        12,
+        "{summary}"
+    );
+    // The statistics are those of the pairs in states.csv (recomputed here from the file).
+    let header: Vec<&str> = a.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (cf, cr) = (col("fast_j"), col("reference_j"));
+    let pairs: Vec<(f64, f64)> = a
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Some((f[cf].parse().ok()?, f[cr].parse().ok()?))
+        })
+        .collect();
+    assert_eq!(
+        pairs.len() as u64,
+        v["states"].as_u64().unwrap(),
+        "{summary}"
+    );
+    assert!(!pairs.is_empty(), "no state was solved");
+    let n = pairs.len() as f64;
+    let abs_mean = pairs.iter().map(|(f, r)| (f - r).abs()).sum::<f64>() / n;
+    let share =
+        |p: &dyn Fn(f64, f64) -> bool| pairs.iter().filter(|(f, r)| p(*f, *r)).count() as f64 / n;
+    let close = |key: &str, want: f64| {
+        let got = v[key].as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "{key}: {got} vs {want}"
+        );
+    };
+    close("abs_mean", abs_mean);
+    close("false_caged", share(&|f, r| f > 0.0 && r == 0.0));
+    close("false_free", share(&|f, r| f == 0.0 && r > 0.0));
+    close(
+        "off_by_10_percent",
+        share(&|f, r| {
+            if r > 0.0 {
+                (f - r).abs() > 0.1 * r
+            } else {
+                f > 0.0
+            }
+        }),
+    );
+    let spearman = v["spearman"].as_f64().unwrap();
+    assert!((-1.0..=1.0).contains(&spearman), "{summary}");
     assert!(dir.join("a/scatter.svg").exists());
 }

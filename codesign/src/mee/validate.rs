@@ -261,3 +261,32 @@ fn scatter(pairs: &[(f64, f64)], task: TaskId, stem: &Path) -> Result<()> {
         |root| draw_lines(root, &plot),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_statistics_count_what_their_names_say() {
+        // (fast, reference): a match, a 20 % overestimate, a false cage, a false escape, and a
+        // free state both call free.
+        let pairs = [(1.0, 1.0), (1.2, 1.0), (0.5, 0.0), (0.0, 2.0), (0.0, 0.0)];
+        let v = compare(&pairs, 3, 1.5);
+        assert_eq!((v.states, v.skipped), (5, 3));
+        assert!((v.abs_mean - (0.0 + 0.2 + 0.5 + 2.0 + 0.0) / 5.0).abs() < 1e-12);
+        assert!((v.abs_max - 2.0).abs() < 1e-12);
+        // Relative errors over the three states with a cage: 0, 0.2, 1.
+        assert!((v.rel_mean - 1.2 / 3.0).abs() < 1e-12);
+        assert!((v.rel_max - 1.0).abs() < 1e-12);
+        assert!((v.false_caged - 0.2).abs() < 1e-12);
+        assert!((v.false_free - 0.2).abs() < 1e-12);
+        // Off by more than 10 %: the overestimate, the false cage and the false escape.
+        assert!((v.off_by_10_percent - 0.6).abs() < 1e-12);
+        assert_eq!(v.ms_per_query, 1.5);
+        // The same order on both sides: rank correlation 1; reversed: -1.
+        let same = compare(&[(1.0, 2.0), (2.0, 3.0), (3.0, 5.0)], 0, 0.0);
+        assert!((same.spearman - 1.0).abs() < 1e-12);
+        let reversed = compare(&[(3.0, 2.0), (2.0, 3.0), (1.0, 5.0)], 0, 0.0);
+        assert!((reversed.spearman + 1.0).abs() < 1e-12);
+    }
+}
