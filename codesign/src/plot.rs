@@ -295,6 +295,11 @@ pub fn both(
     Ok(())
 }
 
+/// Writes `plot` as `<stem>.svg` and, with a font (`png`), `<stem>.png`.
+pub fn write_lines(stem: &Path, png: bool, plot: &LinePlot) -> Result<(), Error> {
+    both(stem, png, |r| draw_lines(r, plot), |r| draw_lines(r, plot))
+}
+
 /// The range `(lo, hi)` of `points` (extended down to `floor`), never empty.
 pub fn range(points: impl Iterator<Item = f64>, floor: Option<f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::MAX, f64::MIN);
@@ -426,14 +431,7 @@ pub fn draw_escape(
         y: (bv[0], bv[1]),
         series,
     };
-    let png = register_font().is_ok();
-    let stem = file.with_extension("");
-    both(
-        &stem,
-        png,
-        |root| draw_lines(root, &plot),
-        |root| draw_lines(root, &plot),
-    )
+    write_lines(&file.with_extension(""), register_font().is_ok(), &plot)
 }
 
 #[cfg(test)]

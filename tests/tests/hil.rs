@@ -12,22 +12,31 @@ fn hil_run(
     dir: &std::path::Path,
     tag: &str,
 ) -> (serde_json::Value, serde_json::Value) {
+    let n = cycles.to_string();
+    hil_run_with(task, blob, dir, tag, &["--cycles", &n], &["--cycles", &n])
+}
+
+/// A lock-step HIL run with extra arguments for each side (both write their JSON into `dir`):
+/// (sim final-state JSON, runtime summary JSON). Both must succeed.
+fn hil_run_with(
+    task: TaskId,
+    blob: &std::path::Path,
+    dir: &std::path::Path,
+    tag: &str,
+    sim_args: &[&str],
+    rt_args: &[&str],
+) -> (serde_json::Value, serde_json::Value) {
     let service = unique_service(tag);
     let (fs, rs) = (
         dir.join(format!("{tag}-sim.json")),
         dir.join(format!("{tag}-rt.json")),
     );
-    let n = cycles.to_string();
-    let sim = spawn_sim(
-        task,
-        &service,
-        &["--cycles", &n, "--final-state", fs.to_str().unwrap()],
-    );
-    let rt = spawn_runtime(
-        blob,
-        &service,
-        &["--cycles", &n, "--summary-json", rs.to_str().unwrap()],
-    );
+    let mut sim_args = sim_args.to_vec();
+    sim_args.extend(["--final-state", fs.to_str().unwrap()]);
+    let mut rt_args = rt_args.to_vec();
+    rt_args.extend(["--summary-json", rs.to_str().unwrap()]);
+    let sim = spawn_sim(task, &service, &sim_args);
+    let rt = spawn_runtime(blob, &service, &rt_args);
     let (ok, err) = finish(rt);
     assert!(ok, "runtime failed: {err}");
     let (ok, err) = finish(sim);
@@ -396,15 +405,15 @@ fn late_out_of_order_states_are_skipped_without_a_safe_stop() {
     let dir = temp_dir("late");
     let blob = dir.join("policy.blob");
     std::fs::write(&blob, blob_bytes(task, 5)).unwrap();
-    let service = unique_service("late");
-    let (fs, rs) = (dir.join("sim.json"), dir.join("rt.json"));
     // One state in 20 comes 3 cycles late, after newer ones: the runtime must answer the newest,
     // ignore the old one when it turns up, and still stop at the robot's 600th cycle. The robot
     // waits 150 ms for a command, the runtime 20 ms for a state: a late state costs ~7 stale
     // turns, two late in a row ~14, under the 20 that make a safe stop.
-    let sim = spawn_sim(
+    let (sim, r) = hil_run_with(
         task,
-        &service,
+        &blob,
+        &dir,
+        "late",
         &[
             "--cycles",
             "600",
@@ -416,27 +425,9 @@ fn late_out_of_order_states_are_skipped_without_a_safe_stop() {
             "9",
             "--cycle-timeout-ms",
             "150",
-            "--final-state",
-            fs.to_str().unwrap(),
         ],
+        &["--cycles", "600", "--state-timeout-ms", "20"],
     );
-    let rt = spawn_runtime(
-        &blob,
-        &service,
-        &[
-            "--cycles",
-            "600",
-            "--state-timeout-ms",
-            "20",
-            "--summary-json",
-            rs.to_str().unwrap(),
-        ],
-    );
-    let (ok, err) = finish(rt);
-    assert!(ok, "runtime failed: {err}");
-    let (ok, err) = finish(sim);
-    assert!(ok, "firmware-sim failed: {err}");
-    let (sim, r) = (read_json(&fs), read_json(&rs));
     let delayed = sim["delayed"].as_u64().unwrap();
     assert!(delayed >= 10, "the fault fired: {sim}");
     // A delayed state costs the robot at most its own cycle's command; never a safe stop.
@@ -503,13 +494,13 @@ fn dropped_states_cost_stale_cycles_and_missed_commands_but_no_stop() {
     let dir = temp_dir("drop");
     let blob = dir.join("policy.blob");
     std::fs::write(&blob, blob_bytes(task, 7)).unwrap();
-    let service = unique_service("drop");
-    let (fs, rs) = (dir.join("sim.json"), dir.join("rt.json"));
     // 5 % of the states never reach the runtime; the robot waits 30 ms for each command, the
     // runtime 10 ms for each state, so a drop costs the robot that cycle's command.
-    let sim = spawn_sim(
+    let (sim, r) = hil_run_with(
         task,
-        &service,
+        &blob,
+        &dir,
+        "drop",
         &[
             "--cycles",
             "600",
@@ -519,27 +510,9 @@ fn dropped_states_cost_stale_cycles_and_missed_commands_but_no_stop() {
             "3",
             "--cycle-timeout-ms",
             "30",
-            "--final-state",
-            fs.to_str().unwrap(),
         ],
+        &["--cycles", "600", "--state-timeout-ms", "10"],
     );
-    let rt = spawn_runtime(
-        &blob,
-        &service,
-        &[
-            "--cycles",
-            "600",
-            "--state-timeout-ms",
-            "10",
-            "--summary-json",
-            rs.to_str().unwrap(),
-        ],
-    );
-    let (ok, err) = finish(rt);
-    assert!(ok, "{err}");
-    let (ok, err) = finish(sim);
-    assert!(ok, "{err}");
-    let (sim, r) = (read_json(&fs), read_json(&rs));
     let dropped = sim["dropped"].as_u64().unwrap();
     // 600 draws at 5 %: 30 expected, [10, 55] holds with odds of better than 1e-4 either side.
     assert!((10..=55).contains(&dropped), "{sim}");

@@ -15,7 +15,7 @@ use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, Policy, RandomPolicy, scene_states};
 use crate::io::{create_dir, write_atomically};
-use crate::plot::{LinePlot, Series, both, draw_lines, range, register_font};
+use crate::plot::{LinePlot, Series, range, register_font, write_lines};
 use crate::stats::{quantile, spearman};
 
 /// Per state: design, shape, the tool's joints, the object in the tool frame, contact
@@ -253,13 +253,7 @@ fn scatter(pairs: &[(f64, f64)], task: TaskId, stem: &Path) -> Result<()> {
             },
         ],
     };
-    let png = register_font().is_ok();
-    both(
-        stem,
-        png,
-        |root| draw_lines(root, &plot),
-        |root| draw_lines(root, &plot),
-    )
+    write_lines(stem, register_font().is_ok(), &plot)
 }
 
 #[cfg(test)]

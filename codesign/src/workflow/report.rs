@@ -16,8 +16,8 @@ use crate::bo::rollouts::design_values;
 use crate::error::{Error, Result};
 use crate::io::{read_bounded, write_atomically};
 use crate::plot::{
-    DrawError, LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, draw_lines,
-    range, register_font,
+    DrawError, LinePlot, PAPER_COLORS, Series, both, condition_color, draw_designs, range,
+    register_font, write_lines,
 };
 use crate::runs::pipeline;
 use crate::runs::train::{CONFIG, METRICS};
@@ -275,12 +275,7 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         y: (0.0, 1.0),
         series: curves,
     };
-    both(
-        &figures.join("training"),
-        png.is_ok(),
-        |r| draw_lines(r, &training),
-        |r| draw_lines(r, &training),
-    )?;
+    write_lines(&figures.join("training"), png.is_ok(), &training)?;
 
     // Success against disturbance, beside the paper's curves.
     let sweep = csv_columns(&a.dir.join(pipeline::SWEEP), "sigma", "success_rate")?;
@@ -341,12 +336,7 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         y: (0.0, 1.0),
         series,
     };
-    both(
-        &figures.join("sweep"),
-        png.is_ok(),
-        |r| draw_lines(r, &sweep_plot),
-        |r| draw_lines(r, &sweep_plot),
-    )?;
+    write_lines(&figures.join("sweep"), png.is_ok(), &sweep_plot)?;
 
     // The recommendation of every MTBO iteration, drawn.
     let designs: Vec<Vec<f64>> = run

@@ -92,7 +92,8 @@ impl DisturbanceClock {
                 Applied::Kick(kick)
             }
             _ if self.interval == self.dt => {
-                // The training world: one draw per step, applied as drawn.
+                // The training world: one draw per step, applied as drawn (not through the
+                // average below, whose product and division could move the last bit).
                 self.current = self.draw(sigma, rng);
                 Applied::Force(self.current)
             }

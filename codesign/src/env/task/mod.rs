@@ -25,7 +25,7 @@ mod scoop;
 mod upush;
 mod vpush;
 
-pub use catch::{CATCH_HOLD_STEPS, CATCH_SLACK};
+pub use catch::CATCH_HOLD_STEPS;
 pub use scoop::SCOOP_LIFT;
 pub use upush::UPUSH_GOAL_RADIUS;
 pub use vpush::VPUSH_GOAL_RADIUS;
