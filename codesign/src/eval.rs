@@ -1,5 +1,7 @@
-//! Evaluation of a policy: episodes in parallel, each from its own seed, the deterministic
-//! (mean) action, success rate with its Wilson 95 % interval, mean MEE and return.
+//! Evaluation of a policy: episodes in parallel, each from its own seed, with the policy's mean
+//! action or (as the authors' rollouts) actions sampled from its Gaussian; success rate with its
+//! Wilson 95 % interval, mean MEE, the caging score of the upper level's design score, and
+//! return.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -15,7 +17,7 @@ use crate::env::Env;
 use crate::env::task::{Judge, TaskEnv, TaskEnvConfig, episode_scene};
 use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
-use shared::rng::derive_seed;
+use shared::rng::{Rng, derive_seed};
 
 /// Why the hardware-in-the-loop control path could not run an episode.
 #[derive(Debug, thiserror::Error)]
@@ -28,18 +30,60 @@ pub enum PathError {
     Controller(shared::control::ControllerError),
 }
 
-/// A deterministic policy: raw observation in, action out.
+/// A policy: raw observation in, action out; optionally with the Gaussian noise it samples
+/// its actions with.
 pub trait Policy: Sync {
-    /// The action for observation `obs` (as the environment gives it).
+    /// The (mean) action for observation `obs` (as the environment gives it).
     fn act(&self, obs: &[f64], action: &mut Vec<f64>);
+
+    /// The standard deviation per action dimension of the noise added to [`Policy::act`]'s
+    /// action, drawn from the episode's own stream; `None`: the action is used as it is.
+    fn action_std(&self) -> Option<Vec<f64>> {
+        None
+    }
 }
 
-/// The trained float policy: the actor's mean behind its frozen observation normalisation.
+/// How a trained float policy chooses its action.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sampling {
+    /// The Gaussian's mean.
+    #[default]
+    Mean,
+    /// A sample of the Gaussian, seeded per episode (Stable-Baselines3's `predict` default,
+    /// which the authors' rollouts use); the environment clips it to `[-1, 1]` as theirs does.
+    Stochastic,
+}
+
+impl Sampling {
+    /// `Stochastic` when `stochastic`, else `Mean` (the `--stochastic` flag).
+    pub fn from_flag(stochastic: bool) -> Sampling {
+        if stochastic {
+            Sampling::Stochastic
+        } else {
+            Sampling::Mean
+        }
+    }
+}
+
+/// The trained float policy: the actor behind its frozen observation normalisation.
 pub struct FloatPolicy<'a> {
     /// The trained agent.
     pub agent: &'a Agent,
     /// Its observation normalisation.
     pub obs_stats: &'a RunningStats,
+    /// The mean action or a sample.
+    pub sampling: Sampling,
+}
+
+impl<'a> FloatPolicy<'a> {
+    /// The policy of a checkpoint, choosing its actions by `sampling`.
+    pub fn of(checkpoint: &'a crate::ppo::checkpoint::Checkpoint, sampling: Sampling) -> Self {
+        FloatPolicy {
+            agent: &checkpoint.state.agent,
+            obs_stats: &checkpoint.state.obs_stats,
+            sampling,
+        }
+    }
 }
 
 impl Policy for FloatPolicy<'_> {
@@ -48,7 +92,15 @@ impl Policy for FloatPolicy<'_> {
         self.obs_stats.normalise(obs, &mut norm);
         self.agent.mean_action(&norm, action);
     }
+
+    fn action_std(&self) -> Option<Vec<f64>> {
+        (self.sampling == Sampling::Stochastic)
+            .then(|| self.agent.log_std.iter().map(|l| l.exp()).collect())
+    }
 }
+
+/// The stream of an episode's action noise: `derive_seed(episode seed, ACTION_NOISE, 0)`.
+const ACTION_NOISE: u64 = 3;
 
 /// The baseline: uniform random actions in `[-1, 1]` (the policy's output range), drawn from a
 /// hash of the observation and `seed`, so that an episode is as reproducible as any other.
@@ -88,6 +140,8 @@ pub struct EvalResult {
     pub ci_high: f64,
     /// Mean per-step MEE along the episodes, J.
     pub mean_mee: f64,
+    /// Mean over the episodes of their caging score ([`CagingScore`]), in the authors' units.
+    pub mean_caging: f64,
     /// Mean undiscounted return (NaN where no reward is computed: the HIL control path).
     pub mean_return: f64,
 }
@@ -104,21 +158,75 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
-/// One episode from `seed` with the deterministic policy: (success, mean MEE, return).
-pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> (bool, f64, f64) {
+/// An episode's caging score, as the authors' design score counts it (`optimizer/mtbo.py`): the
+/// mean of the reward's MEE term (authors' units) over the steps in which it is positive (the
+/// object caged), 0 for an episode never caged.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CagingScore {
+    sum: f64,
+    caged: u32,
+}
+
+impl CagingScore {
+    /// Counts one step's term.
+    pub fn add(&mut self, term: f64) {
+        if term > 0.0 {
+            self.sum += term;
+            self.caged += 1;
+        }
+    }
+
+    /// The score so far.
+    pub fn score(&self) -> f64 {
+        if self.caged == 0 {
+            0.0
+        } else {
+            self.sum / f64::from(self.caged)
+        }
+    }
+}
+
+/// How one episode went: success, mean MEE (J), caging score, return.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeEnd {
+    /// Success by the task's rule.
+    pub success: bool,
+    /// Mean per-step MEE, J.
+    pub mee: f64,
+    /// The caging score ([`CagingScore`]).
+    pub caging: f64,
+    /// Undiscounted return.
+    pub ret: f64,
+}
+
+/// One episode from `seed`; a stochastic policy's noise comes from the episode's own stream.
+pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> EpisodeEnd {
     let mut env = TaskEnv::new(config.clone());
     let mut obs = vec![0.0; env.obs_dim()];
     let mut action = Vec::new();
+    let std = policy.action_std();
+    let mut noise = Rng::new(derive_seed(seed, ACTION_NOISE, 0));
     env.reset(seed, &mut obs);
-    let (mut mee, mut ret, mut steps) = (0.0, 0.0, 0u32);
+    let (mut mee, mut ret, mut steps, mut caging) = (0.0, 0.0, 0u32, CagingScore::default());
     loop {
         policy.act(&obs, &mut action);
+        if let Some(std) = &std {
+            for (a, s) in action.iter_mut().zip(std) {
+                *a += s * noise.standard_normal();
+            }
+        }
         let s = env.step(&action, &mut obs);
         mee += s.mee;
         ret += s.reward;
+        caging.add(s.caging);
         steps += 1;
         if s.terminated || s.truncated {
-            return (s.success, mee / steps as f64, ret);
+            return EpisodeEnd {
+                success: s.success,
+                mee: mee / steps as f64,
+                caging: caging.score(),
+                ret,
+            };
         }
     }
 }
@@ -132,6 +240,8 @@ pub struct EpisodeOutcome {
     pub success: bool,
     /// Mean per-step MEE, J.
     pub mee: f64,
+    /// The caging score ([`CagingScore`]).
+    pub caging: f64,
     /// Undiscounted return (NaN on the HIL control path, which computes no reward).
     pub ret: f64,
 }
@@ -146,12 +256,13 @@ pub fn episodes(
     indices
         .par_iter()
         .map(|&index| {
-            let (success, mee, ret) = episode(policy, config, derive_seed(seed, 0, index));
+            let e = episode(policy, config, derive_seed(seed, 0, index));
             EpisodeOutcome {
                 index,
-                success,
-                mee,
-                ret,
+                success: e.success,
+                mee: e.mee,
+                caging: e.caging,
+                ret: e.ret,
             }
         })
         .collect()
@@ -173,6 +284,7 @@ pub fn summarise(outcomes: &[EpisodeOutcome]) -> EvalResult {
         ci_low,
         ci_high,
         mean_mee: runs.iter().map(|r| r.mee).sum::<f64>() / n,
+        mean_caging: runs.iter().map(|r| r.caging).sum::<f64>() / n,
         mean_return: runs.iter().map(|r| r.ret).sum::<f64>() / n,
     }
 }
@@ -196,6 +308,8 @@ pub struct ControllerEpisode {
     pub success: bool,
     /// Mean MEE over the policy periods, J.
     pub mean_mee: f64,
+    /// The caging score over the policy periods ([`CagingScore`]).
+    pub caging: f64,
     /// Control cycles run.
     pub cycles: u64,
     /// Safe stops the controller entered.
@@ -231,6 +345,12 @@ pub fn controller_episode(
         &state,
     );
     let (mut mee, mut periods, mut cycles) = (0.0, 0u32, 0u64);
+    let mut caging = CagingScore::default();
+    let rules = crate::env::task::rules(config.task);
+    let episode = crate::env::task::Episode {
+        morphology: morphology.clone(),
+        shape,
+    };
     let mut opened = state;
     loop {
         for _ in 0..period {
@@ -240,7 +360,9 @@ pub fn controller_episode(
             cycles += 1;
             state = robot.state();
         }
-        mee += min_escape_energy(&morphology, shape, &state);
+        let e = min_escape_energy(&morphology, shape, &state);
+        mee += e;
+        caging.add(rules.mee_term(&episode, e));
         periods += 1;
         let crate::env::task::Verdict {
             success,
@@ -251,6 +373,7 @@ pub fn controller_episode(
             return Ok(ControllerEpisode {
                 success,
                 mean_mee: mee / f64::from(periods),
+                caging: caging.score(),
                 cycles,
                 safe_stops: controller.counters().safe_stops,
                 last_state: opened,
@@ -273,6 +396,7 @@ pub fn controller_episodes(
                 index,
                 success: e.success,
                 mee: e.mean_mee,
+                caging: e.caging,
                 ret: f64::NAN,
             })
         })
@@ -369,6 +493,41 @@ pub fn scene_states(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn the_caging_score_averages_the_caged_steps_only() {
+        let mut c = CagingScore::default();
+        assert_eq!(c.score(), 0.0);
+        for term in [0.0, 2.0, 0.0, 4.0, -1.0] {
+            c.add(term);
+        }
+        assert_eq!(c.score(), 3.0);
+    }
+
+    #[test]
+    fn sampled_episodes_repeat_bit_for_bit_and_differ_from_the_mean() {
+        let config = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        let env = TaskEnv::new(config.clone());
+        let mut rng = Rng::new(4);
+        let agent = Agent::new(env.obs_dim(), env.act_dim(), &[16], &mut rng);
+        let stats = RunningStats::new(env.obs_dim());
+        let policy = |sampling| FloatPolicy {
+            agent: &agent,
+            obs_stats: &stats,
+            sampling,
+        };
+        let sampled = policy(Sampling::Stochastic);
+        assert_eq!(sampled.action_std(), Some(vec![1.0; env.act_dim()]));
+        assert_eq!(policy(Sampling::Mean).action_std(), None);
+        let run = |p: &FloatPolicy| {
+            episodes(p, &config, &[0, 1, 2], 9)
+                .iter()
+                .map(|o| (o.success, o.mee.to_bits(), o.ret.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(&sampled), run(&sampled));
+        assert_ne!(run(&sampled), run(&policy(Sampling::Mean)));
+    }
 
     #[test]
     fn wilson_interval_known_values() {
@@ -486,10 +645,7 @@ pub(crate) mod tests {
         let path = std::env::var("CCO_POLICY").expect("CCO_POLICY names a Catch checkpoint");
         let bytes = std::fs::read(&path).expect("the checkpoint reads");
         let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
-        let policy = FloatPolicy {
-            agent: &c.state.agent,
-            obs_stats: &c.state.obs_stats,
-        };
+        let policy = FloatPolicy::of(&c, Sampling::Mean);
         let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
         let mut kinds = std::collections::BTreeMap::new();
         for i in 0..250u64 {

@@ -44,6 +44,8 @@ pub struct ShardOutcome {
     pub success: bool,
     /// Mean MEE, J.
     pub mee: f64,
+    /// Caging score (authors' units).
+    pub caging: f64,
     /// Return, if computed.
     pub ret: Option<f64>,
 }
@@ -54,6 +56,7 @@ impl From<&EpisodeOutcome> for ShardOutcome {
             index: o.index,
             success: o.success,
             mee: o.mee,
+            caging: o.caging,
             ret: o.ret.is_finite().then_some(o.ret),
         }
     }
@@ -65,6 +68,7 @@ impl From<&ShardOutcome> for EpisodeOutcome {
             index: o.index,
             success: o.success,
             mee: o.mee,
+            caging: o.caging,
             ret: o.ret.unwrap_or(f64::NAN),
         }
     }

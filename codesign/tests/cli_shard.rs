@@ -1,6 +1,6 @@
 //! `evaluate --shard I/N` and `merge`: the merged shards equal the unsharded evaluation bit for
-//! bit, for the float policy and for a blob on the HIL control path; incomplete or mixed shard
-//! sets are refused.
+//! bit, for the float policy (its mean and sampled actions) and for a blob on the HIL control
+//! path; incomplete or mixed shard sets are refused.
 
 mod common;
 
@@ -25,6 +25,7 @@ fn merged_shards_equal_the_whole_evaluation() {
     ]);
     for source in [
         vec!["--policy", s(&ckpt)],
+        vec!["--policy", s(&ckpt), "--stochastic"],
         vec!["--blob", s(&blob), "--fidelity", "arm"],
     ] {
         let mut base: Vec<&str> = vec!["evaluate", "--task", "vpush", "--episodes", "7"];
@@ -70,6 +71,45 @@ fn merged_shards_equal_the_whole_evaluation() {
     std::fs::write(&b, ev("2", "1/2")).unwrap();
     let err = fails(&["merge", s(&a), s(&b)]);
     assert!(err.contains("another evaluation"), "{err}");
+    // Sampled actions are not the mean's, and a blob has no Gaussian to sample.
+    let mean = ok(&[
+        "evaluate",
+        "--task",
+        "vpush",
+        "--episodes",
+        "4",
+        "--policy",
+        s(&ckpt),
+        "--json",
+    ]);
+    let sampled = ok(&[
+        "evaluate",
+        "--task",
+        "vpush",
+        "--episodes",
+        "4",
+        "--policy",
+        s(&ckpt),
+        "--json",
+        "--stochastic",
+    ]);
+    assert!(
+        sampled.contains("\"sampling\":\"Stochastic\""),
+        "{sampled}"
+    );
+    assert_ne!(mean.replace("Mean", "Stochastic"), sampled);
+    let err = fails(&[
+        "evaluate",
+        "--task",
+        "vpush",
+        "--blob",
+        s(&blob),
+        "--stochastic",
+    ]);
+    assert!(
+        err.contains("--stochastic") && err.contains("--policy"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

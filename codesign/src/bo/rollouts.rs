@@ -1,19 +1,32 @@
-//! The real objective: a design and a shape scored by rollouts of the trained universal policy,
-//! `f(d, h) = w success + (1 - w) mean MEE` with the task's `w`
-//! ([`shared::task::TaskSpec::score_success_weight`]), or `f = success` without MEE.
+//! The real objective: a design and a shape scored by rollouts of the trained universal policy
+//! as the authors score it (`optimizer/mtbo.py`), `f(d, h) = success + w' caging` with the task's
+//! `w'` ([`shared::task::TaskSpec::score_mee_weight`]) and the episodes' mean caging score
+//! ([`crate::eval::CagingScore`]), or `f = success` without MEE.
 
 use shared::task::{Morphology, ShapeId, TaskId};
 
-use super::{Objective, Outcome};
+use super::{Method, Objective, Outcome};
 use crate::env::task::TaskEnvConfig;
 use crate::eval::{Policy, evaluate};
 
-/// Episodes per query when not told otherwise; the authors roll 20 (`docs/tasks.md`), and this
-/// default is half that for speed.
-pub const EPISODES_PER_QUERY: usize = 10;
+/// Episodes per (design, shape) evaluation of `method` as the authors run it
+/// (`experiments/run_robustness_experiments_*.sh`): MTBO 20 for its one pair per iteration, BO
+/// and GA 4 for each shape of each design.
+pub fn episodes_per_query(method: Method) -> usize {
+    match method {
+        Method::Mtbo => 20,
+        Method::Bo | Method::Ga | Method::Random => 4,
+    }
+}
 
-/// Episodes of the final re-evaluation of the best design (docs/tasks.md).
-pub const REEVALUATION_EPISODES: usize = 25;
+/// Episodes of the re-evaluation of a recommended design as the authors run it: MTBO 25, BO and
+/// GA 20.
+pub fn test_episodes(method: Method) -> usize {
+    match method {
+        Method::Mtbo => 25,
+        Method::Bo | Method::Ga | Method::Random => 20,
+    }
+}
 
 /// The design in physical units of a point `u` of the unit cube (clamped into the bounds, so
 /// rounding never leaves them).
@@ -45,8 +58,8 @@ pub struct RolloutObjective<'a> {
     pub world: TaskEnvConfig,
     /// Episodes per query.
     pub episodes: usize,
-    /// Weight of the success rate in the score (1 without MEE).
-    pub success_weight: f64,
+    /// Weight `w'` of the caging score (0 without MEE).
+    pub caging_weight: f64,
 }
 
 impl<'a> RolloutObjective<'a> {
@@ -57,16 +70,16 @@ impl<'a> RolloutObjective<'a> {
         episodes: usize,
         with_mee: bool,
     ) -> RolloutObjective<'a> {
-        let success_weight = if with_mee {
-            world.task.spec().score_success_weight
+        let caging_weight = if with_mee {
+            world.task.spec().score_mee_weight
         } else {
-            1.0
+            0.0
         };
         RolloutObjective {
             policy,
             world,
             episodes,
-            success_weight,
+            caging_weight,
         }
     }
 
@@ -98,7 +111,7 @@ impl Objective for RolloutObjective<'_> {
         world.shape = Some(ShapeId(shape as u8));
         let r = evaluate(self.policy, &world, self.episodes, seed);
         Outcome {
-            score: self.success_weight * r.success_rate + (1.0 - self.success_weight) * r.mean_mee,
+            score: r.success_rate + self.caging_weight * r.mean_caging,
             success: r.success_rate,
             mean_mee: r.mean_mee,
             rollouts: r.episodes as u64,

@@ -52,6 +52,10 @@ pub struct EvaluateArgs {
     /// `codesign merge`, which gives the unsharded result bit for bit.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// Sample the trained policy's actions from its Gaussian (seeded per episode, as the
+    /// authors' rollouts do) instead of taking its mean; a blob always runs its mean.
+    #[arg(long)]
+    pub stochastic: bool,
 }
 
 impl EvaluateArgs {
@@ -68,6 +72,7 @@ impl EvaluateArgs {
             seed: self.seed,
             fidelity: self.fidelity,
             shard: self.shard,
+            sampling: crate::eval::Sampling::from_flag(self.stochastic),
         }
     }
 }

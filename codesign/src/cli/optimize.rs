@@ -10,6 +10,8 @@ use std::path::PathBuf;
 use shared::task::TaskId;
 
 use crate::bo::Method;
+use crate::bo::rollouts::{episodes_per_query, test_episodes};
+use crate::eval::Sampling;
 use crate::runs::optimize::{Best, GaShard};
 use crate::workflow::optimize::Search;
 
@@ -29,9 +31,10 @@ pub struct OptimizeArgs {
     /// Iterations (GA: generations); default the task's (50, Scoop 30).
     #[arg(long)]
     pub iterations: Option<usize>,
-    /// Episodes per (design, shape) evaluation.
-    #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
-    pub episodes: usize,
+    /// Episodes per (design, shape) evaluation (default: the authors' for the method, MTBO 20,
+    /// BO, GA and random 4).
+    #[arg(long)]
+    pub episodes: Option<usize>,
     /// Disturbance sigma of the rollouts (default: the one the policy trained with).
     #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
@@ -48,9 +51,14 @@ pub struct OptimizeArgs {
     /// Continue the search saved in `--out` (bit-identical to never stopping).
     #[arg(long)]
     pub resume: bool,
-    /// Episodes of the final re-evaluation of the best design (random shapes).
-    #[arg(long, default_value_t = crate::bo::rollouts::REEVALUATION_EPISODES)]
-    pub test_episodes: usize,
+    /// Episodes of the final re-evaluation of the best design, random shapes (default: the
+    /// authors' for the method, MTBO 25, the others 20).
+    #[arg(long)]
+    pub test_episodes: Option<usize>,
+    /// Sample the policy's actions from its Gaussian (seeded per episode, as the authors'
+    /// rollouts do) instead of taking its mean.
+    #[arg(long)]
+    pub stochastic: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -72,13 +80,18 @@ impl OptimizeArgs {
             policy: self.policy.clone(),
             method: self.method,
             iterations: self.iterations,
-            episodes: self.episodes,
+            episodes: self
+                .episodes
+                .unwrap_or_else(|| episodes_per_query(self.method)),
             sigma: self.sigma,
             seed: self.seed,
             no_mee: self.no_mee,
             out: self.out.clone(),
             resume: self.resume,
-            test_episodes: self.test_episodes,
+            test_episodes: self
+                .test_episodes
+                .unwrap_or_else(|| test_episodes(self.method)),
+            sampling: Sampling::from_flag(self.stochastic),
             quiet: self.quiet,
             shard: self.shard,
         }

@@ -49,6 +49,10 @@ pub struct SweepArgs {
     /// per sigma) for `codesign merge`, which gives the unsharded sweep bit for bit.
     #[arg(long, value_parser = crate::shard::parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// Sample the trained policy's actions from its Gaussian (seeded per episode, as the
+    /// authors' rollouts do) instead of taking its mean; a blob always runs its mean.
+    #[arg(long)]
+    pub stochastic: bool,
 }
 
 /// Runs the sweep, prints it, writes the CSV if asked, and returns the points.
@@ -66,6 +70,7 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
         seed: a.seed,
         fidelity: a.fidelity,
         shard: a.shard,
+        sampling: crate::eval::Sampling::from_flag(a.stochastic),
     })?;
     if let Some(shard) = a.shard {
         // One shard line per sigma.

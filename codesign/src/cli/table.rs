@@ -35,12 +35,18 @@ pub struct TableArgs {
     /// Iterations per search (default: the task's).
     #[arg(long)]
     pub iterations: Option<usize>,
-    /// Episodes per (design, shape) evaluation.
-    #[arg(long, default_value_t = crate::bo::rollouts::EPISODES_PER_QUERY)]
-    pub episodes: usize,
-    /// Test episodes per recommended design (random shapes).
-    #[arg(long, default_value_t = 100)]
-    pub test_episodes: usize,
+    /// Episodes per (design, shape) evaluation (default: the authors' for each method, MTBO 20,
+    /// BO and GA 4).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Test episodes per recommended design, random shapes (default: the authors' for each
+    /// method, MTBO 25, BO and GA 20).
+    #[arg(long)]
+    pub test_episodes: Option<usize>,
+    /// Sample the policies' actions from their Gaussians (seeded per episode, as the authors'
+    /// rollouts do) instead of taking their means.
+    #[arg(long)]
+    pub stochastic: bool,
     /// Disturbance sigma (default: each policy's training sigma).
     #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
@@ -70,6 +76,7 @@ pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
             iterations: a.iterations,
             episodes: a.episodes,
             test_episodes: a.test_episodes,
+            sampling: crate::eval::Sampling::from_flag(a.stochastic),
             sigma: a.sigma,
             seed: a.seed,
             out: a.out,

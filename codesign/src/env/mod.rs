@@ -22,6 +22,9 @@ pub struct Step {
     pub success: bool,
     /// MEE of the state reached, J.
     pub mee: f64,
+    /// The reward's MEE term of that state in the authors' units (`Rules::mee_term`; 0 when
+    /// the object is not caged): what a design's caging score averages.
+    pub caging: f64,
 }
 
 /// An environment. Actions are the policy's raw samples; the environment clips them to `[-1, 1]`.

@@ -45,6 +45,7 @@ impl Env for PointMass {
             truncated,
             success: truncated && d < 0.05,
             mee: 0.0,
+            caging: 0.0,
         }
     }
 }

@@ -253,6 +253,7 @@ mod tests {
         let float = FloatPolicy {
             agent: &agent,
             obs_stats: &stats,
+            sampling: crate::eval::Sampling::Mean,
         };
         let (max, p99) = action_error(&float, &Int8Policy(&net), &states[2000..]);
         assert!(

@@ -13,7 +13,7 @@ use shared::task::TaskId;
 use super::{GridConfig, SamplingConfig, from_state, solve_grid, solve_sampling};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
-use crate::eval::{FloatPolicy, Policy, RandomPolicy, scene_states};
+use crate::eval::{FloatPolicy, Policy, RandomPolicy, Sampling, scene_states};
 use crate::io::{create_dir, write_atomically};
 use crate::plot::{LinePlot, Series, range, register_font, write_lines};
 use crate::stats::{quantile, spearman};
@@ -155,10 +155,7 @@ pub fn run(a: &Validate) -> Result<Validation> {
                     format!("the policy is for {task}, not {}", a.task),
                 ));
             }
-            &FloatPolicy {
-                agent: &checkpoint.state.agent,
-                obs_stats: &checkpoint.state.obs_stats,
-            }
+            &FloatPolicy::of(&checkpoint, Sampling::Mean)
         }
         None => &random,
     };

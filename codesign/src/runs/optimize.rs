@@ -35,8 +35,12 @@ pub struct OptimizeRun {
     pub sigma: f64,
     /// Episodes per (design, shape) evaluation.
     pub episodes: usize,
-    /// Whether the score includes the MEE term.
+    /// Whether the score includes the caging term (`success + w' caging`).
     pub with_mee: bool,
+    /// Mean actions or sampled ones. Required: a state saved before the score took the
+    /// authors' form (and before sampling existed) fails to load instead of resuming under
+    /// another score.
+    pub sampling: crate::eval::Sampling,
     /// The search.
     pub search: OptState,
 }
@@ -62,6 +66,8 @@ pub struct Best {
     pub test: EvalResult,
     /// Its sigma.
     pub sigma: f64,
+    /// Mean actions or sampled ones, in the search and its re-evaluation.
+    pub sampling: crate::eval::Sampling,
 }
 
 /// Reads an optimisation's `state.json`.

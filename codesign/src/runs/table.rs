@@ -51,6 +51,10 @@ pub struct Row {
     pub searches: Vec<SearchQ>,
     /// The paper's Q (mean, std), if it reports this cell.
     pub paper: Option<(f64, f64)>,
+    /// Episodes per (design, shape) query.
+    pub episodes: usize,
+    /// Test episodes per recommended design.
+    pub test_episodes: usize,
 }
 
 /// The rollout figures of one method.
@@ -75,10 +79,8 @@ pub struct Table {
     pub rows: Vec<Row>,
     /// Per method: N_roll (ours, the paper's) and the mean rollouts of a whole search.
     pub n_roll: Vec<NRoll>,
-    /// Episodes per query, test episodes, sigma of the tests.
-    pub episodes: usize,
-    /// Test episodes per recommendation.
-    pub test_episodes: usize,
+    /// Mean actions or sampled ones, in every search and test.
+    pub sampling: crate::eval::Sampling,
 }
 
 /// Reads a table folder's `table.json`, naming the file (and serde the field) in errors.
@@ -92,21 +94,28 @@ pub fn load_table(dir: &Path) -> Result<Table> {
 pub fn markdown(t: &Table) -> String {
     let mut s = format!(
         "{}: Q = test success of the best designs of the last {LAST_ITERATIONS} iterations \
-         (mean +- std over policy seeds; {} episodes per query, {} test episodes per design)\n\n\
-         | method | reward | Q (ours) | Q (paper) | seeds |\n|---|---|---|---|---|\n",
-        t.task, t.episodes, t.test_episodes
+         (mean +- std over policy seeds; {} actions)\n\n\
+         | method | reward | Q (ours) | Q (paper) | seeds | episodes per query / test |\n\
+         |---|---|---|---|---|---|\n",
+        t.task,
+        match t.sampling {
+            crate::eval::Sampling::Mean => "mean",
+            crate::eval::Sampling::Stochastic => "sampled",
+        }
     );
     for r in &t.rows {
         let paper = r
             .paper
             .map_or("-".to_string(), |(m, sd)| format!("{m:.2} +- {sd:.2}"));
         s.push_str(&format!(
-            "| {} | {} | {:.2} +- {:.2} | {paper} | {} |\n",
+            "| {} | {} | {:.2} +- {:.2} | {paper} | {} | {} / {} |\n",
             r.method.name().to_uppercase(),
             if r.with_mee { "w/ MEE" } else { "w/o MEE" },
             r.q_mean,
             r.q_std,
-            r.searches.len()
+            r.searches.len(),
+            r.episodes,
+            r.test_episodes
         ));
     }
     s.push_str("\n| method | N_roll (ours) | N_roll (paper) | rollouts per search (ours) |\n");

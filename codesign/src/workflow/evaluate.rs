@@ -12,7 +12,7 @@ use shared::task::TaskId;
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
 use crate::eval::{
-    EpisodeOutcome, EvalResult, FloatPolicy, controller_episodes, episodes, summarise,
+    EpisodeOutcome, EvalResult, FloatPolicy, Sampling, controller_episodes, episodes, summarise,
 };
 use crate::export::Int8Policy;
 use crate::io::read_bounded;
@@ -42,6 +42,8 @@ pub struct Evaluation {
     pub fidelity: Fidelity,
     /// Only this shard `(I, N)` of the episodes (I, I+N, I+2N, ...).
     pub shard: Option<(usize, usize)>,
+    /// The float policy's mean action or a sample (a blob runs its mean, always).
+    pub sampling: Sampling,
 }
 
 /// What an evaluation measured.
@@ -101,13 +103,16 @@ pub fn run(a: &Evaluation) -> Result<Evaluated> {
                 None => c.env.sigma,
             };
             cfg.morphology = crate::inputs::morphology(task, a.morphology.as_deref())?;
-            let policy = FloatPolicy {
-                agent: &c.state.agent,
-                obs_stats: &c.state.obs_stats,
-            };
+            let policy = FloatPolicy::of(&c, a.sampling);
             (episodes(&policy, &cfg, &indices, a.seed), path)
         }
         (None, Some(path)) => {
+            if a.sampling == Sampling::Stochastic {
+                return Err(Error::setting(
+                    "--stochastic",
+                    " samples a trained policy's Gaussian; a blob holds only its int8 mean: give --policy CHECKPOINT",
+                ));
+            }
             let bytes = read_bounded(path, MAX_BLOB_LEN, "policy blob")?;
             let blob = blob::decode(&bytes).map_err(|e| Error::file(path, e))?;
             if blob.task() != a.task {
@@ -156,6 +161,7 @@ pub fn run(a: &Evaluation) -> Result<Evaluated> {
         "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
         "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
         "seed": a.seed,
+        "sampling": a.sampling,
     });
     let result = summarise(&outcomes);
     Ok(Evaluated {

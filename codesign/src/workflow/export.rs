@@ -10,7 +10,7 @@ use shared::task::TaskId;
 
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
-use crate::eval::{EvalResult, FloatPolicy, evaluate, rollout_states};
+use crate::eval::{EvalResult, FloatPolicy, Sampling, evaluate, rollout_states};
 use crate::export::{Int8Policy, action_error, quantise};
 use crate::io::write_atomically;
 use crate::runs::train::load_checkpoint;
@@ -119,10 +119,7 @@ pub fn run(a: &Export) -> Result<Exported> {
     cfg.mee_weight = c.env.mee_weight;
     cfg.horizon = c.env.horizon;
     cfg.morphology = Some(morphology.clone());
-    let float = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
+    let float = FloatPolicy::of(&c, Sampling::Mean);
     // Calibrate on one set of rollout states, verify on another.
     let calib = rollout_states(&float, &cfg, a.states, a.seed);
     let verify = rollout_states(&float, &cfg, a.states, a.seed ^ 0x5eed);

@@ -15,7 +15,7 @@ use crate::bo::rollouts::{RolloutObjective, design_values};
 use crate::bo::{Method, OptConfig, OptState};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
-use crate::eval::{FloatPolicy, evaluate};
+use crate::eval::{FloatPolicy, Sampling, evaluate};
 use crate::io::{create_dir, read_bounded, write_atomically};
 use crate::runs::optimize::{BEST, Best, GaShard, OptimizeRun, STATE, load_run, save};
 
@@ -45,6 +45,8 @@ pub struct Search {
     pub resume: bool,
     /// Episodes of the final re-evaluation of the best design (random shapes).
     pub test_episodes: usize,
+    /// Mean actions or sampled ones, in the search and its re-evaluation.
+    pub sampling: Sampling,
     /// No progress bar.
     pub quiet: bool,
     /// GA on a cluster: this shard `(I, N)` of the current generation's population.
@@ -136,8 +138,9 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
             || run.sigma != sigma
             || run.episodes != a.episodes
             || run.with_mee == a.no_mee
+            || run.sampling != a.sampling
         {
-            return Err(mismatch("seed, sigma, episodes or MEE setting"));
+            return Err(mismatch("seed, sigma, episodes, MEE setting or sampling"));
         }
         run
     } else {
@@ -163,6 +166,7 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
             sigma,
             episodes: a.episodes,
             with_mee: !a.no_mee,
+            sampling: a.sampling,
             search,
         }
     };
@@ -208,10 +212,7 @@ pub fn run_shard(a: &Search) -> Result<GaShard> {
         save(&a.out, s.task, &s.run)?;
     }
     let state = read_bounded(&state_path, 256 << 20, "optimisation state")?;
-    let policy = FloatPolicy {
-        agent: &s.checkpoint.state.agent,
-        obs_stats: &s.checkpoint.state.obs_stats,
-    };
+    let policy = FloatPolicy::of(&s.checkpoint, s.run.sampling);
     let world = rollout_world(s.task, &s.checkpoint, s.sigma);
     let objective = RolloutObjective::new(&policy, world, s.run.episodes, s.run.with_mee);
     let queries = s.run.search.run_pending(&objective, shard)?;
@@ -286,10 +287,7 @@ pub fn merge_generation(dir: &Path, shards: &[(&Path, GaShard)]) -> Result<serde
         .collect::<Result<_>>()?;
     let task: TaskId = run.task_id().map_err(|e| Error::file(&state_path, e))?;
     let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
+    let policy = FloatPolicy::of(&c, run.sampling);
     let world = rollout_world(task, &c, run.sigma);
     let objective = RolloutObjective::new(&policy, world, run.episodes, run.with_mee);
     let it = run.search.advance(&objective, queries)?;
@@ -328,10 +326,7 @@ pub fn run(a: &Search) -> Result<Best> {
         ..
     } = setup(a, a.resume)?;
     let world = rollout_world(task, &c, sigma);
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
+    let policy = FloatPolicy::of(&c, run.sampling);
     let objective = RolloutObjective::new(&policy, world.clone(), a.episodes, run.with_mee);
     let bar = if a.quiet {
         ProgressBar::hidden()
@@ -385,6 +380,7 @@ pub fn run(a: &Search) -> Result<Best> {
         rollouts_to_convergence: run.search.rollouts_to_convergence().unwrap_or(0),
         test,
         sigma,
+        sampling: run.sampling,
     };
     let json = serde_json::to_vec_pretty(&best).map_err(|e| Error::file(a.out.join(BEST), e))?;
     write_atomically(&a.out.join(BEST), &json)?;

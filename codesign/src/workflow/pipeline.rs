@@ -17,9 +17,10 @@ use shared::blob::{MAX_BLOB_LEN, decode};
 use shared::task::{Morphology, TaskId};
 
 use crate::bo::Method;
-use crate::bo::rollouts::EPISODES_PER_QUERY;
+use crate::bo::rollouts::{episodes_per_query, test_episodes};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
+use crate::eval::Sampling;
 use crate::eval::{RandomPolicy, evaluate as evaluate_policy};
 use crate::io::{read_bounded, write_atomically};
 use crate::runs::optimize::STATE;
@@ -102,10 +103,15 @@ fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>> {
 pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     let task = a.task;
     let quick = a.budget == Budget::Quick;
-    let (iterations, sweep_episodes) = if quick {
-        (30, 100)
+    // The quick budget halves the authors' episodes per MTBO query.
+    let (iterations, sweep_episodes, query_episodes) = if quick {
+        (30, 100, episodes_per_query(Method::Mtbo) / 2)
     } else {
-        (task.spec().design_iterations as usize, 250)
+        (
+            task.spec().design_iterations as usize,
+            250,
+            episodes_per_query(Method::Mtbo),
+        )
     };
     crate::io::create_dir(&a.out)?;
 
@@ -140,13 +146,15 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         policy: checkpoint.clone(),
         method: Method::Mtbo,
         iterations: Some(iterations),
-        episodes: EPISODES_PER_QUERY,
+        episodes: query_episodes,
         sigma: None,
         seed: a.seed,
         no_mee: false,
         out: search_dir.clone(),
         resume: search_dir.join(STATE).exists(),
-        test_episodes: crate::bo::rollouts::REEVALUATION_EPISODES,
+        test_episodes: test_episodes(Method::Mtbo),
+        // The search scores designs as the runtime will run them: with the mean action.
+        sampling: Sampling::Mean,
         quiet: a.quiet,
         shard: None,
     })?;
@@ -181,6 +189,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         seed: 12345,
         fidelity: Fidelity::Kinematic,
         shard: None,
+        sampling: Sampling::Mean,
     })?
     .result;
     let mut world = TaskEnvConfig::new(task);
@@ -213,6 +222,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             seed: 12345,
             fidelity: Fidelity::Kinematic,
             shard: None,
+            sampling: Sampling::Mean,
         },
         &sweep_csv,
     )?;
@@ -247,6 +257,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
                     seed: 12345,
                     fidelity: Fidelity::Kinematic,
                     shard: None,
+                    sampling: Sampling::Mean,
                 },
                 &a.out.join(ab.sweep_csv()),
             )?;

@@ -504,6 +504,8 @@ mod tests {
             q_std,
             searches: vec![],
             paper,
+            episodes: 20,
+            test_episodes: 25,
         };
         let table = Table {
             task: "vpush".into(),
@@ -512,8 +514,7 @@ mod tests {
                 row_of(Method::Ga, false, 0.7, 0.1, None),
             ],
             n_roll: vec![],
-            episodes: 10,
-            test_episodes: 100,
+            sampling: crate::eval::Sampling::Stochastic,
         };
         std::fs::write(d.join(TABLE_JSON), serde_json::to_vec(&table).unwrap()).unwrap();
         let rows = table_rows(&d).unwrap();

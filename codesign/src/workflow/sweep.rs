@@ -8,6 +8,7 @@ use firmware_sim::Fidelity;
 use shared::task::TaskId;
 
 use crate::error::{Error, Result};
+use crate::eval::Sampling;
 use crate::runs::sweep::SweepPoint;
 use crate::workflow::evaluate::{self, Evaluated, Evaluation};
 
@@ -32,6 +33,8 @@ pub struct Sweep {
     pub fidelity: Fidelity,
     /// Only this shard `(I, N)` of every sigma's episodes.
     pub shard: Option<(usize, usize)>,
+    /// The float policy's mean action or a sample.
+    pub sampling: Sampling,
 }
 
 /// Evaluates every sigma of the sweep: (sigma, what its episodes measured), in order.
@@ -59,6 +62,7 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
                 seed: a.seed,
                 fidelity: a.fidelity,
                 shard: a.shard,
+                sampling: a.sampling,
             })?;
             Ok((sigma, e))
         })

@@ -16,9 +16,10 @@ use shared::task::{Morphology, TaskId};
 
 use crate::bo::Method;
 use crate::bo::rollouts::design_values;
+use crate::bo::rollouts::{episodes_per_query, test_episodes};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
-use crate::eval::{FloatPolicy, evaluate};
+use crate::eval::{FloatPolicy, Sampling, evaluate};
 use crate::io::{read_bounded, write_atomically};
 use crate::paper::PaperFigures;
 use crate::runs::optimize::{STATE, load_run};
@@ -41,10 +42,12 @@ pub struct TableSpec {
     pub methods: Vec<Method>,
     /// Iterations per search; `None`: the task's.
     pub iterations: Option<usize>,
-    /// Episodes per (design, shape) evaluation.
-    pub episodes: usize,
-    /// Test episodes per recommended design (random shapes).
-    pub test_episodes: usize,
+    /// Episodes per (design, shape) evaluation; `None`: the authors' for each method.
+    pub episodes: Option<usize>,
+    /// Test episodes per recommended design (random shapes); `None`: the authors' per method.
+    pub test_episodes: Option<usize>,
+    /// Mean actions or sampled ones, in every search and test.
+    pub sampling: Sampling,
     /// Disturbance sigma; `None`: each policy's training sigma.
     pub sigma: Option<f64>,
     /// Seed of the first policy's searches (the k-th policy's use seed + k).
@@ -76,10 +79,7 @@ fn search_q(
         return Ok(q);
     }
     let c = crate::runs::train::load_checkpoint(policy)?;
-    let policy = FloatPolicy {
-        agent: &c.state.agent,
-        obs_stats: &c.state.obs_stats,
-    };
+    let policy = FloatPolicy::of(&c, run.sampling);
     let mut world = TaskEnvConfig::new(task);
     world.mee_weight = c.env.mee_weight;
     world.horizon = c.env.horizon;
@@ -129,6 +129,8 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
     crate::io::create_dir(&a.out)?;
     let mut rows = Vec::new();
     for &method in &a.methods {
+        let episodes = a.episodes.unwrap_or_else(|| episodes_per_query(method));
+        let tests = a.test_episodes.unwrap_or_else(|| test_episodes(method));
         for (with_mee, policies) in [(true, &a.mee_policies), (false, &a.no_mee_policies)] {
             if policies.is_empty() {
                 continue;
@@ -146,26 +148,20 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
                     policy: policy.clone(),
                     method,
                     iterations: a.iterations,
-                    episodes: a.episodes,
+                    episodes,
                     sigma: a.sigma,
                     seed,
                     no_mee: !with_mee,
                     out: dir.clone(),
                     resume: dir.join(STATE).exists(),
-                    test_episodes: a.test_episodes,
+                    test_episodes: tests,
+                    sampling: a.sampling,
                     quiet: a.quiet,
                     shard: None,
                 };
                 let best = crate::workflow::optimize::run(&search)?;
                 let _ = writeln!(log, "{}", best.describe(&dir));
-                searches.push(search_q(
-                    &dir,
-                    policy,
-                    a.task,
-                    a.test_episodes,
-                    best.sigma,
-                    seed,
-                )?);
+                searches.push(search_q(&dir, policy, a.task, tests, best.sigma, seed)?);
             }
             let qs: Vec<f64> = searches.iter().map(|s| s.q).collect();
             let (q_mean, q_std) = mean_std(&qs);
@@ -176,6 +172,8 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
                 q_std,
                 searches,
                 paper: paper.q(a.task, method, with_mee),
+                episodes,
+                test_episodes: tests,
             });
         }
     }
@@ -203,8 +201,7 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
         task: a.task.name().to_string(),
         rows,
         n_roll,
-        episodes: a.episodes,
-        test_episodes: a.test_episodes,
+        sampling: a.sampling,
     };
     let md = markdown(&table);
     write_atomically(&a.out.join(TABLE_MD), md.as_bytes())?;

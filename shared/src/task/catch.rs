@@ -46,7 +46,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     },
     mee_reward_weight: 0.25,
     success_reward: 100.0,
-    score_success_weight: 0.9,
+    score_mee_weight: 0.1,
     design_iterations: 50,
 };
 

@@ -215,8 +215,11 @@ pub struct TaskSpec {
     pub mee_reward_weight: f64,
     /// Reward `r_suc` given on success.
     pub success_reward: f64,
-    /// Weight of the success rate in the upper-level score `f = w success + (1 - w) MEE` *(ref)*.
-    pub score_success_weight: f64,
+    /// Weight `w'` of the caging score in the upper-level score of a design,
+    /// `f = success + w' caging` *(ref)*, where an episode's caging score is the mean, over the
+    /// steps in which the object is caged, of the reward's MEE term in the authors' units
+    /// (`codesign`'s `Rules::mee_term`).
+    pub score_mee_weight: f64,
     /// Iterations of the upper-level search *(ref)*: about 50, 30 for Scoop.
     pub design_iterations: u32,
 }
@@ -298,11 +301,12 @@ mod tests {
 
     #[test]
     fn score_weights_are_those_of_the_reference() {
-        // The authors' weights of the MEE term: 0.1 Catch, 1.0 VPush, 0.15 Panda, 1/2000 Scoop.
-        let mee_weight = |t: TaskId| 1.0 - t.spec().score_success_weight;
-        assert!((mee_weight(TaskId::Catch) - 0.1).abs() < 1e-12);
-        assert!((mee_weight(TaskId::VPush) - 1.0).abs() < 1e-12);
-        assert!((mee_weight(TaskId::PandaUPush) - 0.15).abs() < 1e-12);
-        assert!((mee_weight(TaskId::Scoop) - 1.0 / 2000.0).abs() < 1e-12);
+        // The authors' weights of the caging score: 0.1 Catch, 1.0 VPush, 0.15 Panda-UPush;
+        // Scoop's term is not theirs (see scoop.rs), so neither is its weight.
+        let w = |t: TaskId| t.spec().score_mee_weight;
+        assert_eq!(w(TaskId::Catch), 0.1);
+        assert_eq!(w(TaskId::VPush), 1.0);
+        assert_eq!(w(TaskId::PandaUPush), 0.15);
+        assert_eq!(w(TaskId::Scoop), 5.0);
     }
 }

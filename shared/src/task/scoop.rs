@@ -61,7 +61,11 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     // (BENCHMARKS.md, "Scoop with a force-limited gripper").
     mee_reward_weight: 10.0,
     success_reward: 100.0,
-    score_success_weight: 1.0 - 1.0 / 2000.0,
+    // The authors' caging score counts the steps a cube survives random shaking, weighted
+    // 1/2000 (`optimizer/mtbo.py`): a tie-breaker beside success. It is not an energy, so it has
+    // no conversion; ours keeps its role by scoring a cube cradled 2 cm below the rim
+    // (0.1 kg x 9.81 x 0.02 = 0.0196 J) at 0.1.
+    score_mee_weight: 5.0,
     design_iterations: 30,
 };
 

@@ -52,7 +52,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     },
     mee_reward_weight: 100.0,
     success_reward: 100.0,
-    score_success_weight: 0.85,
+    score_mee_weight: 0.15,
     design_iterations: 50,
 };
 

@@ -358,6 +358,7 @@ impl Env for TaskEnv {
             truncated: truncated && !terminated,
             success,
             mee,
+            caging: mee_term,
         }
     }
 }

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The paper's upper-level table for one task from the retrained policies (docs/retrain.sh):
+# MTBO, BO and GA, each with the policies trained w/ and w/o MEE of every finished seed, actions
+# sampled as the authors' rollouts sample them (--stochastic), episodes per query and per test as
+# the authors run them (codesign table's defaults). Resumable: every search is an `optimize`
+# folder under runs/table/<task>[-mean], continued where it stopped.
+# Usage: docs/paper-table.sh <task> [mean]   (mean: the mean action instead, for the figures beside)
+set -euo pipefail
+task=${1:?task}; mode=${2:-stochastic}
+bin=${CODESIGN:-target/release/codesign}
+list() {
+  local cond=$1 out=()
+  for run in runs/retrain/$task-$cond-s*; do
+    [ -e "$run/.done" ] && out+=("$run/checkpoint.bin")
+  done
+  (IFS=,; echo "${out[*]}")
+}
+mee=$(list mee); nomee=$(list nomee)
+[ -n "$mee" ] && [ -n "$nomee" ] || { echo "no finished runs of $task in runs/retrain" >&2; exit 1; }
+flags=(--task "$task" --mee-policies "$mee" --no-mee-policies "$nomee" --quiet)
+if [ "$mode" = mean ]; then
+  flags+=(--out "runs/table/$task-mean")
+else
+  flags+=(--out "runs/table/$task" --stochastic)
+fi
+start=$(date +%s)
+"$bin" table "${flags[@]}"
+echo "$task ($mode): $(( $(date +%s) - start )) s"
