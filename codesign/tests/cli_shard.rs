@@ -93,10 +93,7 @@ fn merged_shards_equal_the_whole_evaluation() {
         "--json",
         "--stochastic",
     ]);
-    assert!(
-        sampled.contains("\"sampling\":\"Stochastic\""),
-        "{sampled}"
-    );
+    assert!(sampled.contains("\"sampling\":\"Stochastic\""), "{sampled}");
     assert_ne!(mean.replace("Mean", "Stochastic"), sampled);
     let err = fails(&[
         "evaluate",
