@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Retrains the lower level: one universal policy per task, w/ and w/o MEE, per seed, each into
-# runs/retrain/<task>-<mee|nomee>-s<seed>. Resumable: a finished run has a `.done` file and is
+# runs/retrain/<task>-<condition>-s<seed>. Conditions: mee, nomee, and mee-nodist, nomee-nodist
+# (trained without disturbance, sigma 0: the paper's sweep's other two curves). Resumable: a finished run has a `.done` file and is
 # skipped; an unfinished one continues from its last checkpoint (bit-identical to never
 # stopping). Usage: docs/retrain.sh "<tasks>" "<mee|nomee ...>" "<seeds>", e.g.
 #   docs/retrain.sh "panda-upush vpush catch scoop" "mee" "1 2 3" > runs/retrain-mee.log 2>&1 &
 # Two such lanes share a 2-core machine well.
 set -euo pipefail
-tasks=${1:?tasks}; conditions=${2:?mee or nomee}; seeds=${3:?seeds}
+tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist}; seeds=${3:?seeds}
 bin=${CODESIGN:-target/release/codesign}
 for seed in $seeds; do
   for task in $tasks; do
@@ -14,7 +15,13 @@ for seed in $seeds; do
       out=runs/retrain/$task-$cond-s$seed
       [ -e "$out/.done" ] && continue
       flags=(--task "$task" --seed "$seed" --out "$out" --quiet)
-      [ "$cond" = nomee ] && flags+=(--no-mee)
+      case $cond in
+        mee) ;;
+        nomee) flags+=(--no-mee) ;;
+        mee-nodist) flags+=(--sigma 0) ;;
+        nomee-nodist) flags+=(--no-mee --sigma 0) ;;
+        *) echo "unknown condition $cond" >&2; exit 2 ;;
+      esac
       [ -e "$out/checkpoint.bin" ] && flags+=(--resume)
       start=$(date +%s)
       echo "$(date -Is) start $out"

@@ -175,6 +175,8 @@ fn state_json(summary: &serve::ServeSummary) -> String {
         "delayed": summary.delayed,
         "nan_states": summary.nan_states,
         "overruns": summary.overruns,
+        "ramp_cycles": summary.ramp_cycles,
+        "end": summary.end.name(),
         "last_state": {
             "seq": s.seq, "stamp_ns": s.stamp_ns, "flags": s.flags,
             "tool_pose": s.tool_pose, "tool_twist": s.tool_twist,
@@ -238,7 +240,7 @@ fn run_serve(cmd: Command) -> Result<(), String> {
     };
     let summary = serve::serve(&config).map_err(|e| e.to_string())?;
     eprintln!(
-        "firmware-sim: {} cycles, {} commands, {} missed, {} reflex stops, {} clipped, {} wrong-task commands, {} dropped, {} delayed, {} overruns",
+        "firmware-sim: {} cycles, {} commands, {} missed, {} reflex stops, {} clipped, {} wrong-task commands, {} dropped, {} delayed, {} overruns; ended by {}{}",
         summary.cycles,
         summary.commands,
         summary.missed,
@@ -247,7 +249,16 @@ fn run_serve(cmd: Command) -> Result<(), String> {
         summary.wrong_task,
         summary.dropped,
         summary.delayed,
-        summary.overruns
+        summary.overruns,
+        summary.end.name(),
+        if summary.ramp_cycles > 0 {
+            format!(
+                " after the runtime's ramp to rest of {} cycles ({} ms)",
+                summary.ramp_cycles, summary.ramp_cycles
+            )
+        } else {
+            String::new()
+        }
     );
     if let Some(path) = final_state {
         firmware_sim::files::write_atomically(&path, state_json(&summary).as_bytes())

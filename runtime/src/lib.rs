@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use shared::blob::PolicyBlob;
 use shared::control::{Controller, ControllerConfig};
 use shared::task::CONTROL_PERIOD_NS;
-use shared::wire::{RobotState, Telemetry};
+use shared::wire::{Command, RobotState, Telemetry, command_flags, state_flags};
 
 use histogram::Histogram;
 use shared::ports::{PortError, RuntimePorts};
@@ -78,6 +78,44 @@ pub struct RunSummary {
     pub last_state: Option<RobotState>,
     /// Whether the run ended because the robot stopped answering.
     pub robot_lost: bool,
+    /// Why the run ended.
+    pub end: RunEnd,
+    /// Cycles of the graceful end: commands flagged `FINISHING`, from [`Controller::finish`] to
+    /// the command at rest (which carries `EPISODE_DONE` instead).
+    pub ramp_cycles: u64,
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RunEnd {
+    /// Still running.
+    #[default]
+    Running,
+    /// The cycle count was reached; the motion was brought to rest and `EPISODE_DONE` sent.
+    Cycles,
+    /// SIGINT or SIGTERM; the motion was brought to rest and `EPISODE_DONE` sent.
+    Signal,
+    /// A second SIGINT or SIGTERM during the ramp to rest: ended at once, the robot's own
+    /// reflex stops it.
+    SecondSignal,
+    /// The robot ended the session (`SESSION_END`): it had braked.
+    RobotEnded,
+    /// The robot stopped answering.
+    RobotLost,
+}
+
+impl RunEnd {
+    /// The name the summary prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunEnd::Running => "running",
+            RunEnd::Cycles => "cycles",
+            RunEnd::Signal => "signal",
+            RunEnd::SecondSignal => "second-signal",
+            RunEnd::RobotEnded => "robot-ended",
+            RunEnd::RobotLost => "robot-lost",
+        }
+    }
 }
 
 /// Why `run` stopped early.
@@ -149,6 +187,7 @@ pub fn run(
     // first time a sample crosses it: both belong to setup, so the loop starts once the robot's
     // first state is here (its ports exist by then).
     if ports.stop_requested(Duration::ZERO) {
+        summary.end = RunEnd::Signal;
         return Ok(());
     }
     let waiting = Instant::now();
@@ -157,6 +196,7 @@ pub fn run(
             break s;
         }
         if ports.stop_requested(Duration::from_millis(1)) {
+            summary.end = RunEnd::Signal;
             return Ok(());
         }
         if waiting.elapsed() >= config.connect_timeout {
@@ -199,16 +239,34 @@ fn cycles(
     let start = Instant::now();
     let mut next_deadline = start + period;
     let mut last_cycle_start = start;
+    // The signals seen when the graceful end began: one more cuts it short.
+    let mut finishing: Option<u32> = None;
     loop {
         let done = match config.pacing {
             Pacing::LockStep { .. } => summary.robot_cycles,
             Pacing::FreeRun => summary.cycles,
         };
-        if config.cycles.is_some_and(|n| done >= n) {
-            break;
-        }
-        if ports.stop_requested(Duration::ZERO) {
-            break;
+        match finishing {
+            None => {
+                let end = if config.cycles.is_some_and(|n| done >= n) {
+                    Some(RunEnd::Cycles)
+                } else if ports.stop_requested(Duration::ZERO) {
+                    Some(RunEnd::Signal)
+                } else {
+                    None
+                };
+                if let Some(end) = end {
+                    controller.finish();
+                    summary.end = end;
+                    finishing = Some(ports.signals(Duration::ZERO));
+                }
+            }
+            Some(seen) => {
+                if ports.signals(Duration::ZERO) > seen {
+                    summary.end = RunEnd::SecondSignal;
+                    break;
+                }
+            }
         }
         // Wait for the cycle's input.
         let state = if let Some(s) = pending.take() {
@@ -247,6 +305,21 @@ fn cycles(
                 .record((actual - CONTROL_PERIOD_NS as i64).unsigned_abs());
         }
         last_cycle_start = cycle_start;
+        if let Some(s) = state
+            && s.flags & state_flags::SESSION_END != 0
+        {
+            // The robot braked and ends the session: answer, and stop.
+            ports.publish(&Command {
+                seq: s.seq,
+                stamp_ns: s.stamp_ns,
+                flags: command_flags::EPISODE_DONE,
+                task: blob.task() as u16,
+                reserved: 0,
+                velocity: [0.0; shared::task::MAX_ACTION],
+            })?;
+            summary.end = RunEnd::RobotEnded;
+            break;
+        }
         if let Some(s) = &state {
             if !checked_task {
                 if s.task != blob.task() as u16 {
@@ -281,6 +354,9 @@ fn cycles(
         };
         let cmd = controller.step(state.as_ref(), robot_now);
         ports.publish(&cmd)?;
+        if cmd.flags & command_flags::FINISHING != 0 {
+            summary.ramp_cycles += 1;
+        }
         let compute = cycle_start.elapsed();
         summary.compute.record(compute.as_nanos() as u64);
         if compute >= period {
@@ -309,10 +385,14 @@ fn cycles(
             };
             ports.publish_telemetry(&t)?;
         }
+        if cmd.flags & command_flags::EPISODE_DONE != 0 {
+            break;
+        }
         if matches!(config.pacing, Pacing::LockStep { .. })
             && stale_in_a_row >= config.give_up_after
         {
             summary.robot_lost = true;
+            summary.end = RunEnd::RobotLost;
             break;
         }
     }

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use runtime::{Pacing, RunConfig, RunSummary};
+use runtime::{Pacing, RunConfig, RunEnd, RunSummary};
 use shared::blob::{MAX_BLOB_LEN, decode};
 use shared::control::ControllerConfig;
 
@@ -143,12 +143,29 @@ fn summary_text(s: &RunSummary, allocations: u64) -> String {
         s.stale,
         s.cage_breaks,
         allocations,
-        if s.robot_lost {
-            "; ended: the robot stopped answering"
-        } else {
-            ""
-        }
+        end_text(s)
     )
+}
+
+/// How the run ended, as the summary's last clause says it.
+fn end_text(s: &RunSummary) -> String {
+    let ramp = |why: &str| {
+        format!(
+            "; ended on {why}: motion brought to rest in {} cycles ({} ms), EPISODE_DONE sent",
+            s.ramp_cycles, s.ramp_cycles
+        )
+    };
+    match s.end {
+        RunEnd::Cycles => ramp("--cycles"),
+        RunEnd::Signal => ramp("a signal"),
+        RunEnd::SecondSignal => format!(
+            "; ended on a second signal {} cycles into the ramp to rest: the robot's reflex stops it",
+            s.ramp_cycles
+        ),
+        RunEnd::RobotEnded => "; ended: the robot ended the session (it braked)".into(),
+        RunEnd::RobotLost => "; ended: the robot stopped answering".into(),
+        RunEnd::Running => String::new(),
+    }
 }
 
 fn summary_json(s: &RunSummary, allocations: u64) -> String {
@@ -166,6 +183,8 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
         "cage_breaks": s.cage_breaks,
         "allocations_in_loop": allocations,
         "robot_lost": s.robot_lost,
+        "end": s.end.name(),
+        "ramp_cycles": s.ramp_cycles,
         "last_state": {"seq": last.seq, "flags": last.flags, "tool_pose": last.tool_pose,
                        "object_pose": last.object_pose, "joints": last.joints},
     })

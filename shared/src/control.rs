@@ -28,6 +28,13 @@ use crate::task::observation::observe;
 use crate::task::{CONTROL_PERIOD_NS, MAX_ACTION, MAX_OBSERVATION, ShapeId};
 use crate::wire::{Command, RobotState, command_flags, telemetry_events};
 
+/// At rest: every commanded velocity and acceleration within this fraction of its bound.
+pub const REST: f64 = 1e-9;
+/// The robot is still: its tool moves slower than this, m/s...
+pub const STILL_LINEAR: f64 = 1e-3;
+/// ... and turns slower than this, rad/s, and no joint moves faster than this (rad/s or m/s).
+pub const STILL_ANGULAR: f64 = 1e-2;
+
 /// Controller states (the `state` code of telemetry).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
@@ -38,6 +45,9 @@ pub enum Mode {
     Running = 1,
     /// Ramping to zero or holding zero after a safe stop.
     SafeStop = 2,
+    /// Ending the episode on request ([`Controller::finish`]): ramping to rest within the
+    /// limits; at rest the command carries [`command_flags::EPISODE_DONE`].
+    Finishing = 3,
 }
 
 /// Why the controller went to safe stop (the last reason).
@@ -67,6 +77,9 @@ pub struct ControllerConfig {
     /// Commanded speed (in units of the action scale) above which the tool counts as pushing for
     /// the cage-break event.
     pub pushing_threshold: f64,
+    /// A graceful end waits this many cycles at most, once the command is at rest, for the
+    /// measured motion to be still before it says `EPISODE_DONE` anyway.
+    pub settle_cycles: u32,
 }
 
 impl ControllerConfig {
@@ -79,6 +92,7 @@ impl ControllerConfig {
             resume: false,
             resume_after: 100,
             pushing_threshold: 0.05,
+            settle_cycles: 2000,
         }
     }
 }
@@ -137,6 +151,10 @@ pub struct Controller<'b> {
     events: u32,
     stop_reason: Option<StopReason>,
     counters: Counters,
+    /// The last fresh state showed the robot still ([`STILL_LINEAR`], [`STILL_ANGULAR`]).
+    still: bool,
+    /// Cycles of the graceful end with the command at rest.
+    settling: u32,
 }
 
 impl<'b> Controller<'b> {
@@ -166,6 +184,8 @@ impl<'b> Controller<'b> {
             events: 0,
             stop_reason: None,
             counters: Counters::default(),
+            still: false,
+            settling: 0,
         })
     }
 
@@ -211,7 +231,39 @@ impl<'b> Controller<'b> {
         self.enter_safe_stop(StopReason::Requested);
     }
 
+    /// Ends the episode gracefully: from the next cycle on the policy no longer runs and the
+    /// commanded motion ramps to rest within the task's acceleration and jerk limits, then holds
+    /// zero until the measured motion is still (or for `settle_cycles` at most); the first such
+    /// command (and every one after it) carries [`command_flags::EPISODE_DONE`]. Not a safe
+    /// stop: it is not counted as one, and a stale state during the ramp does not turn it into
+    /// one (the ramp is the same).
+    pub fn finish(&mut self) {
+        self.mode = Mode::Finishing;
+        self.target = [0.0; MAX_ACTION];
+    }
+
+    /// Whether the episode has ended after [`Controller::finish`]: the last command carried
+    /// [`command_flags::EPISODE_DONE`].
+    pub fn finished(&self) -> bool {
+        self.mode == Mode::Finishing
+            && self.at_rest()
+            && (self.still || self.settling >= self.config.settle_cycles)
+    }
+
+    /// Every commanded velocity and acceleration is zero to within [`REST`].
+    fn at_rest(&self) -> bool {
+        let spec = self.blob.task().spec();
+        spec.actions.iter().enumerate().all(|(k, a)| {
+            libm::fabs(self.v[k]) <= REST * a.limits.velocity
+                && libm::fabs(self.a[k]) <= REST * a.limits.acceleration
+        })
+    }
+
     fn enter_safe_stop(&mut self, reason: StopReason) {
+        if self.mode == Mode::Finishing {
+            // Ending already: the ramp to rest is the same, and it still ends the episode.
+            return;
+        }
         if self.mode != Mode::SafeStop {
             self.counters.safe_stops += 1;
         }
@@ -288,6 +340,7 @@ impl<'b> Controller<'b> {
                     self.counters.cage_breaks += 1;
                 }
                 self.mee = mee;
+                self.still = still(s);
                 if self.mode == Mode::Running {
                     let period = self.blob.period_cycles as u64;
                     // The first running cycle infers at once; then every `period` cycles.
@@ -299,11 +352,22 @@ impl<'b> Controller<'b> {
             }
         }
         self.limit();
+        if self.mode == Mode::Finishing && self.at_rest() {
+            self.settling = self.settling.saturating_add(1);
+        }
         let mut flags = 0;
         if self.mode == Mode::SafeStop {
             flags |= command_flags::SAFE_STOP;
         } else if self.mode == Mode::Running && self.counters.inferences == inferences {
             flags |= command_flags::HELD;
+        } else if self.finished() {
+            // At rest to within REST of the bounds: the last step to exactly zero is within
+            // every limit.
+            self.v = [0.0; MAX_ACTION];
+            self.a = [0.0; MAX_ACTION];
+            flags |= command_flags::EPISODE_DONE;
+        } else if self.mode == Mode::Finishing {
+            flags |= command_flags::FINISHING;
         }
         let mut velocity = [0.0; MAX_ACTION];
         velocity.copy_from_slice(&self.v);
@@ -315,6 +379,11 @@ impl<'b> Controller<'b> {
             reserved: 0,
             velocity,
         }
+    }
+
+    /// Cycles the graceful end has held a zero command waiting for the robot to be still.
+    pub fn settling_cycles(&self) -> u32 {
+        self.settling
     }
 
     fn infer(&mut self, s: &RobotState) {
@@ -357,6 +426,17 @@ impl<'b> Controller<'b> {
             self.a[k] = acc;
         }
     }
+}
+
+/// Whether `s` shows the robot still: tool speed and turn rate, and every joint's speed, below
+/// [`STILL_LINEAR`] and [`STILL_ANGULAR`].
+fn still(s: &RobotState) -> bool {
+    let norm = |v: &[f64]| libm::sqrt(v.iter().map(|x| x * x).sum::<f64>());
+    norm(&s.tool_twist[..3]) <= STILL_LINEAR
+        && norm(&s.tool_twist[3..]) <= STILL_ANGULAR
+        && s.joint_velocities
+            .iter()
+            .all(|v| libm::fabs(*v) <= STILL_ANGULAR)
 }
 
 #[cfg(test)]
@@ -418,6 +498,132 @@ mod tests {
             let period = blob.period_cycles as u64;
             assert_eq!(c.counters().inferences, 1 + 1000 / period, "{task}");
             assert_eq!(held, 1000 - c.counters().inferences, "{task}");
+        }
+    }
+
+    #[test]
+    fn finishing_ramps_to_rest_within_the_limits_then_says_episode_done() {
+        let dt = CONTROL_PERIOD_NS as f64 * 1e-9;
+        for task in TaskId::ALL {
+            let spec = task.spec();
+            let p = policy(task);
+            let blob = p.blob();
+            let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+            let mut seq = 1;
+            // Run until the tool moves at a tenth of some bound or more.
+            let moving = |c: &Controller<'_>| {
+                spec.actions
+                    .iter()
+                    .zip(c.velocity())
+                    .any(|(a, v)| v.abs() >= 0.1 * a.limits.velocity)
+            };
+            let mut before = c.velocity();
+            while !moving(&c) {
+                before = c.velocity();
+                c.step(Some(&state(task, seq)), now(seq));
+                seq += 1;
+                assert!(seq < 5000, "{task}: the random policy never moves");
+            }
+            let inferences = c.counters().inferences;
+            // The longest ramp the limits allow: decelerate from the velocity bound, with the
+            // jerk-limited build-up and release of the deceleration, twice over for settling.
+            let bound = spec
+                .actions
+                .iter()
+                .map(|a| {
+                    let l = a.limits;
+                    2.0 * (l.velocity / l.acceleration + 2.0 * l.acceleration / l.jerk) / dt
+                })
+                .fold(0.0, f64::max) as u64
+                + 10;
+            c.finish();
+            let mut v = c.velocity();
+            let mut acc = [0.0; MAX_ACTION];
+            for j in 0..MAX_ACTION {
+                acc[j] = (v[j] - before[j]) / dt;
+            }
+            let mut done_at = None;
+            for k in 0..bound + 100 {
+                // A stale cycle now and then: the ramp goes on, no safe stop.
+                let cmd = if k % 7 == 3 {
+                    c.step(None, now(seq))
+                } else {
+                    let cmd = c.step(Some(&state(task, seq)), now(seq));
+                    seq += 1;
+                    cmd
+                };
+                assert_eq!(cmd.flags & command_flags::SAFE_STOP, 0, "{task} {k}");
+                for (j, a) in spec.actions.iter().enumerate() {
+                    let l = a.limits;
+                    let new_acc = (cmd.velocity[j] - v[j]) / dt;
+                    assert!(new_acc.abs() <= l.acceleration * (1.0 + 1e-9), "{task} {k}");
+                    assert!(
+                        (new_acc - acc[j]).abs() / dt <= l.jerk * (1.0 + 1e-6),
+                        "{task} {k}: jerk {}",
+                        (new_acc - acc[j]) / dt
+                    );
+                    acc[j] = new_acc;
+                }
+                v = cmd.velocity;
+                let done = cmd.flags & command_flags::EPISODE_DONE != 0;
+                if done {
+                    assert!(cmd.velocity.iter().all(|v| *v == 0.0), "{task}");
+                    done_at.get_or_insert(k);
+                } else {
+                    assert!(done_at.is_none(), "{task}: EPISODE_DONE then motion at {k}");
+                    assert_ne!(cmd.flags & command_flags::FINISHING, 0, "{task} {k}");
+                }
+            }
+            let done_at = done_at.expect("the ramp ends");
+            assert!(done_at <= bound, "{task}: {done_at} cycles > {bound}");
+            assert!(c.finished(), "{task}");
+            assert_eq!(c.mode(), Mode::Finishing);
+            assert_eq!(c.counters().safe_stops, 0, "{task}");
+            assert_eq!(
+                c.counters().inferences,
+                inferences,
+                "{task}: the policy ran"
+            );
+        }
+    }
+
+    #[test]
+    fn episode_done_waits_for_the_robot_to_be_still_or_the_settle_limit() {
+        let task = TaskId::PandaUPush;
+        let p = policy(task);
+        let blob = p.blob();
+        for settle_cycles in [2000, 30] {
+            let mut config = ControllerConfig::new(ShapeId(0));
+            config.settle_cycles = settle_cycles;
+            let mut c = Controller::new(&blob, config).unwrap();
+            let mut seq = 1;
+            for _ in 0..200 {
+                c.step(Some(&state(task, seq)), now(seq));
+                seq += 1;
+            }
+            c.finish();
+            // The arm lags its command: it still moves at 5 mm/s.
+            let mut done_at = None;
+            for k in 0..300 {
+                let mut s = state(task, seq);
+                if k < 200 {
+                    s.tool_twist[0] = 5e-3;
+                }
+                let cmd = c.step(Some(&s), now(seq));
+                seq += 1;
+                if cmd.flags & command_flags::EPISODE_DONE != 0 {
+                    done_at.get_or_insert(k);
+                }
+            }
+            let done_at = done_at.expect("the episode ends");
+            if settle_cycles == 30 {
+                // Given up waiting: 30 cycles after the command came to rest.
+                assert!(done_at < 200, "{done_at}");
+                assert_eq!(c.settling_cycles() as usize, 30 + (300 - done_at) - 1);
+            } else {
+                // The first still state.
+                assert_eq!(done_at, 200);
+            }
         }
     }
 

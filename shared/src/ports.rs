@@ -149,11 +149,19 @@ fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
 /// Whether SIGINT or SIGTERM has arrived, waiting `cycle` first (`Duration::ZERO`: just look).
 /// Latched in `seen`: iceoryx2 reports a signal to one `Node::wait` only (it swaps the last
 /// signal out), so a process that waits in more than one place would otherwise lose it.
-fn stopped(node: &Node<ipc::Service>, seen: &core::cell::Cell<bool>, cycle: Duration) -> bool {
-    if !seen.get() && node.wait(cycle).is_err() {
-        seen.set(true);
+fn stopped(node: &Node<ipc::Service>, seen: &core::cell::Cell<u32>, cycle: Duration) -> bool {
+    if seen.get() == 0 {
+        count_signal(node, seen, cycle);
     }
-    seen.get()
+    seen.get() > 0
+}
+
+/// Waits `cycle` and counts a SIGINT or SIGTERM that arrived (signals between two looks count
+/// once).
+fn count_signal(node: &Node<ipc::Service>, seen: &core::cell::Cell<u32>, cycle: Duration) {
+    if node.wait(cycle).is_err() {
+        seen.set(seen.get().saturating_add(1));
+    }
 }
 
 /// The robot's ports: states out, commands in.
@@ -162,7 +170,7 @@ pub struct RobotPorts {
     pub node: Node<ipc::Service>,
     states: Publisher<ipc::Service, RobotState, ()>,
     commands: Subscriber<ipc::Service, Command, ()>,
-    stop: core::cell::Cell<bool>,
+    stop: core::cell::Cell<u32>,
 }
 
 impl RobotPorts {
@@ -185,7 +193,7 @@ impl RobotPorts {
             node,
             states,
             commands,
-            stop: core::cell::Cell::new(false),
+            stop: core::cell::Cell::new(0),
         })
     }
 
@@ -218,7 +226,7 @@ pub struct RuntimePorts {
     states: Subscriber<ipc::Service, RobotState, ()>,
     commands: Publisher<ipc::Service, Command, ()>,
     telemetry: Publisher<ipc::Service, Telemetry, ()>,
-    stop: core::cell::Cell<bool>,
+    stop: core::cell::Cell<u32>,
 }
 
 impl RuntimePorts {
@@ -248,13 +256,20 @@ impl RuntimePorts {
             states,
             commands,
             telemetry,
-            stop: core::cell::Cell::new(false),
+            stop: core::cell::Cell::new(0),
         })
     }
 
     /// Whether SIGINT or SIGTERM has arrived (once it has, always), after waiting `cycle`.
     pub fn stop_requested(&self, cycle: Duration) -> bool {
         stopped(&self.node, &self.stop, cycle)
+    }
+
+    /// How many times SIGINT or SIGTERM has arrived so far, after waiting `cycle` (a second
+    /// signal cuts a graceful end short).
+    pub fn signals(&self, cycle: Duration) -> u32 {
+        count_signal(&self.node, &self.stop, cycle);
+        self.stop.get()
     }
 
     /// Connects every port to the peers that exist now (iceoryx2 otherwise does it lazily, and

@@ -61,6 +61,10 @@ pub mod state_flags {
     /// The object pose is not currently tracked (motion capture lost it, or the simulator's
     /// `--nan-at` fault hides it): its fields are NaN.
     pub const OBJECT_LOST: u32 = 1 << 4;
+    /// The robot ends the session with this state (its cycle budget is spent, or its operator
+    /// stopped it): it has braked and steps no more. The runtime answers it with a zero
+    /// [`super::command_flags::EPISODE_DONE`] command and ends; it is not a control cycle.
+    pub const SESSION_END: u32 = 1 << 5;
 }
 
 /// Bits of [`Command::flags`].
@@ -69,6 +73,13 @@ pub mod command_flags {
     pub const SAFE_STOP: u32 = 1 << 0;
     /// The command holds the last action (the policy did not run this cycle).
     pub const HELD: u32 = 1 << 1;
+    /// The episode is over: the runtime brought the motion to rest within the arm's limits and
+    /// this zero command is its last (libfranka's `MotionFinished`). The robot holds still and
+    /// ends the episode without a reflex.
+    pub const EPISODE_DONE: u32 = 1 << 2;
+    /// The runtime is ending the episode: the command ramps the motion to rest within the
+    /// arm's limits (the policy no longer runs).
+    pub const FINISHING: u32 = 1 << 3;
 }
 
 /// Bits of [`Telemetry::events`].

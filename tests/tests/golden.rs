@@ -26,7 +26,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
             "7a91ff22ac2919f668fe44d966ecc3b85ff5efbe402c966f45e9b889869a5b56",
             "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-            "0f87d792f99e1dfb8bf75c645f784766cf4a466617cbd63404dcbd5e0d8ad182",
+            "32a3968cae6ffe111d1d92189d72336ab201eee2b0bf3c19a349a056869fdc15",
         ],
     ),
     (
@@ -36,7 +36,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
             "2c3caf626c775ccc4457a81fb6caf34e3929f082b369677ddbc327b112f7ec75",
             "ef1bacb3174ec7e13eac1de64475ba18c09cba37dd018cec3ccf5d4e4ff642fa",
-            "5c60f45edff866b40869a928acca2047b5a0ec5d79f24d22c72f3784dfc9a818",
+            "3f0fcc404d38e673ac9cbc8ff1c3eabb58438107c6ea4f500fd5f8c3ad125404",
         ],
     ),
     (
@@ -46,7 +46,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "113394c906293a5bdc589376541b779233bba88f52d663e59459b345b541f6d7",
             "55a855d4beb331be739039a9fb589d2b412d403497fa47de8e7f74ca9f6c6ed9",
             "47bca5468d301ed9991fe7fc1b1b0ba4b5a142927cfdcfa6c4de9d599ac0efa0",
-            "17bb86474f27e1163d45fe6a34065c90cf5639607b27264fd53f00cdcff04687",
+            "ffb62ea073f9d13801252cffd173e75a4fda37cad96ee01fa589b18d8af2b969",
         ],
     ),
     (
@@ -56,7 +56,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "845693f5c96d289f085e3e11e6b88dd148031beebe41c4810024d1051cb781d6",
             "a1d31b9ec8268820fba373aa73919b4b32bf476243e23885c73074dfad3d921d",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",
-            "74ee75578b946a3a70fdfdf9cb0e571f171019df1a6cede05a22bea8b823b8a5",
+            "636e6156c64d400d860e522e9787f93aa9240a3f56e4fcb140995fb0ffa84d4c",
         ],
     ),
 ];

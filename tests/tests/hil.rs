@@ -44,6 +44,18 @@ fn hil_run_with(
     (read_json(&fs), read_json(&rs))
 }
 
+/// The tool's speed in the simulator's final state, m/s.
+fn tool_speed(sim: &serde_json::Value) -> f64 {
+    sim["last_state"]["tool_twist"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .take(3)
+        .map(|v| v.as_f64().unwrap().powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[test]
 fn lockstep_hil_is_allocation_free_deterministic_and_equal_to_the_in_process_path() {
     for task in [TaskId::PandaUPush, TaskId::Scoop] {
@@ -59,6 +71,9 @@ fn lockstep_hil_is_allocation_free_deterministic_and_equal_to_the_in_process_pat
         assert_eq!(rt_a["stale_cycles"], 0, "{task}: {rt_a}");
         assert_eq!(sim_a["commands"], cycles, "{task}: {sim_a}");
         assert_eq!(sim_a["missed"], 0, "{task}: {sim_a}");
+        // The robot's budget ran out first: it braked and said so, and the runtime ended on it.
+        assert_eq!(sim_a["end"], "cycles", "{task}: {sim_a}");
+        assert_eq!(rt_a["end"], "robot-ended", "{task}: {rt_a}");
         // Two HIL runs end in the same state, bit for bit (serde_json prints shortest round-trip
         // decimals and, with `float_roundtrip`, parses them back exactly).
         assert_eq!(
@@ -93,6 +108,36 @@ fn lockstep_hil_is_allocation_free_deterministic_and_equal_to_the_in_process_pat
         // The tool moved: the test exercised the path, not a robot at rest.
         let start = in_process(task, &bytes, 5, 1);
         assert_ne!(start.joints, local.joints, "{task}: nothing moved");
+    }
+}
+
+#[test]
+fn a_run_that_reaches_its_cycle_count_brings_the_arm_to_rest_and_ends_without_a_reflex() {
+    for task in [TaskId::PandaUPush, TaskId::Scoop] {
+        let dir = temp_dir(&format!("graceful-{}", task.name()));
+        let blob = dir.join("policy.blob");
+        std::fs::write(&blob, blob_bytes(task, 1)).unwrap();
+        let cycles = 1500u64;
+        // The robot has no budget of its own: the runtime ends the episode.
+        let (sim, rt) = hil_run_with(task, &blob, &dir, "graceful", &[], &["--cycles", "1500"]);
+        assert_eq!(rt["end"], "cycles", "{task}: {rt}");
+        assert_eq!(sim["end"], "episode-done", "{task}: {sim}");
+        assert_eq!(sim["reflex_stops"], 0, "{task}: {sim}");
+        assert_eq!(sim["missed"], 0, "{task}: {sim}");
+        assert_eq!(rt["safe_stops"], 0, "{task}: {rt}");
+        let ramp = rt["ramp_cycles"].as_u64().unwrap();
+        assert!(ramp > 0, "{task}: the tool was moving, yet no ramp: {rt}");
+        assert_eq!(sim["ramp_cycles"], ramp, "{task}: {sim}");
+        // Every state was answered: the policy's cycles, the ramp, and the EPISODE_DONE.
+        assert_eq!(sim["commands"], cycles + ramp + 1, "{task}: {sim}");
+        // The commands ramped to zero within the limits (`shared::control`'s test) and held it
+        // until the arm, which lags its command, was still.
+        let speed = tool_speed(&sim);
+        eprintln!("{task}: ramp {ramp} cycles, tool speed at EPISODE_DONE {speed:.2e} m/s");
+        assert!(
+            speed < 5e-3,
+            "{task}: the tool still moves at {speed} m/s: {sim}"
+        );
     }
 }
 
@@ -141,16 +186,7 @@ fn a_frozen_robot_brings_a_safe_stop_and_resumes_when_allowed() {
         assert!(ok, "{err}");
         (read_json(&rs), read_json(&fs))
     }
-    let speed = |sim: &serde_json::Value| {
-        sim["last_state"]["tool_twist"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .take(3)
-            .map(|v| v.as_f64().unwrap().powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let speed = tool_speed;
     for resume in [true, false] {
         let (r, sim) = frozen(resume);
         assert!(r["safe_stops"].as_u64().unwrap() >= 1, "{r}");
@@ -463,11 +499,26 @@ fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
     ));
     assert!(!ok, "a runtime without a robot succeeded");
     assert!(err.contains(&service), "{err}");
-    // A robot that serves 300 cycles and exits: the runtime (no --cycles) gives up after 20
-    // stale cycles and says the robot was lost, in its summary and its last line.
+    // A robot that serves 300 cycles and ends its session: it says so, and the runtime (no
+    // --cycles) ends on it.
+    let service = unique_service("ends");
+    let rs = dir.join("rt-ends.json");
+    let sim = spawn_sim(task, &service, &["--cycles", "300"]);
+    let rt = spawn_runtime(&blob, &service, &["--summary-json", rs.to_str().unwrap()]);
+    let (ok, err) = finish(sim);
+    assert!(ok, "{err}");
+    let (ok, err) = finish(rt);
+    assert!(ok, "{err}");
+    let r = read_json(&rs);
+    assert_eq!(r["end"], "robot-ended", "{r}");
+    assert_eq!(r["robot_lost"], false, "{r}");
+    assert_eq!(r["robot_cycles"], 300, "{r}");
+    assert!(err.contains("the robot ended the session"), "{err}");
+    // A robot that dies mid-run (SIGKILL: no word): the runtime gives up after 20 stale
+    // cycles and says the robot was lost, in its summary and its last line.
     let service = unique_service("goes-away");
     let rs = dir.join("rt.json");
-    let sim = spawn_sim(task, &service, &["--cycles", "300"]);
+    let mut sim = spawn_sim(task, &service, &[]);
     let rt = spawn_runtime(
         &blob,
         &service,
@@ -480,13 +531,15 @@ fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
             rs.to_str().unwrap(),
         ],
     );
-    let (ok, err) = finish(sim);
-    assert!(ok, "{err}");
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    sim.kill().expect("SIGKILL the simulator");
+    let _ = sim.wait();
     let (ok, err) = finish(rt);
     assert!(ok, "{err}");
     let r = read_json(&rs);
     assert_eq!(r["robot_lost"], true, "{r}");
-    assert_eq!(r["robot_cycles"], 300, "{r}");
+    assert_eq!(r["end"], "robot-lost", "{r}");
+    assert!(r["robot_cycles"].as_u64().unwrap() > 0, "{r}");
     assert!(err.contains("the robot stopped answering"), "{err}");
 }
 

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use shared::task::CONTROL_PERIOD_NS;
 use shared::task::franka::REFLEX_MISSED_COMMANDS;
-use shared::wire::{Command, RobotState, state_flags};
+use shared::wire::{Command, RobotState, command_flags, state_flags};
 
 use crate::scene::{Scene, SceneConfig, SceneError};
 use shared::rng::Rng;
@@ -111,8 +111,38 @@ pub struct ServeSummary {
     pub nan_states: u64,
     /// Free-run: cycles that started late.
     pub overruns: u64,
+    /// Cycles of the runtime's graceful end: commands flagged `FINISHING`, ramping to rest.
+    pub ramp_cycles: u64,
+    /// How the session ended.
+    pub end: SessionEnd,
     /// The last state.
     pub last_state: Option<RobotState>,
+}
+
+/// How a served session ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SessionEnd {
+    /// Still serving.
+    #[default]
+    Serving,
+    /// The runtime ended the episode: its motion at rest, a command flagged `EPISODE_DONE`.
+    EpisodeDone,
+    /// The cycle budget (`--cycles`) was spent.
+    Cycles,
+    /// SIGINT or SIGTERM.
+    Signal,
+}
+
+impl SessionEnd {
+    /// The name the summary prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            SessionEnd::Serving => "serving",
+            SessionEnd::EpisodeDone => "episode-done",
+            SessionEnd::Cycles => "cycles",
+            SessionEnd::Signal => "signal",
+        }
+    }
 }
 
 /// Why serving failed.
@@ -181,6 +211,9 @@ impl Robot {
             }
             Some(c) => {
                 self.summary.commands += 1;
+                if c.flags & command_flags::FINISHING != 0 {
+                    self.summary.ramp_cycles += 1;
+                }
                 self.missed_in_a_row = 0;
                 self.reflex = false;
                 self.last_applied_seq = c.seq;
@@ -211,6 +244,12 @@ impl Robot {
             self.summary.reflex_stops += 1;
             self.scene.halt();
         }
+    }
+
+    /// Brakes the arm at once and drops the command (the robot ending its session; not a reflex
+    /// and not counted as one).
+    pub fn halt(&mut self) {
+        self.scene.halt();
     }
 
     /// The newest sequence number a command was applied for.
@@ -286,7 +325,17 @@ pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
     let mut newest: Option<Command> = None;
     loop {
         let cycle = robot.cycle();
-        if config.cycles.is_some_and(|n| cycle >= n) {
+        let end = if config.cycles.is_some_and(|n| cycle >= n) {
+            Some(SessionEnd::Cycles)
+        } else if ports.stop_requested(Duration::ZERO) {
+            Some(SessionEnd::Signal)
+        } else {
+            None
+        };
+        if let Some(end) = end {
+            robot.halt();
+            end_session(&ports, &mut robot, config)?;
+            robot.summary.end = end;
             break;
         }
         if config.faults.abort_at == Some(cycle) {
@@ -323,11 +372,43 @@ pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
         };
         robot.finish_cycle(command.as_ref());
         robot.summary.last_state = Some(state);
-        if ports.stop_requested(Duration::ZERO) {
+        if command.is_some_and(|c| c.flags & command_flags::EPISODE_DONE != 0) {
+            robot.summary.end = SessionEnd::EpisodeDone;
             break;
         }
     }
     Ok(robot.summary)
+}
+
+/// The longest the robot waits for the runtime's answer to its `SESSION_END` state.
+const SESSION_END_WAIT: Duration = Duration::from_millis(50);
+
+/// Ends the session from the robot's side: publishes the next state flagged `SESSION_END`
+/// (the arm braked) and, if a runtime has been answering, waits for its answer (at most the
+/// lock-step cycle timeout and [`SESSION_END_WAIT`]), so that a runtime in its cycle sees the
+/// end instead of a robot gone silent. The answer is not applied: the robot steps no more.
+fn end_session(
+    ports: &RobotPorts,
+    robot: &mut Robot,
+    config: &ServeConfig,
+) -> Result<(), ServeError> {
+    let mut last = robot.state();
+    last.flags |= state_flags::SESSION_END;
+    ports.publish(&last)?;
+    if robot.summary.commands == 0 {
+        return Ok(());
+    }
+    let wait = match config.mode {
+        Mode::LockStep => config.cycle_timeout.min(SESSION_END_WAIT),
+        Mode::FreeRun => SESSION_END_WAIT,
+    };
+    let start = Instant::now();
+    let mut answered = false;
+    while !answered && start.elapsed() < wait {
+        ports.drain_commands(|c| answered |= c.seq == last.seq)?;
+        std::thread::sleep(Duration::from_micros(20));
+    }
+    Ok(())
 }
 
 /// How often the first state is published again while the runtime is not there yet.
