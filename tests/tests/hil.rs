@@ -121,6 +121,10 @@ fn a_run_that_reaches_its_cycle_count_brings_the_arm_to_rest_and_ends_without_a_
         // The robot has no budget of its own: the runtime ends the episode.
         let (sim, rt) = hil_run_with(task, &blob, &dir, "graceful", &[], &["--cycles", "1500"]);
         assert_eq!(rt["end"], "cycles", "{task}: {rt}");
+        assert_eq!(
+            rt["allocations_in_loop"], 0,
+            "{task}: the ramp allocated: {rt}"
+        );
         assert_eq!(sim["end"], "episode-done", "{task}: {sim}");
         assert_eq!(sim["reflex_stops"], 0, "{task}: {sim}");
         assert_eq!(sim["missed"], 0, "{task}: {sim}");

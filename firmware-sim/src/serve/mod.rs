@@ -493,4 +493,105 @@ mod tests {
         }
         assert_eq!(summary.nan_states, 2);
     }
+
+    fn injector(faults: Faults) -> Injector {
+        Injector {
+            rng: Rng::new(faults.seed),
+            faults,
+            held: std::collections::VecDeque::new(),
+        }
+    }
+
+    /// A state whose every field is distinct, with `seq` = `cycle + 1`.
+    fn marked(cycle: u64) -> RobotState {
+        let mut s = RobotState::ZERO;
+        s.seq = cycle + 1;
+        s.object_pose = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+        s.tool_pose = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        s
+    }
+
+    #[test]
+    fn sensor_noise_perturbs_only_the_object_position_and_yaw_with_its_sigma() {
+        let sigma = 0.01;
+        let mut inj = injector(Faults {
+            seed: 3,
+            noise: sigma,
+            ..Faults::default()
+        });
+        let mut summary = ServeSummary::default();
+        let n = 20_000;
+        let mut sum = [0.0; 3];
+        let mut sq = [0.0; 3];
+        for cycle in 0..n {
+            let mut out = Vec::new();
+            let truth = marked(cycle);
+            inj.outgoing(cycle, truth, &mut summary, &mut out);
+            let [s] = out[..] else {
+                panic!("one state per cycle")
+            };
+            for (k, i) in [0usize, 1, 5].into_iter().enumerate() {
+                let e = s.object_pose[i] - truth.object_pose[i];
+                sum[k] += e;
+                sq[k] += e * e;
+            }
+            for i in [2usize, 3, 4] {
+                assert_eq!(s.object_pose[i], truth.object_pose[i], "pose {i} changed");
+            }
+            assert_eq!(s.tool_pose, truth.tool_pose);
+            assert_eq!(s.seq, truth.seq);
+        }
+        let n = n as f64;
+        for k in 0..3 {
+            let mean = sum[k] / n;
+            let std = (sq[k] / n - mean * mean).sqrt();
+            // Mean within 4 standard errors of 0; std within 4 % of sigma (its standard error is
+            // sigma / sqrt(2 n) = 0.5 %).
+            assert!(mean.abs() < 4.0 * sigma / n.sqrt(), "axis {k}: mean {mean}");
+            assert!((std / sigma - 1.0).abs() < 0.04, "axis {k}: std {std}");
+        }
+    }
+
+    #[test]
+    fn dropped_and_delayed_states_come_at_their_rates_and_delays_arrive_in_order() {
+        let (drop, delay, delay_cycles) = (0.1, 0.05, 3u32);
+        let mut inj = injector(Faults {
+            seed: 11,
+            drop,
+            delay,
+            delay_cycles,
+            ..Faults::default()
+        });
+        let mut summary = ServeSummary::default();
+        let n = 20_000u64;
+        let mut seen = Vec::new();
+        for cycle in 0..n {
+            let mut out = Vec::new();
+            inj.outgoing(cycle, marked(cycle), &mut summary, &mut out);
+            for s in &out {
+                let sent = s.seq - 1;
+                // On time, or exactly `delay_cycles` late.
+                assert!(
+                    sent == cycle || sent + u64::from(delay_cycles) == cycle,
+                    "state of cycle {sent} published at {cycle}"
+                );
+                seen.push(s.seq);
+            }
+        }
+        let rate = |k: u64, p: f64| {
+            let f = k as f64 / n as f64;
+            let se = (p * (1.0 - p) / n as f64).sqrt();
+            assert!((f - p).abs() < 4.0 * se, "rate {f}, expected {p}");
+        };
+        rate(summary.dropped, drop);
+        rate(summary.delayed, delay);
+        // Every state is published once or never: dropped ones are gone, the rest arrive
+        // (those delayed past the last cycle excepted).
+        let mut unique = seen.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), seen.len(), "a state published twice");
+        let published = n - summary.dropped;
+        assert!(seen.len() as u64 <= published && seen.len() as u64 + 3 >= published);
+    }
 }
