@@ -48,6 +48,10 @@ pub struct SweepFigureArgs {
     /// colour) and the `codesign sweep --csv` file of that policy. Repeat for more curves.
     #[arg(long = "sweep", required = true, value_parser = parse_sweep)]
     pub sweeps: Vec<(PathBuf, PathBuf)>,
+    /// One curve per training condition (w/ and w/o MEE, trained w/ and w/o disturbance): the
+    /// sweeps of its runs pooled, each point all their successes over all their episodes.
+    #[arg(long)]
+    pub pool: bool,
     /// The paper's figures (default: the ones shipped with codesign).
     #[arg(long)]
     pub paper: Option<PathBuf>,
@@ -69,7 +73,7 @@ fn parse_sweep(s: &str) -> Result<(PathBuf, PathBuf), String> {
 
 /// Runs `sweep-figure` and prints where the figure is.
 pub fn sweep_figure(a: SweepFigureArgs, out: &mut impl Write) -> Result<(), String> {
-    crate::workflow::report::sweep_figure(a.task, &a.sweeps, a.paper.as_deref(), &a.out)?;
+    crate::workflow::report::sweep_figure(a.task, &a.sweeps, a.pool, a.paper.as_deref(), &a.out)?;
     let _ = writeln!(out, "wrote {}.svg", a.out.display());
     Ok(())
 }

@@ -116,26 +116,94 @@ pub(crate) fn sweep_plot(
 pub fn sweep_figure(
     task: TaskId,
     sweeps: &[(PathBuf, PathBuf)],
+    pool: bool,
     paper: Option<&Path>,
     out: &Path,
 ) -> Result<()> {
     if sweeps.is_empty() {
         return Err(Error::Request("no sweeps given".into()));
     }
-    let series = sweeps
-        .iter()
-        .map(|(run, csv)| {
-            Ok(Series {
-                label: format!("ours: {} ({})", run_label(run)?, run.display()),
-                points: csv_columns(csv, "sigma", "success_rate")?,
-                color: run_color(run)?,
-                line: true,
-                markers: true,
+    let series = if pool {
+        pooled_series(sweeps)?
+    } else {
+        sweeps
+            .iter()
+            .map(|(run, csv)| {
+                Ok(Series {
+                    label: format!("ours: {} ({})", run_label(run)?, run.display()),
+                    points: csv_columns(csv, "sigma", "success_rate")?,
+                    color: run_color(run)?,
+                    line: true,
+                    markers: true,
+                })
             })
-        })
-        .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()?
+    };
     let plot = sweep_plot(task, series, paper)?;
     write_lines(out, register_font().is_ok(), &plot)
+}
+
+/// One curve per training condition: the sweeps of its runs (seeds) pooled, each point the
+/// successes over the episodes of every run at that sigma (the paper's 250 rollouts per point
+/// are 50 per seed over five seeds). The runs of a condition must share their sigmas.
+fn pooled_series(sweeps: &[(PathBuf, PathBuf)]) -> Result<Vec<Series>> {
+    // (condition, its label, sigmas, successes, episodes, runs), in first-seen order.
+    type Group = ((bool, bool), String, Vec<f64>, Vec<f64>, Vec<f64>, usize);
+    let mut groups: Vec<Group> = Vec::new();
+    for (run, csv) in sweeps {
+        let (mee, sigma) = run_condition(run)?;
+        let key = (mee, sigma > 0.0);
+        let successes = csv_columns(csv, "sigma", "successes")?;
+        let episodes = csv_columns(csv, "sigma", "episodes")?;
+        let sigmas: Vec<f64> = successes.iter().map(|p| p.0).collect();
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => {
+                if g.2 != sigmas {
+                    return Err(Error::file(
+                        csv,
+                        format!(
+                            "its sigmas {sigmas:?} differ from those of the other runs of its condition ({:?})",
+                            g.2
+                        ),
+                    ));
+                }
+                for (k, (s, e)) in successes.iter().zip(&episodes).enumerate() {
+                    g.3[k] += s.1;
+                    g.4[k] += e.1;
+                }
+                g.5 += 1;
+            }
+            None => groups.push((
+                key,
+                run_label(run)?,
+                sigmas,
+                successes.iter().map(|p| p.1).collect(),
+                episodes.iter().map(|p| p.1).collect(),
+                1,
+            )),
+        }
+    }
+    Ok(groups
+        .into_iter()
+        .map(
+            |((mee, disturbed), label, sigmas, successes, episodes, runs)| {
+                let per_point = episodes.first().copied().unwrap_or(0.0);
+                Series {
+                    label: format!(
+                        "ours: {label} ({runs} seeds pooled, {per_point:.0} episodes per point)"
+                    ),
+                    points: sigmas
+                        .iter()
+                        .zip(successes.iter().zip(&episodes))
+                        .map(|(x, (s, e))| (*x, if *e > 0.0 { s / e } else { 0.0 }))
+                        .collect(),
+                    color: condition_color(mee, disturbed),
+                    line: true,
+                    markers: true,
+                }
+            },
+        )
+        .collect())
 }
 
 /// One (method, reward) row of a `codesign table` folder.
@@ -542,7 +610,7 @@ mod tests {
         let csv = d.join("sweep.csv");
         std::fs::write(&csv, "sigma,success_rate\n0,0.9\n1.2,0.4\n2.4,0.1\n").unwrap();
         let out = d.join("figure");
-        sweep_figure(TaskId::Scoop, &[(run.clone(), csv)], None, &out).unwrap();
+        sweep_figure(TaskId::Scoop, &[(run.clone(), csv)], false, None, &out).unwrap();
         let svg = std::fs::read_to_string(out.with_extension("svg")).unwrap();
         assert!(
             svg.contains("w/ MEE, disturbance 0.1"),
@@ -552,10 +620,64 @@ mod tests {
             svg.contains("paper: w/ MEE, w/ dist."),
             "the paper's curves are beside"
         );
-        assert!(sweep_figure(TaskId::Scoop, &[], None, &out).is_err());
+        assert!(sweep_figure(TaskId::Scoop, &[], false, None, &out).is_err());
         let bad = d.join("bad.csv");
         std::fs::write(&bad, "sigma,success\n0,1\n").unwrap();
-        assert!(sweep_figure(TaskId::Scoop, &[(run, bad)], None, &out).is_err());
+        assert!(sweep_figure(TaskId::Scoop, &[(run, bad)], false, None, &out).is_err());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn pooled_sweeps_sum_the_successes_of_a_conditions_seeds() {
+        let d = temp("sweep-pool");
+        let run = |name: &str, mee: f64, sigma: f64| {
+            let r = d.join(name);
+            std::fs::create_dir_all(&r).unwrap();
+            std::fs::write(
+                r.join(CONFIG),
+                format!(r#"{{"mee_weight": {mee}, "sigma": {sigma}}}"#),
+            )
+            .unwrap();
+            r
+        };
+        let csv = |name: &str, rows: &str| {
+            let p = d.join(name);
+            std::fs::write(&p, format!("sigma,episodes,successes,success_rate\n{rows}")).unwrap();
+            p
+        };
+        let sweeps = vec![
+            (
+                run("a", 10.0, 0.1),
+                csv("a.csv", "0,50,45,0.9\n1.2,50,20,0.4\n"),
+            ),
+            (
+                run("b", 10.0, 0.1),
+                csv("b.csv", "0,50,35,0.7\n1.2,50,10,0.2\n"),
+            ),
+            (
+                run("c", 0.0, 0.0),
+                csv("c.csv", "0,50,25,0.5\n1.2,50,5,0.1\n"),
+            ),
+        ];
+        let series = pooled_series(&sweeps).unwrap();
+        assert_eq!(series.len(), 2);
+        assert_eq!(series[0].points, vec![(0.0, 0.8), (1.2, 0.3)]);
+        assert!(
+            series[0]
+                .label
+                .contains("2 seeds pooled, 100 episodes per point")
+        );
+        assert_eq!(series[1].points, vec![(0.0, 0.5), (1.2, 0.1)]);
+        // A seed swept at other sigmas cannot be pooled with its condition.
+        let odd = (
+            run("e", 10.0, 0.1),
+            csv("e.csv", "0,50,45,0.9\n0.6,50,20,0.4\n"),
+        );
+        let Err(e) = pooled_series(&[sweeps[0].clone(), odd]) else {
+            panic!("pooled across sigma grids")
+        };
+        let e = e.to_string();
+        assert!(e.contains("e.csv") && e.contains("sigmas"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 }
