@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The paper's disturbance-sweep figure for one task from the retrained policies (docs/retrain.sh,
+# all four conditions: w/ and w/o MEE, trained w/ and w/o disturbance): every finished run swept
+# at the paper's sigmas, 50 episodes per point with sampled actions (as the authors' rollouts),
+# into RUN/sweep-paper.csv (skipped when present), then one pooled curve per condition beside
+# the paper's curves in docs/figures/sweep4-<task>.svg.
+# Usage: docs/paper-sweeps.sh <task>
+set -euo pipefail
+task=${1:?task}
+bin=${CODESIGN:-target/release/codesign}
+curves=()
+for run in runs/retrain/$task-*-s*; do
+  [ -e "$run/.done" ] || continue
+  csv=$run/sweep-paper.csv
+  if [ ! -e "$csv" ]; then
+    start=$(date +%s)
+    "$bin" sweep --policy "$run/checkpoint.bin" --task "$task" --episodes 50 --stochastic \
+      --csv "$csv.tmp" > /dev/null
+    mv "$csv.tmp" "$csv"
+    echo "$run: $(( $(date +%s) - start )) s"
+  fi
+  curves+=(--sweep "$run=$csv")
+done
+[ ${#curves[@]} -gt 0 ] || { echo "no finished runs of $task" >&2; exit 1; }
+"$bin" sweep-figure --task "$task" --pool "${curves[@]}" --out "docs/figures/sweep4-$task"
