@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use shared::blob::PolicyBlob;
 use shared::control::{Controller, ControllerConfig};
 use shared::task::CONTROL_PERIOD_NS;
+use shared::task::success::Judge;
 use shared::wire::{Command, RobotState, Telemetry, command_flags, state_flags};
 
 use histogram::Histogram;
@@ -83,6 +84,23 @@ pub struct RunSummary {
     /// Cycles of the graceful end: commands flagged `FINISHING`, from [`Controller::finish`] to
     /// the command at rest (which carries `EPISODE_DONE` instead).
     pub ramp_cycles: u64,
+    /// The episode as the task's rules judge the robot's states after each policy period
+    /// (`shared::task::success`).
+    pub outcome: Outcome,
+}
+
+/// The episode's outcome by the task's success rule.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Outcome {
+    /// Policy periods judged.
+    pub judged: u64,
+    /// The rule holds at the last judged state (Scoop: the cube, lifted in time, still up).
+    pub success: bool,
+    /// Robot cycles (from the first state) when the rule first held.
+    pub success_at: Option<u64>,
+    /// Robot cycles when a state first ended the episode by the rules (object lost, dropped or
+    /// out of the world): in training the episode would have stopped there.
+    pub ended_at: Option<u64>,
 }
 
 /// Why a run ended.
@@ -235,6 +253,18 @@ fn cycles(
     let mut last_seq = 0u64;
     let mut stale_in_a_row = 0u64;
     let mut first_stamp: Option<(u64, Instant)> = None;
+    let mut judged = Judged {
+        judge: Judge::new(
+            blob.task(),
+            blob.morphology.clone(),
+            config.controller.shape,
+            u32::MAX,
+            &first,
+        ),
+        first_seq,
+        period: u64::from(blob.period_cycles.max(1)),
+        next: first_seq + u64::from(blob.period_cycles.max(1)),
+    };
     let mut robot_now = 0u64;
     let start = Instant::now();
     let mut next_deadline = start + period;
@@ -308,7 +338,9 @@ fn cycles(
         if let Some(s) = state
             && s.flags & state_flags::SESSION_END != 0
         {
-            // The robot braked and ends the session: answer, and stop.
+            // The robot braked and ends the session: its last state is the episode's end (the
+            // brake changes no pose); answer, and stop.
+            judged.see(&s, &mut summary.outcome);
             ports.publish(&Command {
                 seq: s.seq,
                 stamp_ns: s.stamp_ns,
@@ -333,6 +365,7 @@ fn cycles(
             }
             last_seq = last_seq.max(s.seq);
             summary.robot_cycles = last_seq.saturating_sub(first_seq) + 1;
+            judged.see(s, &mut summary.outcome);
             stale_in_a_row = 0;
             summary.last_state = Some(*s);
         } else {
@@ -402,6 +435,38 @@ fn cycles(
     summary.cage_breaks = c.cage_breaks;
     summary.command_success_rate = window.rate();
     Ok(())
+}
+
+/// The task's rules over the robot's states: the state reached by each policy period is
+/// judged, as training judges the state after each action.
+struct Judged {
+    judge: Judge,
+    first_seq: u64,
+    period: u64,
+    /// The sequence number of the next state to judge.
+    next: u64,
+}
+
+impl Judged {
+    /// Judges `s` if it is the next period's state (or newer: a dropped state skips none).
+    fn see(&mut self, s: &RobotState, o: &mut Outcome) {
+        if s.seq < self.next {
+            return;
+        }
+        while self.next <= s.seq {
+            self.next += self.period;
+        }
+        let v = self.judge.judge(s);
+        let at = s.seq - self.first_seq;
+        o.judged += 1;
+        o.success = v.success;
+        if v.success && o.success_at.is_none() {
+            o.success_at = Some(at);
+        }
+        if v.terminated && o.ended_at.is_none() {
+            o.ended_at = Some(at);
+        }
+    }
 }
 
 /// Sleeps most of the way, then spins.

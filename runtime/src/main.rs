@@ -144,7 +144,27 @@ fn summary_text(s: &RunSummary, allocations: u64) -> String {
         s.cage_breaks,
         allocations,
         end_text(s)
-    )
+    ) + &outcome_text(s)
+}
+
+/// The episode's outcome by the task's rules, as the summary says it.
+fn outcome_text(s: &RunSummary) -> String {
+    let o = &s.outcome;
+    if o.judged == 0 {
+        return String::new();
+    }
+    let mut t = format!(
+        "; episode by the task's rule: {}",
+        if o.success { "success" } else { "no success" }
+    );
+    if let Some(at) = o.success_at {
+        t += &format!(" (first held at robot cycle {at}");
+        t += if o.success { ")" } else { ", not at the end)" };
+    }
+    if let Some(at) = o.ended_at {
+        t += &format!("; the rules would have ended it at robot cycle {at}");
+    }
+    t
 }
 
 /// How the run ended, as the summary's last clause says it.
@@ -185,6 +205,8 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
         "robot_lost": s.robot_lost,
         "end": s.end.name(),
         "ramp_cycles": s.ramp_cycles,
+        "outcome": {"success": s.outcome.success, "success_at": s.outcome.success_at,
+                    "ended_at": s.outcome.ended_at, "judged": s.outcome.judged},
         "last_state": {"seq": last.seq, "flags": last.flags, "tool_pose": last.tool_pose,
                        "object_pose": last.object_pose, "joints": last.joints},
     })

@@ -348,15 +348,28 @@ fn evaluate_blob_at_arm_fidelity_is_the_lockstep_hil_path() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn firmware-sim");
+    let summary = dir.join("rt.json");
     let rt = spawn_runtime(
         &path,
         &service,
-        &["--shape", shape_name, "--cycles", &cycles],
+        &[
+            "--shape",
+            shape_name,
+            "--cycles",
+            &cycles,
+            "--summary-json",
+            summary.to_str().unwrap(),
+        ],
     );
     let (ok, err) = finish(rt);
     assert!(ok, "runtime failed: {err}");
     let (ok, err) = finish(sim);
     assert!(ok, "firmware-sim failed: {err}");
+    // The runtime judged the same states by the same rule as the in-process episode.
+    let r = read_json(&summary);
+    let period = u64::from(blob.period_cycles);
+    assert_eq!(r["outcome"]["judged"], episode.cycles / period, "{r}");
+    assert_eq!(r["outcome"]["success"], episode.success, "{r}");
     let s = &read_json(&final_state)["last_state"];
     let bits = |key: &str| -> Vec<u64> {
         s[key]

@@ -15,7 +15,7 @@ use super::disturbance::Applied;
 /// Depth of every body across the plane (z), world units: only contacts in the plane matter.
 const DEPTH_HALF: f32 = 2.0;
 /// The table's top surface, y *(ref)*.
-pub const TABLE_TOP: f32 = 4.5;
+pub const TABLE_TOP: f32 = shared::task::success::CATCH_TABLE_TOP;
 /// Object start *(ref)*.
 pub const OBJECT_START: [f64; 2] = [-30.0, 50.0];
 /// Object initial vx: mean and sigma *(ref)*.

@@ -17,6 +17,7 @@ pub mod morphology;
 pub mod observation;
 pub mod scoop;
 pub mod shape;
+pub mod success;
 mod upush;
 mod vpush;
 

@@ -2,28 +2,14 @@
 //! predicted landing point and the action approaching the velocity that gets it there; success
 //! is the object held in the basket for 250 consecutive actions, and lasts to the episode's end.
 
-use std::f64::consts::PI;
-
-use shared::mee::{distance_to_segment, point_in_polygon};
-use shared::task::geometry::Basket;
 use shared::wire::RobotState;
 
-use super::{Episode, JudgeState, Progress, Rules, Verdict};
+use super::{Episode, Progress, Rules};
 
-/// Actions the object must stay in the basket *(ref)*.
-pub const CATCH_HOLD_STEPS: u32 = 250;
-/// Slack around the basket polygon for "inside" *(ref)*, world units.
-pub const CATCH_SLACK: f64 = 2.0;
 /// Weight of the landing-gap progress (term a), per world unit *(ref)*.
 pub const LANDING_WEIGHT: f64 = 1.0;
 /// Weight of the action-error progress (term b), per unit of the action range *(ref)*.
 pub const ACTION_WEIGHT: f64 = 1.0;
-/// The world's x bounds, world units *(ref)*.
-const X_BOUNDS: (f64, f64) = (-40.0, 40.0);
-/// The world's y bounds, world units *(ref)*.
-const Y_BOUNDS: (f64, f64) = (0.0, 60.0);
-/// How close above the table top the object's bottom counts as on the table, world units.
-const ON_TABLE: f64 = 0.05;
 
 /// The ballistic prediction: where the object reaches the basket's height, and when (s).
 pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
@@ -62,28 +48,6 @@ impl Rules for Catch {
 
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
         LANDING_WEIGHT * (prev.a - now.a) + ACTION_WEIGHT * (prev.b - now.b)
-    }
-
-    fn judge(&self, ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
-        let (o, t) = (s.object_xy(), s.tool_xy());
-        let b = Basket::from_values(ep.morphology.values());
-        let rel = [o[0] - t[0], o[1] - t[1]];
-        let poly = b.polygon();
-        let inside = point_in_polygon(rel, &poly)
-            || (0..4).any(|i| distance_to_segment(rel, poly[i], poly[(i + 1) % 4]) <= CATCH_SLACK);
-        j.held = if inside { j.held + 1 } else { 0 };
-        j.succeeded |= j.held >= CATCH_HOLD_STEPS;
-        let shape = shared::task::TaskId::Catch.spec().shapes[ep.shape.0 as usize];
-        let bottom = o[1] - shape.kind.support(s.object_yaw(), -PI / 2.0);
-        let table_top = firmware_sim::scene::CATCH_TABLE_TOP as f64;
-        let on_table = !inside && bottom <= table_top + ON_TABLE;
-        let out = !(X_BOUNDS.0..=X_BOUNDS.1).contains(&o[0])
-            || !(Y_BOUNDS.0..=Y_BOUNDS.1).contains(&o[1]);
-        Verdict {
-            success: j.succeeded,
-            terminated: on_table || out,
-            truncated: j.at_horizon,
-        }
     }
 
     /// The height to the rim *(ref)*: our `m g h` over the object's `m g`.

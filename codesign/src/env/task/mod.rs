@@ -25,10 +25,9 @@ mod scoop;
 mod upush;
 mod vpush;
 
-pub use catch::CATCH_HOLD_STEPS;
-pub use scoop::SCOOP_LIFT;
-pub use upush::UPUSH_GOAL_RADIUS;
-pub use vpush::VPUSH_GOAL_RADIUS;
+pub use shared::task::success::{
+    CATCH_HOLD_STEPS, Judge, JudgeState, SCOOP_LIFT, UPUSH_GOAL_RADIUS, VPUSH_GOAL_RADIUS, Verdict,
+};
 
 /// How a task environment is set up.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,34 +85,6 @@ pub struct Episode {
     pub shape: ShapeId,
 }
 
-/// A task's verdict on a state.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Verdict {
-    /// The task's success rule holds (held since it first did; Scoop: while the cube, lifted in
-    /// time, stays up).
-    pub success: bool,
-    /// The episode ends here (success that ends it, the object lost, ...).
-    pub terminated: bool,
-    /// The episode is cut here (the horizon, the tool or object out of the workspace).
-    pub truncated: bool,
-}
-
-/// What a task's rules remember along an episode.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JudgeState {
-    /// Policy actions taken.
-    pub t: u32,
-    /// The horizon was reached with the last action.
-    pub at_horizon: bool,
-    /// Catch: consecutive actions with the object in the basket.
-    pub held: u32,
-    /// Scoop: the cube's height at the start.
-    pub start_z: f64,
-    /// The success rule fired (success lasts to the end of the episode, except Scoop's, whose
-    /// cube must still be up then).
-    pub succeeded: bool,
-}
-
 /// One task's rules over its world: the progress terms its intrinsic reward rewards reducing,
 /// that reward as named, weighted terms, and its verdict on every state. One implementation
 /// per task module; [`rules`] is the registry.
@@ -123,9 +94,6 @@ pub trait Rules: Sync {
     /// The intrinsic reward of going from `prev` to `now`. A switch of phase (caged or not)
     /// only re-bases the progress, it is not rewarded itself.
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64;
-    /// The verdict on the state reached by one more policy action (`j.t` and `j.at_horizon`
-    /// already count it).
-    fn judge(&self, ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict;
     /// What the reward's weight `w_E` multiplies: the fast MEE `mee` (J) in the unit of the
     /// authors' caging term, so that `w_E` is their weight (`docs/tasks.md` shows each
     /// conversion).
@@ -213,44 +181,6 @@ impl TaskEnv {
             morphology: self.morphology.clone(),
             shape: self.shape,
         }
-    }
-}
-
-/// The success, termination and truncation rules of a task (`docs/tasks.md`), applied to the
-/// state after every policy action; shared by the environment and the controller's episodes.
-#[derive(Clone, Debug)]
-pub struct Judge {
-    task: TaskId,
-    episode: Episode,
-    horizon: u32,
-    state: JudgeState,
-}
-
-impl Judge {
-    /// The rules of an episode of `task` with this design and shape, starting in `start`.
-    pub fn new(
-        task: TaskId,
-        morphology: Morphology,
-        shape: ShapeId,
-        horizon: u32,
-        start: &RobotState,
-    ) -> Judge {
-        Judge {
-            task,
-            episode: Episode { morphology, shape },
-            horizon,
-            state: JudgeState {
-                start_z: start.object_z(),
-                ..JudgeState::default()
-            },
-        }
-    }
-
-    /// The verdict on the state reached by one more policy action.
-    pub fn judge(&mut self, s: &RobotState) -> Verdict {
-        self.state.t += 1;
-        self.state.at_horizon = self.state.t >= self.horizon;
-        rules(self.task).judge(&self.episode, &mut self.state, s)
     }
 }
 

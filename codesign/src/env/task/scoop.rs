@@ -5,16 +5,12 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, JudgeState, Progress, Rules, Verdict};
+use super::{Episode, Progress, Rules};
 
-/// The lift that counts as success *(paper)*, m.
-pub const SCOOP_LIFT: f64 = shared::task::scoop::SUCCESS_LIFT;
 /// Weight of the lift progress (term a), per m (ours): the 0.06 m of a success are worth 60,
 /// the size of the caging term over an episode (w_E MEE, about 100 x 0.01-0.03 J per step);
 /// at 10 per m a 1 M-step run learnt to cage and never to lift.
 pub const LIFT_WEIGHT: f64 = 1000.0;
-/// How far the cube may drift from the gripper's axis, m, before it counts as lost.
-const LOST: f64 = 0.2;
 
 /// Default training steps.
 pub const TRAINING_STEPS: u64 = 1_000_000;
@@ -36,23 +32,6 @@ impl Rules for Scoop {
 
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
         LIFT_WEIGHT * (prev.a - now.a)
-    }
-
-    fn judge(&self, _ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
-        let up = s.object_z() - j.start_z >= SCOOP_LIFT;
-        let spec = shared::task::TaskId::Scoop.spec();
-        let period = spec.timing.steps_per_action as f64 * spec.timing.physics_dt;
-        let in_time = j.t as f64 * period <= shared::task::scoop::LIFT_WITHIN + 1e-9;
-        j.succeeded |= up && in_time;
-        let [x, y] = s.object_xy();
-        let lost = x.abs() > LOST || y.abs() > LOST;
-        // Lifted in time, then dropped: the rule can no longer hold.
-        let dropped = j.succeeded && !up;
-        Verdict {
-            success: j.succeeded && up,
-            terminated: lost || dropped,
-            truncated: j.at_horizon,
-        }
     }
 
     /// Our MEE in joules: the reference's caging term is a different quantity (steps the cube

@@ -8,7 +8,7 @@ use shared::wire::RobotState;
 
 use shared::task::geometry::UTool;
 
-use super::{Episode, JudgeState, Progress, Rules, Verdict, dist, wrap};
+use super::{Episode, Progress, Rules, dist, wrap};
 
 /// The reference's weight of the push depth inside its caging term, per m *(ref)*.
 const DEPTH_WEIGHT: f64 = 10.0;
@@ -17,17 +17,11 @@ const MOUTH_NUMERATOR: f64 = 0.03;
 /// The narrowest mouth a valid design has, m *(ref)*: the mouth term's bound.
 const MIN_GAP: f64 = 0.02;
 
-/// Success radius around the goal *(ref)*, m.
-pub const UPUSH_GOAL_RADIUS: f64 = 0.05;
 /// Weight of the heading progress (term a), per rad (ours).
 pub const HEADING_WEIGHT: f64 = 1.0;
 /// Weight of the approach or push progress (term b), per m (ours: the distances are tenths of
 /// a metre, the headings radians).
 pub const PUSH_WEIGHT: f64 = 10.0;
-/// The workspace *(ref)*: x in [0.2, 0.75] m, y in [-0.4, 0.4] m for tool and object.
-const X_BOUNDS: (f64, f64) = (0.2, 0.75);
-/// See [`X_BOUNDS`].
-const Y_BOUNDS: (f64, f64) = (-0.4, 0.4);
 
 /// Default training steps (6 M steps did no better, BENCHMARKS.md).
 pub const TRAINING_STEPS: u64 = 2_000_000;
@@ -57,21 +51,6 @@ impl Rules for UPush {
             HEADING_WEIGHT * (prev.a - now.a) + PUSH_WEIGHT * (prev.b - now.b)
         } else {
             0.0
-        }
-    }
-
-    fn judge(&self, _ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
-        let (o, t) = (s.object_xy(), s.tool_xy());
-        j.succeeded |= dist(o, s.goal_xy()) < UPUSH_GOAL_RADIUS;
-        let inside = |p: [f64; 2]| {
-            (X_BOUNDS.0..=X_BOUNDS.1).contains(&p[0]) && (Y_BOUNDS.0..=Y_BOUNDS.1).contains(&p[1])
-        };
-        // Leaving the workspace ends the task (ours; the authors cut the episode there and
-        // Stable-Baselines3 bootstraps, which makes leaving cost the learner nothing).
-        Verdict {
-            success: j.succeeded,
-            terminated: !inside(o) || !inside(t),
-            truncated: j.at_horizon,
         }
     }
 

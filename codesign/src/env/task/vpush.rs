@@ -6,16 +6,12 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, JudgeState, Progress, Rules, Verdict, dist, wrap};
+use super::{Episode, Progress, Rules, dist, wrap};
 
-/// Success radius around the goal *(ref)*, m.
-pub const VPUSH_GOAL_RADIUS: f64 = 0.4;
 /// Weight of the heading progress (term a), per rad *(ref)*.
 pub const HEADING_WEIGHT: f64 = 5.0;
 /// Weight of the approach or push progress (term b), per m *(ref)*.
 pub const PUSH_WEIGHT: f64 = 1.0;
-/// The workspace's side, m *(ref)*: both tool and object stay in [0, 5]^2.
-const WORKSPACE: f64 = 5.0;
 
 /// Default training steps: the mean of three seeds was 0.769 at 1 M, 0.788 at 2 M and 0.829 at
 /// 4 M steps (BENCHMARKS.md).
@@ -46,20 +42,6 @@ impl Rules for VPush {
             } else {
                 0.0
             }
-    }
-
-    fn judge(&self, _ep: &Episode, j: &mut JudgeState, s: &RobotState) -> Verdict {
-        let (o, t) = (s.object_xy(), s.tool_xy());
-        j.succeeded |= dist(o, s.goal_xy()) < VPUSH_GOAL_RADIUS;
-        let inside =
-            |p: [f64; 2]| (0.0..=WORKSPACE).contains(&p[0]) && (0.0..=WORKSPACE).contains(&p[1]);
-        // Leaving the workspace ends the task (ours; the authors cut the episode there and
-        // Stable-Baselines3 bootstraps, which makes leaving cost the learner nothing).
-        Verdict {
-            success: j.succeeded,
-            terminated: !inside(o) || !inside(t),
-            truncated: j.at_horizon,
-        }
     }
 
     /// The push depth past the mouth, m *(ref)*: our `mu m g d` over the sliding object's
