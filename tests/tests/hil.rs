@@ -594,3 +594,41 @@ fn dropped_states_cost_stale_cycles_and_missed_commands_but_no_stop() {
     assert_eq!(sim["reflex_stops"], 0, "{sim}");
     assert_eq!(r["safe_stops"], 0, "{r}");
 }
+
+#[test]
+fn a_free_run_reports_its_period_error_and_command_success_and_ends_gracefully() {
+    // Both sides at 1 kHz of wall-clock time: the summary's timing figures come from measured
+    // periods (no bound on them here: these VMs wake late), and the run still ends by the
+    // graceful ramp, the simulator with it.
+    let task = TaskId::PandaUPush;
+    let dir = temp_dir("free");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 8)).unwrap();
+    let cycles = 1000u64;
+    let (sim, r) = hil_run_with(
+        task,
+        &blob,
+        &dir,
+        "free",
+        &["--mode", "free"],
+        &["--mode", "free", "--cycles", &cycles.to_string()],
+    );
+    assert_eq!(r["end"], "cycles", "{r}");
+    assert_eq!(sim["end"], "episode-done", "{sim}");
+    // Free-run counts loop turns: exactly the cycles asked, plus the ramp's.
+    let ramp = r["ramp_cycles"].as_u64().unwrap();
+    assert!(r["cycles"].as_u64().unwrap() >= cycles + ramp, "{r}");
+    let e = &r["period_error_ns"];
+    let (p50, p99, max) = (
+        e["p50"].as_u64().unwrap(),
+        e["p99"].as_u64().unwrap(),
+        e["max"].as_u64().unwrap(),
+    );
+    // The periods were measured: a 1 ms sleep never lands on the nanosecond every time.
+    assert!(max > 0, "no period error recorded: {r}");
+    assert!(p50 <= p99 && p99 <= max, "{r}");
+    let rate = r["command_success_rate"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&rate), "{r}");
+    assert!(r["robot_cycles"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(r["allocations_in_loop"], 0, "{r}");
+}
