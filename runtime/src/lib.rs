@@ -9,6 +9,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod histogram;
+pub mod monitor;
 pub mod os;
 
 use std::time::{Duration, Instant};

@@ -105,6 +105,23 @@ struct RunArgs {
 enum Command {
     /// Run a blob against a robot and print a summary at exit.
     Run(RunArgs),
+    /// Print the telemetry of a running `runtime run`, one line per message (every 100
+    /// cycles): mode, events, MEE, stale cycles, safe stops, command success rate, compute
+    /// percentiles.
+    Monitor {
+        /// iceoryx2 service prefix of the robot the runtime drives.
+        #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
+        service: String,
+        /// Stop after this many messages (default: until interrupted).
+        #[arg(long)]
+        count: Option<u64>,
+        /// Give up, with an error, after this many seconds without a message.
+        #[arg(long, default_value_t = 30.0)]
+        timeout: f64,
+        /// One JSON object per line instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Time the kernel of one cycle in a tight loop, without I/O: int8 inference, the fast MEE
     /// and a whole `Controller::step` (percentiles over `--iterations` calls each).
     KernelBench {
@@ -382,12 +399,37 @@ fn kernel_bench(path: &std::path::Path, iterations: u64) -> Result<(), String> {
     Ok(())
 }
 
+fn monitor(service: &str, count: Option<u64>, timeout: f64, json: bool) -> Result<(), String> {
+    if !(timeout.is_finite() && timeout > 0.0) {
+        return Err(format!(
+            "--timeout {timeout} must be a positive number of seconds"
+        ));
+    }
+    let mut out = std::io::stdout().lock();
+    let seen = runtime::monitor::watch(
+        service,
+        count,
+        Duration::from_secs_f64(timeout),
+        json,
+        &mut out,
+    )
+    .map_err(|e| e.to_string())?;
+    eprintln!("runtime monitor: {seen} telemetry messages from '{service}'");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => run(a, None),
         Command::Bench { run: a, seconds } => run(a, Some(seconds)),
         Command::KernelBench { blob, iterations } => kernel_bench(&blob, iterations),
+        Command::Monitor {
+            service,
+            count,
+            timeout,
+            json,
+        } => monitor(&service, count, timeout, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

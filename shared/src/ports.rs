@@ -219,6 +219,49 @@ impl RobotPorts {
     }
 }
 
+/// An observer's port: the runtime's telemetry in (`runtime monitor`, a lab dashboard).
+pub struct TelemetryPorts {
+    /// The node (kept alive while the port is).
+    pub node: Node<ipc::Service>,
+    telemetry: Subscriber<ipc::Service, Telemetry, ()>,
+    stop: core::cell::Cell<u32>,
+}
+
+impl TelemetryPorts {
+    /// Opens (or creates) the telemetry service of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<TelemetryPorts, PortError> {
+        let node = node()?;
+        let telemetry = subscriber(
+            &node,
+            prefix,
+            service::TELEMETRY_SUFFIX,
+            ("open telemetry service", "create telemetry subscriber"),
+        )?;
+        Ok(TelemetryPorts {
+            node,
+            telemetry,
+            stop: core::cell::Cell::new(0),
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM has arrived (once it has, always), after waiting `cycle`.
+    pub fn stop_requested(&self, cycle: Duration) -> bool {
+        stopped(&self.node, &self.stop, cycle)
+    }
+
+    /// Drains the telemetry buffer, calling `f` for every message in arrival order.
+    pub fn drain(&self, mut f: impl FnMut(&Telemetry)) -> Result<(), PortError> {
+        while let Some(sample) = self
+            .telemetry
+            .receive()
+            .map_err(failed("receive telemetry"))?
+        {
+            f(&sample);
+        }
+        Ok(())
+    }
+}
+
 /// The runtime's ports: states in, commands and telemetry out.
 pub struct RuntimePorts {
     /// The node (kept alive while the ports are).

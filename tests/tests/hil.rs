@@ -632,3 +632,73 @@ fn a_free_run_reports_its_period_error_and_command_success_and_ends_gracefully()
     assert!(r["robot_cycles"].as_u64().unwrap() > 0, "{r}");
     assert_eq!(r["allocations_in_loop"], 0, "{r}");
 }
+
+#[test]
+fn runtime_monitor_prints_the_telemetry_of_a_run() {
+    let task = TaskId::Scoop;
+    let dir = temp_dir("monitor");
+    let blob = dir.join("policy.blob");
+    std::fs::write(&blob, blob_bytes(task, 9)).unwrap();
+    let service = unique_service("monitor");
+    let sim = spawn_sim(task, &service, &[]);
+    let monitor = std::process::Command::new(binary("runtime"))
+        .args(["monitor", "--service", &service, "--count", "5", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn runtime monitor");
+    // The monitor subscribes before the runtime publishes its first message.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let rt = spawn_runtime(&blob, &service, &["--cycles", "3000"]);
+    let out = monitor.wait_with_output().expect("monitor output");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (ok, err) = finish(rt);
+    assert!(ok, "runtime failed: {err}");
+    let (ok, err) = finish(sim);
+    assert!(ok, "firmware-sim failed: {err}");
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!(lines.len(), 5, "{lines:?}");
+    for pair in lines.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        assert!(b["seq"].as_u64() > a["seq"].as_u64(), "{a} then {b}");
+        assert!(b["cycles"].as_u64() > a["cycles"].as_u64(), "{a} then {b}");
+    }
+    for t in &lines {
+        // A message every 100 cycles, the policy running, no stop.
+        assert_eq!(t["cycles"].as_u64().unwrap() % 100, 0, "{t}");
+        assert_eq!(t["mode"], "running", "{t}");
+        assert_eq!(t["safe_stops"], 0, "{t}");
+        let c = &t["compute_ns"];
+        let (p50, p99, max) = (
+            c["p50"].as_u64().unwrap(),
+            c["p99"].as_u64().unwrap(),
+            c["max"].as_u64().unwrap(),
+        );
+        assert!(0 < p50 && p50 <= p99 && p99 <= max, "{t}");
+    }
+    // Nobody publishing: the monitor says so and fails.
+    let silent = std::process::Command::new(binary("runtime"))
+        .args([
+            "monitor",
+            "--service",
+            &unique_service("silent"),
+            "--timeout",
+            "0.3",
+        ])
+        .output()
+        .expect("run runtime monitor");
+    assert!(!silent.status.success());
+    assert!(
+        String::from_utf8_lossy(&silent.stderr).contains("no telemetry"),
+        "{}",
+        String::from_utf8_lossy(&silent.stderr)
+    );
+}
