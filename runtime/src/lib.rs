@@ -76,6 +76,8 @@ pub struct RunSummary {
     pub stale: u64,
     /// Cage breaks.
     pub cage_breaks: u32,
+    /// Times the object left the cage for good (the cage monitor's `OBJECT_LOST`).
+    pub objects_lost: u32,
     /// The last state used.
     pub last_state: Option<RobotState>,
     /// Whether the run ended because the robot stopped answering.
@@ -434,6 +436,7 @@ fn cycles(
     summary.safe_stops = c.safe_stops;
     summary.stale = c.stale;
     summary.cage_breaks = c.cage_breaks;
+    summary.objects_lost = c.objects_lost;
     summary.command_success_rate = window.rate();
     Ok(())
 }

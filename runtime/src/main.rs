@@ -145,7 +145,7 @@ enum Command {
 fn summary_text(s: &RunSummary, allocations: u64) -> String {
     let us = |ns: u64| ns as f64 / 1000.0;
     format!(
-        "runtime: {} cycles ({} robot cycles); compute p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us; period error p50 {:.1} us, p99 {:.1} us, max {:.1} us; command success rate {:.3}; {} safe stops, {} stale cycles, {} cage breaks; {} allocations in the loop{}",
+        "runtime: {} cycles ({} robot cycles); compute p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us; period error p50 {:.1} us, p99 {:.1} us, max {:.1} us; command success rate {:.3}; {} safe stops, {} stale cycles, {} cage breaks, {} objects lost; {} allocations in the loop{}",
         s.cycles,
         s.robot_cycles,
         us(s.compute.quantile(0.5)),
@@ -159,6 +159,7 @@ fn summary_text(s: &RunSummary, allocations: u64) -> String {
         s.safe_stops,
         s.stale,
         s.cage_breaks,
+        s.objects_lost,
         allocations,
         end_text(s)
     ) + &outcome_text(s)
@@ -218,6 +219,7 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
         "safe_stops": s.safe_stops,
         "stale_cycles": s.stale,
         "cage_breaks": s.cage_breaks,
+        "objects_lost": s.objects_lost,
         "allocations_in_loop": allocations,
         "robot_lost": s.robot_lost,
         "end": s.end.name(),

@@ -44,6 +44,7 @@ pub fn event_names(events: u32) -> Vec<&'static str> {
         (telemetry_events::STALE_STATE, "stale-state"),
         (telemetry_events::NON_FINITE_STATE, "non-finite-state"),
         (telemetry_events::DEADLINE_MISS, "deadline-miss"),
+        (telemetry_events::OBJECT_LOST, "object-lost"),
     ]
     .into_iter()
     .filter(|(bit, _)| events & bit != 0)
@@ -128,4 +129,27 @@ pub fn watch(
     }
     let _ = out.flush();
     Ok(seen)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mode_and_event_has_its_name() {
+        let names: Vec<_> = (0..4).map(mode_name).collect();
+        assert_eq!(names, ["waiting", "running", "safe-stop", "finishing"]);
+        assert_eq!(mode_name(99), "unknown");
+        assert_eq!(
+            event_names(telemetry_events::CAGE_BREAK | telemetry_events::OBJECT_LOST),
+            ["cage-break", "object-lost"]
+        );
+        let all = telemetry_events::CAGE_BREAK
+            | telemetry_events::STALE_STATE
+            | telemetry_events::NON_FINITE_STATE
+            | telemetry_events::DEADLINE_MISS
+            | telemetry_events::OBJECT_LOST;
+        assert_eq!(event_names(all).len(), 5);
+        assert!(event_names(0).is_empty());
+    }
 }

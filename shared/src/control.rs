@@ -80,6 +80,9 @@ pub struct ControllerConfig {
     /// A graceful end waits this many cycles at most, once the command is at rest, for the
     /// measured motion to be still before it says `EPISODE_DONE` anyway.
     pub settle_cycles: u32,
+    /// The object counts as lost (out of the cage for good) once its MEE, after being above 0,
+    /// has stayed 0 for this long, ns of robot time.
+    pub lost_after_ns: u64,
 }
 
 impl ControllerConfig {
@@ -93,6 +96,7 @@ impl ControllerConfig {
             resume_after: 100,
             pushing_threshold: 0.05,
             settle_cycles: 2000,
+            lost_after_ns: 1_000_000_000,
         }
     }
 }
@@ -132,6 +136,8 @@ pub struct Counters {
     pub inferences: u64,
     /// Cage breaks seen.
     pub cage_breaks: u32,
+    /// Times the object left the cage for good ([`telemetry_events::OBJECT_LOST`]).
+    pub objects_lost: u32,
 }
 
 /// The control step. Borrows the blob (weights stay in the loaded bytes).
@@ -155,6 +161,10 @@ pub struct Controller<'b> {
     still: bool,
     /// Cycles of the graceful end with the command at rest.
     settling: u32,
+    /// The cage monitor: the object has been caged since the last loss...
+    caged: bool,
+    /// ... and has been free since this robot time, ns.
+    free_since: Option<u64>,
 }
 
 impl<'b> Controller<'b> {
@@ -186,6 +196,8 @@ impl<'b> Controller<'b> {
             counters: Counters::default(),
             still: false,
             settling: 0,
+            caged: false,
+            free_since: None,
         })
     }
 
@@ -340,6 +352,7 @@ impl<'b> Controller<'b> {
                     self.counters.cage_breaks += 1;
                 }
                 self.mee = mee;
+                self.watch_cage(mee, s.stamp_ns);
                 self.still = still(s);
                 if self.mode == Mode::Running {
                     let period = self.blob.period_cycles as u64;
@@ -378,6 +391,24 @@ impl<'b> Controller<'b> {
             task: task as u16,
             reserved: 0,
             velocity,
+        }
+    }
+
+    /// The cage monitor's loss rule: after the object has been caged, an MEE of 0 for
+    /// `lost_after_ns` of robot time raises [`telemetry_events::OBJECT_LOST`] once; caging it
+    /// again re-arms the rule.
+    fn watch_cage(&mut self, mee: f64, stamp_ns: u64) {
+        if mee > 0.0 {
+            self.caged = true;
+            self.free_since = None;
+        } else if self.caged {
+            let since = *self.free_since.get_or_insert(stamp_ns);
+            if stamp_ns.saturating_sub(since) >= self.config.lost_after_ns {
+                self.events |= telemetry_events::OBJECT_LOST;
+                self.counters.objects_lost += 1;
+                self.caged = false;
+                self.free_since = None;
+            }
         }
     }
 
@@ -625,6 +656,45 @@ mod tests {
                 assert_eq!(done_at, 200);
             }
         }
+    }
+
+    #[test]
+    fn the_object_is_lost_after_a_second_out_of_the_cage_and_not_before() {
+        let task = TaskId::VPush;
+        let p = policy(task);
+        let blob = p.blob();
+        let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
+        let m = blob.morphology.clone();
+        // An object just inside the V's mouth is caged; one 2 m ahead is not.
+        let at = |seq: u64, ahead: f64| {
+            let mut s = state(task, seq);
+            s.object_pose[0] = s.tool_pose[0] + ahead;
+            s.object_pose[1] = s.tool_pose[1];
+            s
+        };
+        let caged = (1..200)
+            .map(|k| k as f64 * 0.005)
+            .find(|d| min_escape_energy(&m, ShapeId(0), &at(1, *d)) > 0.0)
+            .expect("a caged position ahead of the apex");
+        assert_eq!(min_escape_energy(&m, ShapeId(0), &at(1, 2.0)), 0.0);
+        let mut seq = 1;
+        let mut step = |c: &mut Controller<'_>, ahead: f64| {
+            c.step(Some(&at(seq, ahead)), now(seq));
+            seq += 1;
+            c.take_events() & telemetry_events::OBJECT_LOST != 0
+        };
+        // Free from the start: never caged, never lost.
+        assert!((0..1500).all(|_| !step(&mut c, 2.0)));
+        for _ in 0..10 {
+            assert!(!step(&mut c, caged));
+        }
+        // Out for 999 ms, back in: not lost.
+        assert!((0..1000).all(|_| !step(&mut c, 2.0)));
+        assert!(!step(&mut c, caged));
+        // Out for good: lost exactly when 1 s of robot time has passed, and once.
+        let mut lost = (0..3000usize).filter(|_| step(&mut c, 2.0));
+        assert_eq!((lost.next(), lost.next()), (Some(1000), None));
+        assert_eq!(c.counters().objects_lost, 1);
     }
 
     #[test]

@@ -93,6 +93,9 @@ pub mod telemetry_events {
     /// A cycle's compute took longer than the control period since the last telemetry message
     /// (the driver measures it: `Controller::record_deadline_miss`).
     pub const DEADLINE_MISS: u32 = 1 << 3;
+    /// The object left the cage for good: after being caged, its MEE stayed 0 for the
+    /// controller's `lost_after_ns` of robot time (`shared::control`).
+    pub const OBJECT_LOST: u32 = 1 << 4;
 }
 
 /// The robot's state, published every 1 ms (free-run) or after each command (lock-step).
