@@ -1,8 +1,9 @@
 //! The four tasks as RL environments over the `firmware-sim` worlds: observation and action
 //! layouts from `shared::task`, the reward `r = w_int r_int + w_suc r_suc + w_E MEE` with MEE from
-//! `shared::mee`, and the success and truncation rules of `docs/tasks.md`. Each task's rules
-//! (its progress terms, the weights of its intrinsic reward and its verdict) are one module
-//! (`catch`, `vpush`, `upush`, `scoop`) registered in [`rules`].
+//! `shared::mee`, and the success, termination and truncation rules of `docs/tasks.md`
+//! (`shared::task::success`, which the runtime applies too). Each task's reward rules (its
+//! progress terms, the weights of its intrinsic reward, its MEE term) are one module (`catch`,
+//! `vpush`, `upush`, `scoop`) registered in [`rules`].
 //!
 //! Every episode draws a design uniformly from the morphology bounds (valid designs only) and a
 //! shape from the task's set (unless the environment is pinned to one design and shape, as for
@@ -86,7 +87,7 @@ pub struct Episode {
 }
 
 /// One task's rules over its world: the progress terms its intrinsic reward rewards reducing,
-/// that reward as named, weighted terms, and its verdict on every state. One implementation
+/// that reward as named, weighted terms, and its MEE term. One implementation
 /// per task module; [`rules`] is the registry.
 pub trait Rules: Sync {
     /// The progress terms of state `s` (`last_action`: the first action entry, in [-1, 1]).
