@@ -80,8 +80,6 @@ pub struct RunSummary {
     pub objects_lost: u32,
     /// The last state used.
     pub last_state: Option<RobotState>,
-    /// Whether the run ended because the robot stopped answering.
-    pub robot_lost: bool,
     /// Why the run ended.
     pub end: RunEnd,
     /// Cycles of the graceful end: commands flagged `FINISHING`, from [`Controller::finish`] to
@@ -427,7 +425,6 @@ fn cycles(
         if matches!(config.pacing, Pacing::LockStep { .. })
             && stale_in_a_row >= config.give_up_after
         {
-            summary.robot_lost = true;
             summary.end = RunEnd::RobotLost;
             break;
         }
@@ -452,7 +449,8 @@ struct Judged {
 }
 
 impl Judged {
-    /// Judges `s` if it is the next period's state (or newer: a dropped state skips none).
+    /// Judges `s` if it is the next period's state, or newer (a newer state stands in for a
+    /// dropped one).
     fn see(&mut self, s: &RobotState, o: &mut Outcome) {
         if s.seq < self.next {
             return;

@@ -221,7 +221,7 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
         "cage_breaks": s.cage_breaks,
         "objects_lost": s.objects_lost,
         "allocations_in_loop": allocations,
-        "robot_lost": s.robot_lost,
+        "robot_lost": s.end == RunEnd::RobotLost,
         "end": s.end.name(),
         "ramp_cycles": s.ramp_cycles,
         "outcome": {"success": s.outcome.success, "success_at": s.outcome.success_at,
