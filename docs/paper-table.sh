@@ -4,9 +4,11 @@
 # sampled as the authors' rollouts sample them (--stochastic), episodes per query and per test as
 # the authors run them (codesign table's defaults). Resumable: every search is an `optimize`
 # folder under runs/table/<task>[-mean], continued where it stopped.
-# Usage: docs/paper-table.sh <task> [mean]   (mean: the mean action instead, for the figures beside)
+# Usage: docs/paper-table.sh <task> [stochastic|mean] [more `codesign table` flags]
+#   (mean: the mean action instead, for the figures beside; e.g. `docs/paper-table.sh panda-upush
+#   stochastic --methods mtbo,bo` as RESULTS.md ran Panda-UPush)
 set -euo pipefail
-task=${1:?task}; mode=${2:-stochastic}
+task=${1:?task}; mode=${2:-stochastic}; shift $(( $# < 2 ? $# : 2 ))
 bin=${CODESIGN:-target/release/codesign}
 list() {
   local cond=$1 out=()
@@ -18,11 +20,12 @@ list() {
 mee=$(list mee); nomee=$(list nomee)
 [ -n "$mee" ] && [ -n "$nomee" ] || { echo "no finished runs of $task in runs/retrain" >&2; exit 1; }
 flags=(--task "$task" --mee-policies "$mee" --no-mee-policies "$nomee" --quiet)
-if [ "$mode" = mean ]; then
-  flags+=(--out "runs/table/$task-mean")
-else
-  flags+=(--out "runs/table/$task" --stochastic)
-fi
+case $mode in
+  mean) flags+=(--out "runs/table/$task-mean") ;;
+  stochastic) flags+=(--out "runs/table/$task" --stochastic) ;;
+  *) echo "mode must be stochastic or mean, not '$mode'" >&2; exit 2 ;;
+esac
+flags+=("$@")
 start=$(date +%s)
 "$bin" table "${flags[@]}"
 echo "$task ($mode): $(( $(date +%s) - start )) s"
