@@ -25,16 +25,18 @@ fn signal(child: &Child, sig: &str) {
 }
 
 /// Sends `sig` to `child` and waits for it to end: its exit success and stderr.
-fn end_with(mut child: Child, sig: &str, what: &str) -> (bool, String) {
+fn end_with(child: Child, sig: &str, what: &str) -> (bool, String) {
     signal(&child, sig);
-    let sent = Instant::now();
-    loop {
-        if child.try_wait().expect("try_wait").is_some() {
-            break;
-        }
-        if sent.elapsed() > BOUND {
+    ends_by_itself(child, &format!("{what}, after SIG{sig},"))
+}
+
+/// Waits, at most [`BOUND`], for `child` to end: its exit success and stderr.
+fn ends_by_itself(mut child: Child, what: &str) -> (bool, String) {
+    let start = Instant::now();
+    while child.try_wait().expect("try_wait").is_none() {
+        if start.elapsed() > BOUND {
             let _ = child.kill();
-            panic!("{what}: still running {BOUND:?} after SIG{sig}");
+            panic!("{what} still running {BOUND:?} later");
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -70,19 +72,6 @@ fn the_runtime_ends_on_either_signal_while_waiting_for_its_robot() {
         let (ok, err) = end_with(rt, sig, "runtime");
         assert!(ok, "SIG{sig}: {err}");
     }
-}
-
-/// Waits, at most [`BOUND`], for `child` to end by itself: its exit success and stderr.
-fn ends_by_itself(mut child: Child, what: &str) -> (bool, String) {
-    let start = Instant::now();
-    while child.try_wait().expect("try_wait").is_none() {
-        if start.elapsed() > BOUND {
-            let _ = child.kill();
-            panic!("{what}: still running {BOUND:?} after its peer ended");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    finish(child)
 }
 
 #[test]
