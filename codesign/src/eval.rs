@@ -17,6 +17,7 @@ use crate::env::Env;
 use crate::env::task::{Judge, TaskEnv, TaskEnvConfig, episode_scene};
 use crate::ppo::agent::Agent;
 use crate::ppo::normalize::RunningStats;
+use crate::progress::Progress;
 use shared::rng::{Rng, derive_seed};
 
 /// Why the hardware-in-the-loop control path could not run an episode.
@@ -246,17 +247,20 @@ pub struct EpisodeOutcome {
     pub ret: f64,
 }
 
-/// The episodes `indices` of an evaluation from `seed`, in parallel, in the order given.
+/// The episodes `indices` of an evaluation from `seed`, in parallel, in the order given; each
+/// counts on `progress` as it ends.
 pub fn episodes(
     policy: &dyn Policy,
     config: &TaskEnvConfig,
     indices: &[u64],
     seed: u64,
+    progress: &Progress,
 ) -> Vec<EpisodeOutcome> {
     indices
         .par_iter()
         .map(|&index| {
             let e = episode(policy, config, derive_seed(seed, 0, index));
+            progress.inc(1);
             EpisodeOutcome {
                 index,
                 success: e.success,
@@ -298,7 +302,13 @@ pub fn evaluate(
     seed: u64,
 ) -> EvalResult {
     let all: Vec<u64> = (0..episodes as u64).collect();
-    summarise(&self::episodes(policy, config, &all, seed))
+    summarise(&self::episodes(
+        policy,
+        config,
+        &all,
+        seed,
+        &Progress::hidden(),
+    ))
 }
 
 /// How one episode of the HIL control path ended.
@@ -382,17 +392,21 @@ pub fn controller_episode(
     }
 }
 
-/// [`controller_episode`] for the episodes `indices` (seeds as in [`episodes`]).
+/// [`controller_episode`] for the episodes `indices` (seeds as in [`episodes`]), each counted
+/// on `progress` as it ends.
 pub fn controller_episodes(
     blob: &PolicyBlob<'_>,
     config: &TaskEnvConfig,
     indices: &[u64],
     seed: u64,
+    progress: &Progress,
 ) -> Result<Vec<EpisodeOutcome>, PathError> {
     indices
         .par_iter()
         .map(|&index| {
-            controller_episode(blob, config, derive_seed(seed, 0, index)).map(|e| EpisodeOutcome {
+            let e = controller_episode(blob, config, derive_seed(seed, 0, index));
+            progress.inc(1);
+            e.map(|e| EpisodeOutcome {
                 index,
                 success: e.success,
                 mee: e.mean_mee,
@@ -412,7 +426,13 @@ pub fn evaluate_controller(
     seed: u64,
 ) -> Result<EvalResult, PathError> {
     let all: Vec<u64> = (0..episodes as u64).collect();
-    Ok(summarise(&controller_episodes(blob, config, &all, seed)?))
+    Ok(summarise(&controller_episodes(
+        blob,
+        config,
+        &all,
+        seed,
+        &Progress::hidden(),
+    )?))
 }
 
 /// What episodes `0, 1, 2, ...` give through `per_episode`, concatenated in episode order until
@@ -520,7 +540,7 @@ pub(crate) mod tests {
         assert_eq!(sampled.action_std(), Some(vec![1.0; env.act_dim()]));
         assert_eq!(policy(Sampling::Mean).action_std(), None);
         let run = |p: &FloatPolicy| {
-            episodes(p, &config, &[0, 1, 2], 9)
+            episodes(p, &config, &[0, 1, 2], 9, &Progress::hidden())
                 .iter()
                 .map(|o| (o.success, o.mee.to_bits(), o.ret.to_bits()))
                 .collect::<Vec<_>>()
@@ -581,7 +601,13 @@ pub(crate) mod tests {
     fn a_hand_written_catch_tracker_catches_most_objects() {
         let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
         let indices: Vec<u64> = (0..250).collect();
-        let r = summarise(&episodes(&TRACKER, &cfg, &indices, 12345));
+        let r = summarise(&episodes(
+            &TRACKER,
+            &cfg,
+            &indices,
+            12345,
+            &Progress::hidden(),
+        ));
         eprintln!(
             "Catch tracker, 250 episodes, random designs, sigma {}: success {:.3} ({:.3}-{:.3})",
             cfg.sigma, r.success_rate, r.ci_low, r.ci_high
@@ -612,7 +638,7 @@ pub(crate) mod tests {
                         offset,
                         follow,
                     };
-                    let out = episodes(&p, &cfg, &indices, 12345);
+                    let out = episodes(&p, &cfg, &indices, 12345, &Progress::hidden());
                     for o in out.iter().filter(|o| o.success) {
                         caught[o.index as usize] = true;
                     }

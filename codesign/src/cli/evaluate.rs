@@ -56,6 +56,9 @@ pub struct EvaluateArgs {
     /// authors' rollouts do) instead of taking its mean; a blob always runs its mean.
     #[arg(long)]
     pub stochastic: bool,
+    /// No progress lines or bar (on stderr).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 impl EvaluateArgs {
@@ -73,6 +76,7 @@ impl EvaluateArgs {
             fidelity: self.fidelity,
             shard: self.shard,
             sampling: crate::eval::Sampling::from_flag(self.stochastic),
+            quiet: self.quiet,
         }
     }
 }

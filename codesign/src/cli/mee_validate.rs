@@ -37,6 +37,9 @@ pub struct ValidateArgs {
     /// scatter.{svg,png}.
     #[arg(long)]
     pub out: PathBuf,
+    /// No progress lines or bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs `mee-validate` and prints its statistics.
@@ -56,6 +59,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         stride: a.stride,
         reference,
         out: a.out.clone(),
+        quiet: a.quiet,
     })?;
     writeln!(
         out,

@@ -53,6 +53,9 @@ pub struct SweepArgs {
     /// authors' rollouts do) instead of taking its mean; a blob always runs its mean.
     #[arg(long)]
     pub stochastic: bool,
+    /// No progress lines or bar (on stderr).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs the sweep, prints it, writes the CSV if asked, and returns the points.
@@ -71,6 +74,7 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
         fidelity: a.fidelity,
         shard: a.shard,
         sampling: crate::eval::Sampling::from_flag(a.stochastic),
+        quiet: a.quiet,
     })?;
     if let Some(shard) = a.shard {
         // One shard line per sigma.

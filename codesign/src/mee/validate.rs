@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, Policy, RandomPolicy, Sampling, scene_states};
 use crate::io::{create_dir, write_atomically};
 use crate::plot::{LinePlot, Series, range, register_font, write_lines};
+use crate::progress::Progress;
 use crate::stats::{quantile, spearman};
 
 /// Per state: design, shape, the tool's joints, the object in the tool frame, contact
@@ -62,6 +63,8 @@ pub struct Validate {
     pub reference: Reference,
     /// The folder for states.csv, summary.json and scatter.{svg,png}.
     pub out: PathBuf,
+    /// No progress shown.
+    pub quiet: bool,
 }
 
 /// The comparison's statistics.
@@ -160,7 +163,12 @@ pub fn run(a: &Validate) -> Result<Validation> {
         None => &random,
     };
     let states = scene_states(policy, &cfg, a.states, a.stride, a.seed);
-    let bar = crate::progress::bar(states.len() as u64, "reference MEE queries", false);
+    let bar = Progress::new(
+        "mee-validate",
+        states.len() as u64,
+        "reference MEE queries",
+        a.quiet,
+    );
     let started = Instant::now();
     // Per state: the object's start in the tool frame and the contact tolerance used, and
     // (fast, reference) when solved.
@@ -182,7 +190,7 @@ pub fn run(a: &Validate) -> Result<Validation> {
             (start, reference.map(|r| (fast, r)))
         })
         .collect();
-    bar.finish_and_clear();
+    bar.finish();
     let elapsed = started.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads() as f64;
     let pairs: Vec<(f64, f64)> = results.iter().filter_map(|r| r.1).collect();

@@ -16,6 +16,7 @@ use crate::eval::{
 };
 use crate::export::Int8Policy;
 use crate::io::read_bounded;
+use crate::progress::Progress;
 use crate::runs::train::load_checkpoint;
 use crate::shard::{Shard, ShardOutcome, shard_indices, with_result};
 
@@ -44,6 +45,8 @@ pub struct Evaluation {
     pub shard: Option<(usize, usize)>,
     /// The float policy's mean action or a sample (a blob runs its mean, always).
     pub sampling: Sampling,
+    /// No progress shown.
+    pub quiet: bool,
 }
 
 /// What an evaluation measured.
@@ -76,6 +79,15 @@ impl Evaluated {
 
 /// Runs the episodes (all of them, or the spec's shard's) and returns what they measured.
 pub fn run(a: &Evaluation) -> Result<Evaluated> {
+    let indices = shard_indices(a.episodes, a.shard)?;
+    let progress = Progress::new("evaluate", indices.len() as u64, "episodes", a.quiet);
+    let done = run_counted(a, &progress);
+    progress.finish();
+    done
+}
+
+/// [`run`], each episode counted on `progress` as it ends (`a.quiet` is not looked at).
+pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluated> {
     if a.episodes == 0 {
         return Err(Error::setting("--episodes", " must be at least 1"));
     }
@@ -104,7 +116,7 @@ pub fn run(a: &Evaluation) -> Result<Evaluated> {
             };
             cfg.morphology = crate::inputs::morphology(task, a.morphology.as_deref())?;
             let policy = FloatPolicy::of(&c, a.sampling);
-            (episodes(&policy, &cfg, &indices, a.seed), path)
+            (episodes(&policy, &cfg, &indices, a.seed, progress), path)
         }
         (None, Some(path)) => {
             if a.sampling == Sampling::Stochastic {
@@ -138,9 +150,9 @@ pub fn run(a: &Evaluation) -> Result<Evaluated> {
             };
             cfg.morphology = Some(blob.morphology.clone());
             let r = if arm {
-                controller_episodes(&blob, &cfg, &indices, a.seed)?
+                controller_episodes(&blob, &cfg, &indices, a.seed, progress)?
             } else {
-                episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed)
+                episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed, progress)
             };
             (r, path)
         }

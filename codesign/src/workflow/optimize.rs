@@ -7,7 +7,6 @@
 
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
 use shared::rng::derive_seed;
 use shared::task::{Morphology, TaskId};
 
@@ -17,6 +16,7 @@ use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, Sampling, evaluate};
 use crate::io::{create_dir, read_bounded, write_atomically};
+use crate::progress::Progress;
 use crate::runs::optimize::{BEST, Best, GaShard, OptimizeRun, STATE, load_run, save};
 
 /// One search: what it runs on, how, and where its folder is.
@@ -328,16 +328,13 @@ pub fn run(a: &Search) -> Result<Best> {
     let world = rollout_world(task, &c, sigma);
     let policy = FloatPolicy::of(&c, run.sampling);
     let objective = RolloutObjective::new(&policy, world.clone(), a.episodes, run.with_mee);
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(run.search.config.iterations as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} iterations eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = Progress::new(
+        "optimize",
+        run.search.config.iterations as u64,
+        "iterations",
+        a.quiet,
     );
-    bar.set_position(run.search.iterations.len() as u64);
+    bar.resume_at(run.search.iterations.len() as u64);
     save(&a.out, task, &run)?;
     while !run.search.finished() {
         let it = run.search.step(&objective)?;
@@ -345,10 +342,10 @@ pub fn run(a: &Search) -> Result<Best> {
             "best {:.3}, {} rollouts",
             it.best_value, it.rollouts_total
         ));
-        bar.inc(1);
         save(&a.out, task, &run)?;
+        bar.inc(1);
     }
-    bar.finish_and_clear();
+    bar.finish();
     let last = run
         .search
         .best()

@@ -190,6 +190,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         fidelity: Fidelity::Kinematic,
         shard: None,
         sampling: Sampling::Mean,
+        quiet: a.quiet,
     })?
     .result;
     let mut world = TaskEnvConfig::new(task);
@@ -223,6 +224,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             fidelity: Fidelity::Kinematic,
             shard: None,
             sampling: Sampling::Mean,
+            quiet: a.quiet,
         },
         &sweep_csv,
     )?;
@@ -258,6 +260,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
                     fidelity: Fidelity::Kinematic,
                     shard: None,
                     sampling: Sampling::Mean,
+                    quiet: a.quiet,
                 },
                 &a.out.join(ab.sweep_csv()),
             )?;

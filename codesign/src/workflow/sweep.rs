@@ -9,7 +9,9 @@ use shared::task::TaskId;
 
 use crate::error::{Error, Result};
 use crate::eval::Sampling;
+use crate::progress::Progress;
 use crate::runs::sweep::SweepPoint;
+use crate::shard::shard_indices;
 use crate::workflow::evaluate::{self, Evaluated, Evaluation};
 
 /// One sweep: the policy (a checkpoint or a blob), the sigmas, and which episodes.
@@ -35,6 +37,8 @@ pub struct Sweep {
     pub shard: Option<(usize, usize)>,
     /// The float policy's mean action or a sample.
     pub sampling: Sampling,
+    /// No progress shown.
+    pub quiet: bool,
 }
 
 /// Evaluates every sigma of the sweep: (sigma, what its episodes measured), in order.
@@ -48,25 +52,39 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
     if sigmas.is_empty() {
         return Err(Error::setting("--sigmas", " is empty"));
     }
-    sigmas
+    let per_sigma = shard_indices(a.episodes, a.shard)?.len();
+    let progress = Progress::new(
+        "sweep",
+        (sigmas.len() * per_sigma) as u64,
+        "episodes",
+        a.quiet,
+    );
+    let swept = sigmas
         .into_iter()
         .map(|sigma| {
-            let e = evaluate::run(&Evaluation {
-                policy: a.policy.clone(),
-                blob: a.blob.clone(),
-                task: a.task,
-                morphology: a.morphology.clone(),
-                shape: None,
-                episodes: a.episodes,
-                sigma: Some(sigma),
-                seed: a.seed,
-                fidelity: a.fidelity,
-                shard: a.shard,
-                sampling: a.sampling,
-            })?;
+            progress.set_message(format!("sigma {sigma}"));
+            let e = evaluate::run_counted(
+                &Evaluation {
+                    policy: a.policy.clone(),
+                    blob: a.blob.clone(),
+                    task: a.task,
+                    morphology: a.morphology.clone(),
+                    shape: None,
+                    episodes: a.episodes,
+                    sigma: Some(sigma),
+                    seed: a.seed,
+                    fidelity: a.fidelity,
+                    shard: a.shard,
+                    sampling: a.sampling,
+                    quiet: true,
+                },
+                &progress,
+            )?;
             Ok((sigma, e))
         })
-        .collect()
+        .collect();
+    progress.finish();
+    swept
 }
 
 /// The points of an evaluated sweep.

@@ -128,6 +128,8 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
     let paper = PaperFigures::load(a.paper.as_deref())?;
     crate::io::create_dir(&a.out)?;
     let mut rows = Vec::new();
+    let searches_in_all = a.methods.len() * (a.mee_policies.len() + a.no_mee_policies.len());
+    let mut search_number = 0;
     for &method in &a.methods {
         let episodes = a.episodes.unwrap_or_else(|| episodes_per_query(method));
         let tests = a.test_episodes.unwrap_or_else(|| test_episodes(method));
@@ -143,6 +145,16 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
                     if with_mee { "mee" } else { "nomee" }
                 ));
                 let seed = a.seed + k as u64;
+                search_number += 1;
+                if !a.quiet {
+                    eprintln!(
+                        "table: search {search_number}/{searches_in_all}: {} {} MEE, policy {} ({})",
+                        method.name(),
+                        if with_mee { "w/" } else { "w/o" },
+                        k + 1,
+                        policy.display()
+                    );
+                }
                 let search = Search {
                     task: a.task,
                     policy: policy.clone(),

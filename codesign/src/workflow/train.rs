@@ -7,7 +7,6 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use shared::task::TaskId;
 
 use crate::config::TrainConfig;
@@ -17,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::io::{create_dir, write_atomically};
 use crate::ppo::checkpoint::{Checkpoint, EnvSettings};
 use crate::ppo::train::Trainer;
+use crate::progress::Progress;
 use crate::runs::train::{
     CHECKPOINT, CONFIG, METRICS, METRICS_HEADER, load_checkpoint, metrics_row,
 };
@@ -137,16 +137,8 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
     };
     let (ref mut csv, env) = metrics;
     let total = trainer.state.config.num_updates() * trainer.state.config.batch_size() as u64;
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps {per_sec} eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(trainer.state.global_step);
+    let bar = Progress::new("train", total, "steps", a.quiet);
+    bar.resume_at(trainer.state.global_step);
     let save = |trainer: &Trainer, csv: &str| -> Result<Checkpoint> {
         let c = Checkpoint {
             env: env.clone(),
@@ -176,6 +168,6 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
             last = save(&trainer, csv)?;
         }
     }
-    bar.finish_and_clear();
+    bar.finish();
     Ok(last)
 }

@@ -23,6 +23,7 @@ pub fn ok(args: &[&str]) -> String {
 }
 
 /// Runs `codesign args...`, which must fail; its standard error.
+#[allow(dead_code)] // each test file compiles this module; not all of them expect failures
 pub fn fails(args: &[&str]) -> String {
     let o = codesign(args);
     assert!(!o.status.success(), "codesign {args:?} should fail");
