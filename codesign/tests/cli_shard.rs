@@ -127,10 +127,15 @@ fn a_train_shard_trains_its_seeds_exactly_as_single_runs_do() {
     assert!(!dir.join("sharded/seed-4").exists() && !dir.join("sharded/seed-6").exists());
     train(&["--seed", "5"], &dir.join("single"));
     let bytes = |p: std::path::PathBuf| std::fs::read(p).unwrap();
-    assert_eq!(
-        bytes(dir.join("sharded/seed-5/checkpoint.bin")),
-        bytes(dir.join("single/checkpoint.bin"))
-    );
+    let same_as_single = || {
+        bytes(dir.join("sharded/seed-5/checkpoint.bin")) == bytes(dir.join("single/checkpoint.bin"))
+    };
+    assert!(same_as_single(), "seed 5 differs from its single run");
+    // Resubmitted with --resume after a kill: seed 5 (finished) continues to the same end,
+    // seed 7 (never started) starts.
+    train(&["--seeds", "5,7", "--resume"], &dir.join("sharded"));
+    assert!(same_as_single(), "resuming the finished seed 5 changed it");
+    assert!(dir.join("sharded/seed-7/checkpoint.bin").exists());
     let e = fails(&[
         "train",
         "--task",

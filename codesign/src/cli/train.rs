@@ -43,6 +43,8 @@ pub struct TrainArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Continue the run in `--out` from its last checkpoint (bit-identical to never stopping).
+    /// With `--seeds`: every seed's run that has a checkpoint continues, the others start (a
+    /// cluster task that was killed part way through its seeds, resubmitted).
     #[arg(long)]
     pub resume: bool,
     /// Environments stepped in parallel (default: the config's).
@@ -67,14 +69,15 @@ pub fn run(a: TrainArgs, out: &mut impl Write) -> Result<(), String> {
     };
     for (seed, dir) in runs {
         let c = crate::workflow::train::run(&Training {
+            out: dir.clone(),
             task: a.task,
             steps: a.steps,
             seed,
             sigma: a.sigma,
             no_mee: a.no_mee,
             config: a.config.clone(),
-            out: dir.clone(),
-            resume: a.resume,
+            // A seed a killed `--seeds` run never reached has nothing to continue: it starts.
+            resume: a.resume && (a.seeds.is_none() || dir.join(CHECKPOINT).exists()),
             envs: a.envs,
             checkpoint_every: a.checkpoint_every,
             quiet: a.quiet,

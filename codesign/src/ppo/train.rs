@@ -185,14 +185,18 @@ impl Trainer {
         Trainer::resume(state, envs)
     }
 
-    /// Continues from a checkpoint taken at a segment boundary.
+    /// Continues from a checkpoint taken at a segment boundary, or at the end of the run (which
+    /// is left as it is: a finished run's last update need not end a segment, and starting one
+    /// would change the state a resumed finished run saves again).
     pub fn resume(state: TrainState, envs: VecEnv) -> Trainer {
         let mut t = Trainer {
             rng: Rng::new(0),
             state,
             envs,
         };
-        t.start_segment();
+        if !t.done() {
+            t.start_segment();
+        }
         t
     }
 
