@@ -10,7 +10,8 @@
 # (`codesign optimize --resume`, which writes best.json). Killed at any point, rerun it with the
 # same arguments: a generation whose shards were merged is not run again (if it was killed right
 # after the last merge, the shard tasks say "all N generations are done": run the final
-# `codesign optimize ... --resume` line by hand). Paths must not contain spaces.
+# `codesign optimize ... --resume` line by hand). Paths must not contain spaces. CODESIGN names
+# the binary (default ./target/release/codesign).
 set -euo pipefail
 
 POLICY=${1:?usage: docs/slurm-optimize-ga.sh POLICY TASK OUT N [SEED] [GENERATIONS]}
@@ -19,7 +20,7 @@ OUT=${3:?output folder of the search}
 N=${4:?shards per generation (the population is 4: N <= 4 keeps every task busy)}
 SEED=${5:-0}
 GENERATIONS=${6:-}
-CODESIGN=./target/release/codesign
+CODESIGN=${CODESIGN:-./target/release/codesign}
 ARGS=(optimize --task "$TASK" --policy "$POLICY" --method ga --seed "$SEED" --out "$OUT" --quiet)
 if [ -n "$GENERATIONS" ]; then ARGS+=(--iterations "$GENERATIONS"); fi
 

@@ -213,11 +213,14 @@ pub fn tool_outline(task: TaskId, values: &[f64]) -> Vec<Vec<(f64, f64)>> {
     }
 }
 
-/// The design of every MTBO iteration drawn as the tool, light to dark, the last one red.
+/// Designs drawn as the tool (every MTBO iteration's, say), light to dark, the last one red and
+/// labelled `final_label`, under `caption`.
 pub fn draw_designs<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     task: TaskId,
     designs: &[Vec<f64>],
+    caption: &str,
+    final_label: &str,
 ) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
@@ -238,10 +241,7 @@ where
         "m"
     };
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{task}: recommended design per MTBO iteration (light: early, red: final)"),
-            ("sans-serif", 18),
-        )
+        .caption(caption, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -273,7 +273,7 @@ where
                 ))
                 .map_err(e)?;
             if last && j == 0 {
-                series.label("final recommendation").legend(|(x, y)| {
+                series.label(final_label).legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3))
                 });
             }

@@ -44,6 +44,21 @@ fn outputs(dir: &Path) -> Vec<Vec<u8>> {
     .collect()
 }
 
+/// Where the report of this test's pipeline run is kept for the browser test
+/// (`report_browser.rs`): the page and its figures.
+const KEPT_REPORT: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/pipeline-report");
+
+fn keep_report(run: &Path) {
+    let kept = Path::new(KEPT_REPORT);
+    let _ = std::fs::remove_dir_all(kept);
+    std::fs::create_dir_all(kept.join("figures")).unwrap();
+    std::fs::copy(run.join("report.html"), kept.join("report.html")).unwrap();
+    for f in std::fs::read_dir(run.join("figures")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, kept.join("figures").join(f.file_name().unwrap())).unwrap();
+    }
+}
+
 #[test]
 fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
     let dir = std::env::temp_dir().join(format!("codesign-pipeline-{}", std::process::id()));
@@ -92,6 +107,8 @@ fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
             }
         }
     }
+
+    keep_report(&whole);
 
     // Killed twice at different points, then left to finish.
     let cut = dir.join("cut");

@@ -453,12 +453,32 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         .iter()
         .map(|it| design_values(task, &it.best_design))
         .collect();
+    let caption =
+        format!("{task}: recommended design per MTBO iteration (light: early, red: final)");
     both(
         &figures.join("designs"),
         png.is_ok(),
-        |r| draw_designs(r, task, &designs),
-        |r| draw_designs(r, task, &designs),
+        |r| draw_designs(r, task, &designs, &caption, "final recommendation"),
+        |r| draw_designs(r, task, &designs, &caption, "final recommendation"),
     )?;
+    // The chosen design alone, for the summary.
+    let summary: Option<pipeline::Summary> = match read_text(&a.dir.join(pipeline::SUMMARY)) {
+        Ok(text) => Some(
+            serde_json::from_str(&text)
+                .map_err(|e| Error::file(a.dir.join(pipeline::SUMMARY), e))?,
+        ),
+        Err(_) => None,
+    };
+    if let Some(s) = &summary {
+        let chosen = vec![s.morphology.clone()];
+        let caption = format!("{task}: the chosen design");
+        both(
+            &figures.join("chosen"),
+            png.is_ok(),
+            |r| draw_designs(r, task, &chosen, &caption, "chosen design"),
+            |r| draw_designs(r, task, &chosen, &caption, "chosen design"),
+        )?;
+    }
 
     if let Some(t) = &a.table {
         let rows = table_rows(t)?;
@@ -471,55 +491,153 @@ pub fn run(a: &Report) -> Result<PathBuf> {
     }
 
     // The page.
-    let summary = read_text(&a.dir.join(pipeline::REPORT_MD)).unwrap_or_default();
+    let details = read_text(&a.dir.join(pipeline::REPORT_MD)).unwrap_or_default();
     let table = match &a.table {
         Some(t) => read_text(&t.join("table.md"))?,
         None => String::new(),
     };
-    let img = |name: &str, alt: &str| {
-        if png.is_ok() {
-            format!(
-                "<p><img src=\"figures/{name}.png\" alt=\"{alt}\" width=\"900\"><br><a href=\"figures/{name}.svg\">SVG</a></p>\n"
-            )
-        } else {
-            format!("<p><img src=\"figures/{name}.svg\" alt=\"{alt}\" width=\"900\"></p>\n")
-        }
-    };
-    let escape = |s: &str| {
-        s.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-    };
-    let mut html = format!(
-        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>CageCoOpt report: {task}</title>\n\
-         <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}pre{{background:#f4f4f4;padding:1em;overflow-x:auto}}</style>\n\
-         </head><body>\n<h1>CageCoOpt report: {task}</h1>\n"
+    let html = page(
+        task,
+        png.as_ref().err().map(|e| e.to_string()),
+        summary.as_ref(),
+        &details,
+        &table,
     );
-    if let Err(why) = &png {
-        html.push_str(&format!(
-            "<p><em>PNG figures not drawn: {}</em></p>\n",
-            escape(&why.to_string())
-        ));
-    }
-    html.push_str("<h2>Training</h2>\n");
-    html.push_str(&img("training", "training success against steps"));
-    html.push_str("<h2>Disturbance</h2>\n");
-    html.push_str(&img("sweep", "success against disturbance sigma"));
-    html.push_str("<h2>Design search</h2>\n");
-    html.push_str(&img("designs", "recommended design per MTBO iteration"));
-    html.push_str(&format!(
-        "<h2>Summary</h2>\n<pre>{}</pre>\n",
-        escape(&summary)
-    ));
-    if !table.is_empty() {
-        html.push_str("<h2>MTBO, BO and GA</h2>\n");
-        html.push_str(&img("table", "Q of MTBO, BO and GA beside the paper's"));
-        html.push_str(&format!("<pre>{}</pre>\n", escape(&table)));
-    }
-    html.push_str("</body></html>\n");
     let page = a.dir.join(pipeline::REPORT_HTML);
     write_atomically(&page, html.as_bytes())?;
     Ok(page)
+}
+
+/// `s` with the characters HTML gives meaning to escaped.
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// `report.html`: the summary first (the chosen design drawn, the blob's success with its 95 %
+/// interval beside a random policy's), a table of contents, then each figure with what it
+/// shows. `no_png` says why the page shows SVG figures only.
+fn page(
+    task: TaskId,
+    no_png: Option<String>,
+    summary: Option<&pipeline::Summary>,
+    details: &str,
+    table: &str,
+) -> String {
+    let ext = if no_png.is_some() { "svg" } else { "png" };
+    let img = |name: &str, alt: &str| {
+        let svg_link = if no_png.is_some() {
+            String::new()
+        } else {
+            format!(" <a href=\"figures/{name}.svg\">SVG</a>")
+        };
+        format!(
+            "<figure><img src=\"figures/{name}.{ext}\" alt=\"{alt}\" width=\"900\" height=\"560\">\
+             <figcaption>{alt}.{svg_link}</figcaption></figure>\n"
+        )
+    };
+    let mut sections = vec![("summary", "Summary")];
+    sections.extend([
+        ("training", "Training"),
+        ("disturbance", "Success against disturbance"),
+        ("designs", "Design search"),
+    ]);
+    if !table.is_empty() {
+        sections.push(("methods", "MTBO, BO and GA"));
+    }
+    sections.push(("details", "Details"));
+
+    let mut html = format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
+         <title>CageCoOpt report: {task}</title>\n<style>\
+         body{{font-family:sans-serif;max-width:1200px;margin:1.5em auto;padding:0 1em;line-height:1.4}}\
+         img{{max-width:100%;height:auto}}figure{{margin:1em 0}}figcaption{{color:#444;font-size:0.9em}}\
+         .summary{{display:flex;flex-wrap:wrap;gap:1.5em;align-items:flex-start}}\
+         .summary figure{{flex:0 1 520px;margin:0}}.summary div{{flex:1 1 400px}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:0.25em 0.6em;text-align:left}}\
+         nav{{background:#f4f4f4;padding:0.5em 1em;display:inline-block}}\
+         pre{{background:#f4f4f4;padding:1em;overflow-x:auto}}</style>\n\
+         </head><body>\n<h1>CageCoOpt report: {task}</h1>\n"
+    );
+    if let Some(why) = &no_png {
+        html.push_str(&format!(
+            "<p><em>PNG figures not drawn: {}</em></p>\n",
+            escape(why)
+        ));
+    }
+    html.push_str("<nav><strong>Contents</strong><ol>");
+    for (id, title) in &sections {
+        html.push_str(&format!("<li><a href=\"#{id}\">{title}</a></li>"));
+    }
+    html.push_str("</ol></nav>\n");
+
+    html.push_str("<h2 id=\"summary\">Summary</h2>\n");
+    match summary {
+        Some(s) => {
+            let design: Vec<String> = s
+                .names
+                .iter()
+                .zip(&s.morphology)
+                .map(|(n, v)| format!("{} = {v:.4}", escape(n)))
+                .collect();
+            let row = |name: &str, e: &crate::eval::EvalResult| {
+                format!(
+                    "<tr><td>{name}</td><td><strong>{:.3}</strong></td><td>{:.3} to {:.3}</td><td>{}</td><td>{:.4}</td></tr>",
+                    e.success_rate, e.ci_low, e.ci_high, e.episodes, e.mean_mee
+                )
+            };
+            html.push_str("<div class=\"summary\">");
+            html.push_str(&img("chosen", &format!("The chosen design: {}", design.join(", "))));
+            html.push_str(&format!(
+                "<div><p>The chosen design <strong>{}</strong>, from MTBO over {} rollouts, with the \
+                 universal policy trained for {} steps ({} budget).</p>\
+                 <table><tr><th>policy on the chosen design</th><th>success</th><th>95 % interval</th>\
+                 <th>episodes</th><th>mean MEE (J)</th></tr>{}{}</table>\
+                 <p>Under the training disturbance, random shapes. The blob: <code>{}</code>.</p></div>",
+                design.join(", "),
+                s.search_rollouts,
+                s.training_steps,
+                escape(&s.budget),
+                row("int8 blob", &s.blob),
+                row("random actions", &s.random_policy),
+                escape(&s.blob_path)
+            ));
+            html.push_str("</div>\n");
+        }
+        None => html.push_str(
+            "<p><em>No summary.json in this folder yet: the pipeline has not reached its end.</em></p>\n",
+        ),
+    }
+    html.push_str("<h2 id=\"training\">Training</h2>\n");
+    html.push_str(&img(
+        "training",
+        "Training success against environment steps, this run beside the others given",
+    ));
+    html.push_str("<h2 id=\"disturbance\">Success against disturbance</h2>\n");
+    html.push_str(&img(
+        "sweep",
+        "Success against the disturbance sigma: ours with markers, the paper's curves without, one colour per training condition",
+    ));
+    html.push_str("<h2 id=\"designs\">Design search</h2>\n");
+    html.push_str(&img(
+        "designs",
+        "The design MTBO recommended at every iteration, drawn as the tool (light: early, red: final)",
+    ));
+    if !table.is_empty() {
+        html.push_str("<h2 id=\"methods\">MTBO, BO and GA</h2>\n");
+        html.push_str(&img(
+            "table",
+            "Q of MTBO, BO and GA, w/ and w/o MEE, beside the paper's",
+        ));
+        html.push_str(&format!("<pre>{}</pre>\n", escape(table)));
+    }
+    html.push_str(&format!(
+        "<h2 id=\"details\">Details</h2>\n<pre>{}</pre>\n</body></html>\n",
+        escape(details)
+    ));
+    html
 }
 
 #[cfg(test)]
