@@ -24,24 +24,64 @@ fn pipeline(out: &Path, config: &Path) -> Command {
     c
 }
 
-fn outputs(dir: &Path) -> Vec<Vec<u8>> {
-    [
-        "summary.json",
-        "report.md",
-        "sweep.csv",
-        "policy.blob",
-        "mtbo/state.json",
-        "train/checkpoint.bin",
-        "train-nomee/checkpoint.bin",
-        "train-nodist/checkpoint.bin",
-        "train-nomee-nodist/checkpoint.bin",
-        "sweep-nomee.csv",
-        "sweep-nodist.csv",
-        "sweep-nomee-nodist.csv",
-    ]
-    .iter()
-    .map(|f| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")))
-    .collect()
+/// Every file under `dir` (relative path, bytes), sorted, as a comparison of two runs needs
+/// them: the folder's own name replaced by `DIR` (summary.json and the reports name it), and
+/// `metrics.csv` without its last column (steps per second, a wall-clock reading).
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    fn walk(root: &Path, at: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        for entry in std::fs::read_dir(at).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(root, &path, out);
+                continue;
+            }
+            let name = path.strip_prefix(root).unwrap().display().to_string();
+            let mut bytes = std::fs::read(&path).unwrap();
+            if name.ends_with("metrics.csv") {
+                let text = String::from_utf8(bytes).unwrap();
+                let rows: Vec<&str> = text
+                    .lines()
+                    .map(|l| l.rsplit_once(',').unwrap().0)
+                    .collect();
+                bytes = rows.join("\n").into_bytes();
+            } else if let Ok(text) = String::from_utf8(bytes.clone()) {
+                bytes = text.replace(root.to_str().unwrap(), "DIR").into_bytes();
+            }
+            out.push((name, bytes));
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// Runs the pipeline into `out` until `reached` exists, then kills it; the run must still have
+/// been running then and not have reached `not_yet` (so it died in the stage between).
+fn kill_in_stage(out: &Path, config: &Path, reached: &str, not_yet: &str) {
+    let mut child = pipeline(out, config).spawn().unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(600);
+    while !out.join(reached).exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the pipeline ended before it wrote {reached}"
+        );
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{reached} never appeared"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the pipeline ended before the kill"
+    );
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        !out.join(not_yet).exists(),
+        "killed after {reached} but {not_yet} was written already: the kill missed its stage"
+    );
 }
 
 /// Where the report of this test's pipeline run is kept for the browser test
@@ -110,24 +150,31 @@ fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
 
     keep_report(&whole);
 
-    // Killed twice at different points, then left to finish.
+    // Killed in each stage that runs long: training (its first checkpoint written), the MTBO
+    // search (its first saved state), an ablation's training, and the ablations' sweeps; then
+    // left to finish.
     let cut = dir.join("cut");
-    for wait in [1500, 4000] {
-        let mut child = pipeline(&cut, &config).spawn().unwrap();
-        std::thread::sleep(Duration::from_millis(wait));
-        let _ = child.kill();
-        let _ = child.wait();
-    }
+    kill_in_stage(&cut, &config, "train/checkpoint.bin", "mtbo");
+    kill_in_stage(&cut, &config, "mtbo/state.json", "policy.blob");
+    kill_in_stage(
+        &cut,
+        &config,
+        "train-nomee/checkpoint.bin",
+        "sweep-nomee.csv",
+    );
+    kill_in_stage(&cut, &config, "sweep-nomee.csv", "summary.json");
     let o = pipeline(&cut, &config).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (a, b) = (outputs(&whole), outputs(&cut));
-    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-        // summary.json and report.md name their folder; compare them with the folder swapped.
-        let (x, y) = (
-            String::from_utf8_lossy(x).replace(whole.to_str().unwrap(), "DIR"),
-            String::from_utf8_lossy(y).replace(cut.to_str().unwrap(), "DIR"),
-        );
-        assert!(x == y, "output {k} differs after the kills");
+    let names = |o: &[(String, Vec<u8>)]| o.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(
+        names(&a),
+        names(&b),
+        "the killed run's files differ in name"
+    );
+    assert!(a.len() >= 25, "{:?}", names(&a));
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs after the kills");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

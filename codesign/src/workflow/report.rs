@@ -384,17 +384,24 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         markers: false,
     }];
     // The pipeline's own ablations (`pipeline --ablations`), then the runs asked for.
+    // The ablations are named by their folder in the pipeline's, the other runs as given.
     let ablations = pipeline::ABLATIONS
         .iter()
-        .map(|ab| a.dir.join(ab.dir))
-        .filter(|d| d.join(METRICS).exists());
-    let compare: Vec<PathBuf> = ablations.chain(a.compare.iter().cloned()).collect();
+        .map(|ab| (a.dir.join(ab.dir), ab.dir.to_string()))
+        .filter(|(d, _)| d.join(METRICS).exists());
+    let compare: Vec<(PathBuf, String)> = ablations
+        .chain(
+            a.compare
+                .iter()
+                .map(|d| (d.clone(), d.display().to_string())),
+        )
+        .collect();
     // Coloured by condition; a run whose colour is taken already gets markers too.
-    for dir in &compare {
+    for (dir, name) in &compare {
         let color = run_color(dir)?;
         let taken = curves.iter().any(|c| c.color == color);
         curves.push(Series {
-            label: format!("{} ({})", dir.display(), run_label(dir)?),
+            label: format!("{name} ({})", run_label(dir)?),
             points: csv_columns(&dir.join(METRICS), "steps", "success_rate")?,
             color,
             line: true,
@@ -539,8 +546,11 @@ fn page(
     };
     let mut sections = vec![("summary", "Summary")];
     sections.extend([
+        (
+            "disturbance",
+            "Success against disturbance, beside the paper's",
+        ),
         ("training", "Training"),
-        ("disturbance", "Success against disturbance"),
         ("designs", "Design search"),
     ]);
     if !table.is_empty() {
@@ -610,15 +620,16 @@ fn page(
             "<p><em>No summary.json in this folder yet: the pipeline has not reached its end.</em></p>\n",
         ),
     }
+    // The paper's figure beside ours, still in the summary: the result a reader came for.
+    html.push_str("<h3 id=\"disturbance\">Success against disturbance, beside the paper's</h3>\n");
+    html.push_str(&img(
+        "sweep",
+        "Success against the disturbance sigma: ours with markers, the paper's curves without, one colour per training condition",
+    ));
     html.push_str("<h2 id=\"training\">Training</h2>\n");
     html.push_str(&img(
         "training",
         "Training success against environment steps, this run beside the others given",
-    ));
-    html.push_str("<h2 id=\"disturbance\">Success against disturbance</h2>\n");
-    html.push_str(&img(
-        "sweep",
-        "Success against the disturbance sigma: ours with markers, the paper's curves without, one colour per training condition",
     ));
     html.push_str("<h2 id=\"designs\">Design search</h2>\n");
     html.push_str(&img(
