@@ -13,7 +13,7 @@ for task in catch vpush panda-upush scoop; do
     rates=()
     for run in runs/retrain/$task-$cond-s*; do
       [ -e "$run/.done" ] || continue
-      out=$("$bin" evaluate --policy "$run/checkpoint.bin" --task "$task" --episodes "$episodes" --json)
+      out=$("$bin" evaluate --policy "$run/checkpoint.bin" --task "$task" --episodes "$episodes" --json --quiet)
       rates+=("$(printf '%s' "$out" | sed -E 's/.*"success_rate":([0-9.eE+-]+).*/\1/')")
     done
     [ ${#rates[@]} -gt 0 ] || continue

@@ -153,6 +153,28 @@ fn long_commands_write_progress_lines_to_a_log_and_none_when_quiet() {
 
     let e = stderr_with_and_without_quiet(
         &[
+            "export",
+            "--policy",
+            policy,
+            "--morphology",
+            "1.2",
+            "--states",
+            "200",
+            "--episodes",
+            "6",
+            "--out",
+            s(&dir.join("policy.blob")),
+        ],
+        true,
+    );
+    ends_at(
+        &e,
+        "export",
+        "12/12 verification episodes (float, then int8)",
+    );
+
+    let e = stderr_with_and_without_quiet(
+        &[
             "mee-validate",
             "--task",
             "vpush",

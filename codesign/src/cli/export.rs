@@ -30,6 +30,9 @@ pub struct ExportArgs {
     /// Seed of the rollouts.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    /// No progress lines or bar (on stderr).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs `export` and prints what it verified.
@@ -42,6 +45,7 @@ pub fn run(a: ExportArgs, out: &mut impl Write) -> Result<(), String> {
         states: a.states,
         episodes: a.episodes,
         seed: a.seed,
+        quiet: a.quiet,
     })?;
     let _ = writeln!(out, "{}", done.describe(a.episodes));
     Ok(())

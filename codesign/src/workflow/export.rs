@@ -10,9 +10,10 @@ use shared::task::TaskId;
 
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
-use crate::eval::{EvalResult, FloatPolicy, Sampling, evaluate, rollout_states};
+use crate::eval::{EvalResult, FloatPolicy, Sampling, episodes, rollout_states, summarise};
 use crate::export::{Int8Policy, action_error, quantise};
 use crate::io::write_atomically;
+use crate::progress::Progress;
 use crate::runs::train::load_checkpoint;
 
 /// One export: the policy, the design, the file, and how much to verify.
@@ -32,6 +33,8 @@ pub struct Export {
     pub episodes: usize,
     /// Seed of the rollouts.
     pub seed: u64,
+    /// No progress shown.
+    pub quiet: bool,
 }
 
 /// What an export wrote and verified.
@@ -127,8 +130,17 @@ pub fn run(a: &Export) -> Result<Exported> {
     let net = q.network().map_err(Error::Network)?;
     let int8 = Int8Policy(&net);
     let (max_err, p99_err) = action_error(&float, &int8, &verify);
-    let f = evaluate(&float, &cfg, a.episodes, a.seed);
-    let i = evaluate(&int8, &cfg, a.episodes, a.seed);
+    // The same episodes for both policies (their seeds are those of `eval::evaluate`).
+    let all: Vec<u64> = (0..a.episodes as u64).collect();
+    let progress = Progress::new(
+        "export",
+        2 * a.episodes as u64,
+        "verification episodes (float, then int8)",
+        a.quiet,
+    );
+    let f = summarise(&episodes(&float, &cfg, &all, a.seed, &progress));
+    let i = summarise(&episodes(&int8, &cfg, &all, a.seed, &progress));
+    progress.finish();
     let provenance = Provenance {
         seed: c.state.seed,
         training_steps: c.state.global_step,

@@ -170,6 +170,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             states: 10_000,
             episodes: 200,
             seed: 7,
+            quiet: a.quiet,
         })?;
     }
 
