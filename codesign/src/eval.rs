@@ -664,7 +664,7 @@ pub(crate) mod tests {
     /// run in `codesign/`, so give an absolute path):
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
     /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
-    /// episode's end").
+    /// episode's end"). Its successes must be the evaluation's of the same episodes.
     #[test]
     #[ignore]
     fn catch_failures_of_a_trained_policy_by_kind() {
@@ -700,6 +700,12 @@ pub(crate) mod tests {
             *kinds.entry(kind).or_insert(0) += 1;
         }
         eprintln!("{path}: {kinds:?}");
-        assert_eq!(kinds.values().sum::<u32>(), 250);
+        // The breakdown is of the evaluation's own episodes: as many successes as it counts.
+        let evaluated = evaluate(&policy, &cfg, 250, 12345);
+        assert_eq!(
+            kinds.get("success").copied().unwrap_or(0) as usize,
+            evaluated.successes,
+            "the breakdown's episodes are not the evaluation's"
+        );
     }
 }
