@@ -269,3 +269,78 @@ fn ga_generations_sharded_and_merged_equal_an_unsharded_search() {
     assert!(e.contains("splits a GA generation"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn table_shards_then_the_table_equal_an_unsharded_table() {
+    let (dir, ckpt) = common::tiny_policy("table-shard", 6);
+    let (dir2, ckpt2) = common::tiny_policy("table-shard-2", 7);
+    let table = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "table",
+            "--task",
+            "vpush",
+            "--mee-policies",
+            s(&ckpt),
+            "--no-mee-policies",
+            s(&ckpt2),
+            "--methods",
+            "random,bo",
+            "--iterations",
+            "2",
+            "--episodes",
+            "1",
+            "--test-episodes",
+            "2",
+            "--out",
+            s(out),
+            "--quiet",
+        ];
+        args.extend(extra);
+        ok(&args)
+    };
+    let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
+    table(&whole, &[]);
+    // Four searches in three shards: 0 and 3, 1, 2.
+    for (i, ran) in [(0, 2), (1, 1), (2, 1)] {
+        let shard = format!("{i}/3");
+        let printed = table(&sharded, &["--shard", &shard]);
+        assert!(
+            printed.contains(&format!("shard {i}/3: {ran} searches done")),
+            "{printed}"
+        );
+        assert!(!sharded.join("table.json").exists());
+    }
+    let printed = table(&sharded, &[]);
+    assert!(printed.contains("| RANDOM | w/ MEE |"), "{printed}");
+    let read = |d: &std::path::Path| {
+        std::fs::read_to_string(d.join("table.json"))
+            .unwrap()
+            .replace(s(d), "OUT")
+    };
+    assert_eq!(read(&whole), read(&sharded));
+    for search in [
+        "random-mee-p0",
+        "random-nomee-p0",
+        "bo-mee-p0",
+        "bo-nomee-p0",
+    ] {
+        let state = |d: &std::path::Path| std::fs::read(d.join(search).join("state.json")).unwrap();
+        assert!(state(&whole) == state(&sharded), "{search} differs");
+    }
+    let e = fails(&[
+        "table",
+        "--task",
+        "vpush",
+        "--mee-policies",
+        s(&ckpt),
+        "--methods",
+        "random",
+        "--shard",
+        "0/2",
+        "--out",
+        s(&sharded),
+    ]);
+    assert!(e.contains("more shards than the table's 1 searches"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&dir2);
+}

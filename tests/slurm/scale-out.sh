@@ -35,7 +35,7 @@ c() { "$CODESIGN" "$@"; }
 step "a barely trained VPush policy and its blob (the design 1.2 rad)"
 c train --task vpush --steps 2048 --seed 1 --out policy --quiet >/dev/null
 c export --policy policy/checkpoint.bin --morphology 1.2 --states 500 --episodes 10 \
-    --out policy.blob >/dev/null
+    --out policy.blob --quiet >/dev/null
 c evaluate --blob policy.blob --task vpush --episodes 40 --json --quiet > whole-eval.json
 
 step "evaluate: an array of 4 tasks (sbatch --wait), merged"
@@ -79,6 +79,19 @@ c optimize --task vpush --policy policy/checkpoint.bin --method ga --seed 5 --it
 for f in state.json history.csv best.json; do
     same "ga/$f" "ga-whole/$f"
 done
+
+step "table: 4 searches over an array of 2 tasks, then the table, against the unsharded table"
+flags=(--methods random,bo --iterations 2 --episodes 1 --test-episodes 2)
+sbatch --wait --quiet --array=0-1 --cpus-per-task=1 "$repo/docs/slurm-table.sh" vpush tbl \
+    policy/checkpoint.bin seeds/seed-2/checkpoint.bin "${flags[@]}" >/dev/null
+table() {
+    c table --task vpush --out "$1" --mee-policies policy/checkpoint.bin \
+        --no-mee-policies seeds/seed-2/checkpoint.bin "${flags[@]}" --quiet >/dev/null
+    sed "s|$1/|OUT/|g" "$1/table.json" > "$1.json"
+}
+table tbl
+table tbl-whole
+same tbl.json tbl-whole.json
 
 step "PASSED"
 rm -rf "$work"

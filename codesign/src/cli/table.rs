@@ -63,28 +63,42 @@ pub struct TableArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only searches I, I+N, I+2N, ... of the table (one array task of a cluster each; the
+    /// order is by method, then w/ before w/o MEE, then policy) and print their result lines; a
+    /// `table` without `--shard` afterwards finds them done and writes the table.
+    #[arg(long, value_parser = crate::shard::parse_shard)]
+    pub shard: Option<(usize, usize)>,
 }
 
-/// Runs (or resumes) every search of the table and prints it.
-pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Table, String> {
-    let table = crate::workflow::table::run(
-        &TableSpec {
-            task: a.task,
-            mee_policies: a.mee_policies,
-            no_mee_policies: a.no_mee_policies,
-            methods: a.methods,
-            iterations: a.iterations,
-            episodes: a.episodes,
-            test_episodes: a.test_episodes,
-            sampling: crate::eval::Sampling::from_flag(a.stochastic),
-            sigma: a.sigma,
-            seed: a.seed,
-            out: a.out,
-            paper: a.paper,
-            quiet: a.quiet,
-        },
-        out,
-    )?;
+/// Runs (or resumes) every search of the table and prints it; with `--shard`, only the shard's
+/// searches (no table).
+pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Option<Table>, String> {
+    let shard = a.shard;
+    let spec = TableSpec {
+        task: a.task,
+        mee_policies: a.mee_policies,
+        no_mee_policies: a.no_mee_policies,
+        methods: a.methods,
+        iterations: a.iterations,
+        episodes: a.episodes,
+        test_episodes: a.test_episodes,
+        sampling: crate::eval::Sampling::from_flag(a.stochastic),
+        sigma: a.sigma,
+        seed: a.seed,
+        out: a.out,
+        paper: a.paper,
+        quiet: a.quiet,
+    };
+    if let Some(shard) = shard {
+        let ran = crate::workflow::table::run_shard(&spec, shard, out)?;
+        let _ = writeln!(
+            out,
+            "shard {}/{}: {ran} searches done; `codesign table` with the same arguments and no --shard writes the table once every shard is done",
+            shard.0, shard.1
+        );
+        return Ok(None);
+    }
+    let table = crate::workflow::table::run(&spec, out)?;
     let _ = write!(out, "{}", markdown(&table));
-    Ok(table)
+    Ok(Some(table))
 }

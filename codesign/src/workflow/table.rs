@@ -111,9 +111,19 @@ fn search_q(
     Ok(q)
 }
 
-/// Runs (or resumes) every search of the table, writes `table.json` and `table.md` into its
-/// folder, and returns it; each search's result line goes to `log` as it ends.
-pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
+/// One search of the table.
+struct Planned {
+    method: Method,
+    with_mee: bool,
+    /// The policy's index among those of its MEE setting.
+    k: usize,
+    search: Search,
+}
+
+/// Every search of the table, in the table's order (by method, then w/ before w/o MEE, then
+/// policy): each an `optimize` folder `<method>-<mee|nomee>-p<k>` under `--out`, seeded `seed +
+/// k`, resumed when its state is there.
+fn plan(a: &TableSpec) -> Result<Vec<Planned>> {
     if a.mee_policies.is_empty() && a.no_mee_policies.is_empty() {
         return Err(Error::Request(
             "give at least one policy: --mee-policies and/or --no-mee-policies".into(),
@@ -125,69 +135,122 @@ pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
             " must name at least one method",
         ));
     }
-    let paper = PaperFigures::load(a.paper.as_deref())?;
-    crate::io::create_dir(&a.out)?;
-    let mut rows = Vec::new();
-    let searches_in_all = a.methods.len() * (a.mee_policies.len() + a.no_mee_policies.len());
-    let mut search_number = 0;
+    let mut plan = Vec::new();
     for &method in &a.methods {
-        let episodes = a.episodes.unwrap_or_else(|| episodes_per_query(method));
-        let tests = a.test_episodes.unwrap_or_else(|| test_episodes(method));
         for (with_mee, policies) in [(true, &a.mee_policies), (false, &a.no_mee_policies)] {
-            if policies.is_empty() {
-                continue;
-            }
-            let mut searches = Vec::new();
             for (k, policy) in policies.iter().enumerate() {
                 let dir = a.out.join(format!(
                     "{}-{}-p{k}",
                     method.name(),
                     if with_mee { "mee" } else { "nomee" }
                 ));
-                let seed = a.seed + k as u64;
-                search_number += 1;
-                if !a.quiet {
-                    eprintln!(
-                        "table: search {search_number}/{searches_in_all}: {} {} MEE, policy {} ({})",
-                        method.name(),
-                        if with_mee { "w/" } else { "w/o" },
-                        k + 1,
-                        policy.display()
-                    );
-                }
-                let search = Search {
-                    task: a.task,
-                    policy: policy.clone(),
+                plan.push(Planned {
                     method,
-                    iterations: a.iterations,
-                    episodes,
-                    sigma: a.sigma,
-                    seed,
-                    no_mee: !with_mee,
-                    out: dir.clone(),
-                    resume: dir.join(STATE).exists(),
-                    test_episodes: tests,
-                    sampling: a.sampling,
-                    quiet: a.quiet,
-                    shard: None,
-                };
-                let best = crate::workflow::optimize::run(&search)?;
-                let _ = writeln!(log, "{}", best.describe(&dir));
-                searches.push(search_q(&dir, policy, a.task, tests, best.sigma, seed)?);
+                    with_mee,
+                    k,
+                    search: Search {
+                        task: a.task,
+                        policy: policy.clone(),
+                        method,
+                        iterations: a.iterations,
+                        episodes: a.episodes.unwrap_or_else(|| episodes_per_query(method)),
+                        sigma: a.sigma,
+                        seed: a.seed + k as u64,
+                        no_mee: !with_mee,
+                        resume: dir.join(STATE).exists(),
+                        out: dir,
+                        test_episodes: a.test_episodes.unwrap_or_else(|| test_episodes(method)),
+                        sampling: a.sampling,
+                        quiet: a.quiet,
+                        shard: None,
+                    },
+                });
             }
-            let qs: Vec<f64> = searches.iter().map(|s| s.q).collect();
-            let (q_mean, q_std) = mean_std(&qs);
-            rows.push(Row {
-                method,
-                with_mee,
-                q_mean,
-                q_std,
-                searches,
-                paper: paper.q(a.task, method, with_mee),
-                episodes,
-                test_episodes: tests,
-            });
         }
+    }
+    Ok(plan)
+}
+
+/// Runs search `number` (from 1) of `of`, saying so unless quiet; its result line goes to `log`.
+fn run_search(
+    p: &Planned,
+    number: usize,
+    of: usize,
+    a: &TableSpec,
+    log: &mut impl Write,
+) -> Result<crate::runs::optimize::Best> {
+    if !a.quiet {
+        eprintln!(
+            "table: search {number}/{of}: {} {} MEE, policy {} ({})",
+            p.method.name(),
+            if p.with_mee { "w/" } else { "w/o" },
+            p.k + 1,
+            p.search.policy.display()
+        );
+    }
+    let best = crate::workflow::optimize::run(&p.search)?;
+    let _ = writeln!(log, "{}", best.describe(&p.search.out));
+    Ok(best)
+}
+
+/// Runs (or resumes) only the searches `I, I+N, I+2N, ...` of the table's order (`table --shard
+/// I/N`: one array task of a cluster each); a `table` run without a shard afterwards finds them
+/// finished and assembles the table. Returns how many searches this shard ran.
+pub fn run_shard(a: &TableSpec, (i, n): (usize, usize), log: &mut impl Write) -> Result<usize> {
+    let plan = plan(a)?;
+    if n > plan.len() {
+        return Err(Error::setting(
+            "--shard",
+            format!(
+                " {i}/{n}: more shards than the table's {} searches",
+                plan.len()
+            ),
+        ));
+    }
+    crate::io::create_dir(&a.out)?;
+    let mine: Vec<(usize, &Planned)> = plan.iter().enumerate().skip(i).step_by(n).collect();
+    for &(j, p) in &mine {
+        run_search(p, j + 1, plan.len(), a, log)?;
+    }
+    Ok(mine.len())
+}
+
+/// Runs (or resumes) every search of the table, writes `table.json` and `table.md` into its
+/// folder, and returns it; each search's result line goes to `log` as it ends.
+pub fn run(a: &TableSpec, log: &mut impl Write) -> Result<Table> {
+    let plan = plan(a)?;
+    let paper = PaperFigures::load(a.paper.as_deref())?;
+    crate::io::create_dir(&a.out)?;
+    let mut rows = Vec::new();
+    let mut number = 0;
+    for group in plan.chunk_by(|x, y| (x.method, x.with_mee) == (y.method, y.with_mee)) {
+        let (method, with_mee) = (group[0].method, group[0].with_mee);
+        let mut searches = Vec::new();
+        for p in group {
+            number += 1;
+            let best = run_search(p, number, plan.len(), a, log)?;
+            let s = &p.search;
+            searches.push(search_q(
+                &s.out,
+                &s.policy,
+                a.task,
+                s.test_episodes,
+                best.sigma,
+                s.seed,
+            )?);
+        }
+        let qs: Vec<f64> = searches.iter().map(|s| s.q).collect();
+        let (q_mean, q_std) = mean_std(&qs);
+        rows.push(Row {
+            method,
+            with_mee,
+            q_mean,
+            q_std,
+            searches,
+            paper: paper.q(a.task, method, with_mee),
+            episodes: group[0].search.episodes,
+            test_episodes: group[0].search.test_episodes,
+        });
     }
     let n_roll = a
         .methods
