@@ -460,13 +460,20 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         .iter()
         .map(|it| design_values(task, &it.best_design))
         .collect();
-    let caption =
-        format!("{task}: recommended design per MTBO iteration (light: early, red: final)");
-    both(
-        &figures.join("designs"),
-        png.is_ok(),
-        |r| draw_designs(r, task, &designs, &caption, "final recommendation"),
-        |r| draw_designs(r, task, &designs, &caption, "final recommendation"),
+    // Designs drawn as the tool, into figures/<name>.{svg,png}.
+    let tools = |name: &str, designs: &[Vec<f64>], caption: &str, last: &str| {
+        both(
+            &figures.join(name),
+            png.is_ok(),
+            |r| draw_designs(r, task, designs, caption, last),
+            |r| draw_designs(r, task, designs, caption, last),
+        )
+    };
+    tools(
+        "designs",
+        &designs,
+        &format!("{task}: recommended design per MTBO iteration (light: early, red: final)"),
+        "final recommendation",
     )?;
     // The chosen design alone, for the summary.
     let summary: Option<pipeline::Summary> = match read_text(&a.dir.join(pipeline::SUMMARY)) {
@@ -477,13 +484,11 @@ pub fn run(a: &Report) -> Result<PathBuf> {
         Err(_) => None,
     };
     if let Some(s) = &summary {
-        let chosen = vec![s.morphology.clone()];
-        let caption = format!("{task}: the chosen design");
-        both(
-            &figures.join("chosen"),
-            png.is_ok(),
-            |r| draw_designs(r, task, &chosen, &caption, "chosen design"),
-            |r| draw_designs(r, task, &chosen, &caption, "chosen design"),
+        tools(
+            "chosen",
+            std::slice::from_ref(&s.morphology),
+            &format!("{task}: the chosen design"),
+            "chosen design",
         )?;
     }
 
