@@ -84,9 +84,9 @@ fn kill_in_stage(out: &Path, config: &Path, reached: &str, not_yet: &str) {
     );
 }
 
-/// Where the report of this test's pipeline run is kept for the browser test
-/// (`report_browser.rs`): the page and its figures.
-const KEPT_REPORT: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/pipeline-report");
+#[path = "common/kept_report.rs"]
+mod kept_report;
+use kept_report::KEPT_REPORT;
 
 fn keep_report(run: &Path) {
     let kept = Path::new(KEPT_REPORT);

@@ -16,7 +16,9 @@ use std::time::{Duration, Instant};
 use base64::Engine;
 use serde_json::{Value, json};
 
-const KEPT_REPORT: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/pipeline-report");
+#[path = "common/kept_report.rs"]
+mod kept_report;
+use kept_report::KEPT_REPORT;
 const WIDTH: u64 = 1280;
 
 /// chromedriver on a free loopback port, ended when dropped.
