@@ -78,19 +78,27 @@ fn optimize_writes_resumes_refuses_and_feeds_export() {
 
     // export takes the chosen design.
     let blob = dir.join("p.blob");
-    ok(&[
-        "export",
-        "--policy",
-        s(&ckpt),
-        "--from-optimize",
-        s(&opt),
-        "--out",
-        s(&blob),
-        "--states",
-        "200",
-        "--episodes",
-        "2",
-    ]);
+    let export = |extra: &[&'static str]| -> Vec<String> {
+        let mut a: Vec<&str> = vec![
+            "export",
+            "--policy",
+            s(&ckpt),
+            "--from-optimize",
+            s(&opt),
+            "--out",
+            s(&blob),
+            "--states",
+            "200",
+            "--episodes",
+            "2",
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect()
+    };
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    ok(&strs(&export(&[])));
     let shown = ok(&["inspect", s(&blob), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&shown).unwrap();
     let b: serde_json::Value = serde_json::from_slice(&best).unwrap();
@@ -110,5 +118,31 @@ fn optimize_writes_resumes_refuses_and_feeds_export() {
         s(&dir.join("q.blob")),
     ]);
     assert!(e.contains("best.json"), "{e}");
+
+    // Over the error bound, export refuses and leaves the file it would have replaced as it
+    // was; told to accept the error, it writes the same blob as before.
+    let before = std::fs::read(&blob).unwrap();
+    std::fs::write(&blob, b"kept").unwrap();
+    let strict = |extra: &[&'static str]| {
+        let mut a = vec!["--max-error-p99", "0"];
+        a.extend_from_slice(extra);
+        export(&a)
+    };
+    let e = fails(&strs(&strict(&[])));
+    assert!(
+        e.contains("not written")
+            && e.contains("exceeds the bound")
+            && e.contains("--accept-error"),
+        "{e}"
+    );
+    assert!(
+        e.contains("input rounding"),
+        "the refusal says where the error comes from: {e}"
+    );
+    assert_eq!(std::fs::read(&blob).unwrap(), b"kept");
+    ok(&strs(&strict(&["--accept-error"])));
+    assert_eq!(std::fs::read(&blob).unwrap(), before);
+    let e = fails(&strs(&strict(&["--max-error=-1"])));
+    assert!(e.contains("--max-error -1 must be"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,9 +1,12 @@
 //! Integer-only int8 MLP inference, bit-exact on every platform.
 //!
 //! The network maps an observation to a policy action in `[-1, 1]` (the mean of the trained
-//! Gaussian policy; [`crate::task::action::scale_action`] clamps and scales it):
+//! Gaussian policy; [`crate::task::action::scale_action`] clamps and scales it). Weights and
+//! hidden activations are int8; the input is 16-bit ([`INPUT_LIMIT`]): rounded to 8 bits, the
+//! observation alone cost trained policies 6-9 % of the action range (p99), more than every
+//! other stage together, because a policy acts on small differences of large coordinates.
 //!
-//! 1. Input: `q_i = clamp(round((x_i - mean_i) * gain_i), -127, 127)`. `gain_i` folds the
+//! 1. Input: `q_i = clamp(round((x_i - mean_i) * gain_i), -32767, 32767)`. `gain_i` folds the
 //!    observation normalisation `1/std_i` and the input quantisation step together, so layer 0
 //!    sees integers in units of 1.
 //! 2. Each layer: `acc_j = sum_i W_ji q_i + b_j` in `i32` (int8 weights, i32 biases); the real
@@ -15,7 +18,7 @@
 //!    written at export as `round(127 * act(k * step))`); the output is int8 in units of 1/127.
 //! 4. The last layer is linear: `out_j = acc_j as f32 * (s_in * s_j)`.
 //!
-//! Accuracy against the float network with the same (dequantised) weights on the same int8
+//! Accuracy against the float network with the same (dequantised) weights on the same quantised
 //! input: a hidden unit's output is off by at most `e_z + step/2 + |z| 2^-30 + 1/254` (plus
 //! `1 - tanh(2047 step)` where the table saturates), `e_z = sum_i |w_ji| e_in` being what its
 //! inputs' errors contribute; an output is off by `sum_i |w_ji| e_in` plus one f32 rounding.
@@ -29,6 +32,8 @@ use core::fmt;
 
 use crate::limits::MAX_OBSERVATION;
 
+/// Largest magnitude of a quantised input entry (16-bit, symmetric).
+pub const INPUT_LIMIT: i32 = 32767;
 /// Most layers of a network (hidden layers plus the output layer).
 pub const MAX_LAYERS: usize = 4;
 /// Widest layer (inputs or outputs).
@@ -453,12 +458,12 @@ impl<'a> Network<'a> {
         self.layers.last().map_or(0, |l| l.outputs)
     }
 
-    /// The int8 input of an observation (step 1 of the module's contract).
-    pub fn quantise_input(&self, obs: &[f32], q: &mut [i8; MAX_WIDTH]) {
+    /// The 16-bit input of an observation (step 1 of the module's contract).
+    pub fn quantise_input(&self, obs: &[f32], q: &mut [i16; MAX_OBSERVATION]) {
         for (i, (x, q)) in obs.iter().zip(q.iter_mut()).take(self.norm.len).enumerate() {
             let v = libm::roundf((x - self.norm.mean[i]) * self.norm.gain[i]);
             // `as` saturates and maps NaN to 0.
-            *q = (v as i32).clamp(-127, 127) as i8;
+            *q = (v as i32).clamp(-INPUT_LIMIT, INPUT_LIMIT) as i16;
         }
     }
 
@@ -477,20 +482,21 @@ impl<'a> Network<'a> {
                 got: out.len(),
             });
         }
+        let mut input = [0i16; MAX_OBSERVATION];
+        self.quantise_input(obs, &mut input);
         let mut a = [0i8; MAX_WIDTH];
         let mut b = [0i8; MAX_WIDTH];
-        self.quantise_input(obs, &mut a);
         let (mut x, mut y) = (&mut a, &mut b);
-        for layer in &self.layers {
-            let input = &x[..layer.inputs];
+        for (l, layer) in self.layers.iter().enumerate() {
             for j in 0..layer.outputs {
                 let row = &layer.weights[j * layer.inputs..(j + 1) * layer.inputs];
-                let dot: i32 = row
-                    .iter()
-                    .zip(input)
-                    .map(|(&w, &v)| (w as i8 as i32) * (v as i32))
-                    .sum();
-                let acc = dot.wrapping_add(layer.biases[j]);
+                // At most 32 x 128 x 32767 (layer 0) or 256 x 128 x 128: no i32 overflow.
+                let sum = if l == 0 {
+                    dot(row, &input[..layer.inputs])
+                } else {
+                    dot(row, &x[..layer.inputs])
+                };
+                let acc = sum.wrapping_add(layer.biases[j]);
                 match layer.activation {
                     Activation::Table { table, .. } => {
                         let k = layer.requant[j]
@@ -507,6 +513,15 @@ impl<'a> Network<'a> {
     }
 }
 
+/// `sum_i W_i v_i` of an int8 weight row and an integer input.
+#[inline]
+fn dot<T: Copy + Into<i32>>(row: &[u8], input: &[T]) -> i32 {
+    row.iter()
+        .zip(input)
+        .map(|(&w, &v)| (w as i8 as i32) * v.into())
+        .sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -514,14 +529,21 @@ mod tests {
     use crate::testkit::{RawPolicy, Rng};
     use std::vec::Vec;
 
-    /// Weights of the size training produces: `|w| <= c / sqrt(fan_in)` with `c` about 1.5.
+    /// Weights of the size training produces: `|w| <= c / sqrt(fan_in)` with `c` about 1.5, on
+    /// observations normalised by a std of 0.5 to 2 and clipped at 10 std, as `codesign export`
+    /// quantises them.
     fn trained_like(task: TaskId, hidden: &[usize], seed: u64) -> RawPolicy {
         let mut rng = Rng(seed);
         let mut p = RawPolicy::random(task, hidden, &mut rng);
-        for layer in &mut p.layers {
+        let unit = 10.0 / INPUT_LIMIT as f64;
+        for g in &mut p.gain {
+            *g = (rng.range(0.5, 2.0) / unit) as f32;
+        }
+        for (l, layer) in p.layers.iter_mut().enumerate() {
             let n = layer.inputs as f64;
+            let input_unit = if l == 0 { unit } else { 1.0 };
             for s in &mut layer.scales {
-                *s = (rng.range(0.5, 1.5) / (127.0 * n.sqrt())) as f32;
+                *s = (rng.range(0.5, 1.5) / (127.0 * n.sqrt()) * input_unit) as f32;
             }
             for b in &mut layer.biases {
                 *b = rng.range(-200.0, 200.0) as i32;
@@ -539,7 +561,7 @@ mod tests {
     ///   rounded to `1/254`, and beyond the table's last index tanh saturates
     ///   (`1 - tanh(2047 step)`): `e_y = e_z + step/2 + |z| 2^-30 + 1/254 (+ saturation)`;
     /// - an output differs by `sum_i |w_ji| e_in` plus f32 rounding of the final multiply.
-    fn reference(net: &Network<'_>, q: &[i8]) -> (Vec<f64>, Vec<f64>) {
+    fn reference(net: &Network<'_>, q: &[i16]) -> (Vec<f64>, Vec<f64>) {
         let mut x: Vec<f64> = q.iter().map(|&v| v as f64).collect();
         let mut e_in = 0.0f64;
         let mut bounds = Vec::new();
@@ -596,7 +618,7 @@ mod tests {
             let n = net.input_width();
             for _ in 0..200 {
                 let obs: Vec<f32> = (0..n).map(|_| rng.range(-3.0, 3.0) as f32).collect();
-                let mut q = [0i8; MAX_WIDTH];
+                let mut q = [0i16; MAX_OBSERVATION];
                 net.quantise_input(&obs, &mut q);
                 let mut out = [0.0f32; 4];
                 net.infer(&obs, &mut out).unwrap();
@@ -643,7 +665,7 @@ mod tests {
         assert_eq!(hash, PINNED_OUTPUT_HASH, "{hash:#x}");
     }
 
-    const PINNED_OUTPUT_HASH: u64 = 0x824c_d8d4_de03_a140;
+    const PINNED_OUTPUT_HASH: u64 = 0xc6e9_931c_8b7d_7b44;
 
     #[test]
     fn fixed_point_multipliers_round_half_up_and_reject_extremes() {

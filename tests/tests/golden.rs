@@ -24,9 +24,9 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
         [
             "6fa7b9484e2a256d5bd718f91a1e1c6491bc3cc7472ea1219a2a7a7b4d13e2ae",
             "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
-            "7a91ff22ac2919f668fe44d966ecc3b85ff5efbe402c966f45e9b889869a5b56",
+            "2b4646919f243760d6a5a1dec9e1f7211f43af0b82152d0313eb41df1e9f9b53",
             "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-            "32a3968cae6ffe111d1d92189d72336ab201eee2b0bf3c19a349a056869fdc15",
+            "7c60fb7b4fc5fae8a0002e7322a6c66b907dfef3bb3f36188ab967248bc7c45b",
         ],
     ),
     (
@@ -34,9 +34,9 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
         [
             "57382ed9830b0dcffb4b666fa2d0c3abf97084854ec147611ebe94dc2b81ee9d",
             "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
-            "2c3caf626c775ccc4457a81fb6caf34e3929f082b369677ddbc327b112f7ec75",
+            "b2fb7117e6093c2df5f6b39de18fb258fc68d02a3635f059eda67a25f949431b",
             "ef1bacb3174ec7e13eac1de64475ba18c09cba37dd018cec3ccf5d4e4ff642fa",
-            "3f0fcc404d38e673ac9cbc8ff1c3eabb58438107c6ea4f500fd5f8c3ad125404",
+            "4c3da469ce96e94076d89ee84924ee010946e9f1ba420045110cc638ca2c3be0",
         ],
     ),
     (
@@ -44,9 +44,9 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
         [
             "3d80f07e9c2f48f75018dca3de6fc1f83f317f44aceaf15dd9f37683fc918658",
             "113394c906293a5bdc589376541b779233bba88f52d663e59459b345b541f6d7",
-            "55a855d4beb331be739039a9fb589d2b412d403497fa47de8e7f74ca9f6c6ed9",
+            "7236cf30a97f6eb3ff23c843f9118fa0a3ce00aa6c168bfdf9284527593cba99",
             "47bca5468d301ed9991fe7fc1b1b0ba4b5a142927cfdcfa6c4de9d599ac0efa0",
-            "ffb62ea073f9d13801252cffd173e75a4fda37cad96ee01fa589b18d8af2b969",
+            "e36e76fe8e37b06ad9188cc6e864ccf423279149ad6676fb27089e5f8c34b0eb",
         ],
     ),
     (
@@ -54,9 +54,9 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
         [
             "fd1867dfa710964135959a00aa27e6e60449049032a8bb7eb4fe47bbf392a703",
             "845693f5c96d289f085e3e11e6b88dd148031beebe41c4810024d1051cb781d6",
-            "a1d31b9ec8268820fba373aa73919b4b32bf476243e23885c73074dfad3d921d",
+            "10ded7d7b4919ba7d587e798089e4976b0860609b421ca11f7673231a81dcbae",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",
-            "636e6156c64d400d860e522e9787f93aa9240a3f56e4fcb140995fb0ffa84d4c",
+            "0806841002c9298950a0ef9597a93da3a8cdcac285f37b7dae8440bf05816196",
         ],
     ),
 ];

@@ -4,7 +4,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::workflow::export::Export;
+use crate::export::ActionError;
+use crate::workflow::export::{ERROR_BOUND, Export};
 
 /// What `export` was asked.
 #[derive(Clone, Debug, clap::Args)]
@@ -30,6 +31,15 @@ pub struct ExportArgs {
     /// Seed of the rollouts.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    /// The largest 99th-percentile int8-vs-float action error written, % of the action range.
+    #[arg(long, default_value_t = ERROR_BOUND.p99)]
+    pub max_error_p99: f64,
+    /// The largest int8-vs-float action error written, % of the action range.
+    #[arg(long, default_value_t = ERROR_BOUND.max)]
+    pub max_error: f64,
+    /// Write the blob even if its action error exceeds the bound.
+    #[arg(long)]
+    pub accept_error: bool,
     /// No progress lines or bar (on stderr).
     #[arg(long)]
     pub quiet: bool,
@@ -45,6 +55,11 @@ pub fn run(a: ExportArgs, out: &mut impl Write) -> Result<(), String> {
         states: a.states,
         episodes: a.episodes,
         seed: a.seed,
+        bound: ActionError {
+            max: a.max_error,
+            p99: a.max_error_p99,
+        },
+        accept_error: a.accept_error,
         quiet: a.quiet,
     })?;
     let _ = writeln!(out, "{}", done.describe(a.episodes));

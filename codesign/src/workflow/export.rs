@@ -11,7 +11,8 @@ use shared::task::TaskId;
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
 use crate::eval::{EvalResult, FloatPolicy, Sampling, episodes, rollout_states, summarise};
-use crate::export::{Int8Policy, action_error, quantise};
+use crate::export::breakdown::{Breakdown, breakdown};
+use crate::export::{ActionError, Int8Policy, action_error, quantise};
 use crate::io::write_atomically;
 use crate::progress::Progress;
 use crate::runs::train::load_checkpoint;
@@ -33,9 +34,17 @@ pub struct Export {
     pub episodes: usize,
     /// Seed of the rollouts.
     pub seed: u64,
+    /// The largest action error written without `accept_error` ([`ERROR_BOUND`] by default).
+    pub bound: ActionError,
+    /// Write the blob even if its action error exceeds `bound`.
+    pub accept_error: bool,
     /// No progress shown.
     pub quiet: bool,
 }
+
+/// The int8-vs-float action error a blob may have, % of the action range: what a deployable
+/// policy must meet (p99 2 %, max 5 %).
+pub const ERROR_BOUND: ActionError = ActionError { max: 5.0, p99: 2.0 };
 
 /// What an export wrote and verified.
 #[derive(Clone, Debug)]
@@ -48,10 +57,10 @@ pub struct Exported {
     pub bytes: usize,
     /// Verification states.
     pub states: usize,
-    /// Largest int8-vs-float action error, % of the action range.
-    pub max_error_percent: f64,
-    /// Its 99th percentile.
-    pub p99_error_percent: f64,
+    /// The int8-vs-float action error over the verification states.
+    pub error: ActionError,
+    /// The same error with one quantisation stage after another applied (in f64).
+    pub breakdown: Breakdown,
     /// Success of the float policy on the design.
     pub float: EvalResult,
     /// Success of the int8 policy on the same episodes.
@@ -63,13 +72,14 @@ impl Exported {
     pub fn describe(&self, episodes: usize) -> String {
         let (f, i) = (&self.float, &self.int8);
         format!(
-            "{}: wrote {} ({} bytes)\n  action error int8 vs float over {} rollout states: max {:.3} %, p99 {:.3} % of the action range\n  success over {} episodes: float {:.3} (95% CI {:.3}-{:.3}), int8 {:.3} (95% CI {:.3}-{:.3})",
+            "{}: wrote {} ({} bytes)\n  action error int8 vs float over {} rollout states: max {:.3} %, p99 {:.3} % of the action range\n    {}\n  success over {} episodes: float {:.3} (95% CI {:.3}-{:.3}), int8 {:.3} (95% CI {:.3}-{:.3})",
             self.task,
             self.path.display(),
             self.bytes,
             self.states,
-            self.max_error_percent,
-            self.p99_error_percent,
+            self.error.max,
+            self.error.p99,
+            self.breakdown.describe(),
             episodes,
             f.success_rate,
             f.ci_low,
@@ -117,6 +127,17 @@ pub fn run(a: &Export) -> Result<Exported> {
             " must be at least 100 and --episodes at least 1",
         ));
     }
+    for (flag, v) in [
+        ("--max-error", a.bound.max),
+        ("--max-error-p99", a.bound.p99),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::setting(
+                flag,
+                format!(" {v} must be a percentage of the action range, 0 or more"),
+            ));
+        }
+    }
     let mut cfg = TaskEnvConfig::new(task);
     cfg.sigma = c.env.sigma;
     cfg.mee_weight = c.env.mee_weight;
@@ -129,7 +150,20 @@ pub fn run(a: &Export) -> Result<Exported> {
     let q = quantise(&c.state.agent, &c.state.obs_stats, &calib)?;
     let net = q.network().map_err(Error::Network)?;
     let int8 = Int8Policy(&net);
-    let (max_err, p99_err) = action_error(&float, &int8, &verify);
+    let error = action_error(&float, &int8, &verify);
+    let stages = breakdown(&c.state.agent, &c.state.obs_stats, &q, &verify);
+    if (error.max > a.bound.max || error.p99 > a.bound.p99) && !a.accept_error {
+        return Err(Error::Request(format!(
+            "{}: not written: the int8 network's action error over {} rollout states, max {:.3} % and p99 {:.3} % of the action range, exceeds the bound (max {} %, p99 {} %); {}; --accept-error writes it anyway",
+            a.out.display(),
+            verify.len(),
+            error.max,
+            error.p99,
+            a.bound.max,
+            a.bound.p99,
+            stages.describe()
+        )));
+    }
     // The same episodes for both policies (their seeds are those of `eval::evaluate`).
     let all: Vec<u64> = (0..a.episodes as u64).collect();
     let progress = Progress::new(
@@ -173,8 +207,8 @@ pub fn run(a: &Export) -> Result<Exported> {
         path: a.out.clone(),
         bytes: bytes.len(),
         states: verify.len(),
-        max_error_percent: max_err,
-        p99_error_percent: p99_err,
+        error,
+        breakdown: stages,
         float: f,
         int8: i,
     })

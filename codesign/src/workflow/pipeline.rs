@@ -170,6 +170,8 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             states: 10_000,
             episodes: 200,
             seed: 7,
+            bound: export::ERROR_BOUND,
+            accept_error: false,
             quiet: a.quiet,
         })?;
     }

@@ -37,8 +37,10 @@ use crate::task::{MAX_ACTION, MAX_MORPHOLOGY, MAX_OBSERVATION, Morphology, TaskI
 
 /// The first eight bytes of every blob.
 pub const MAGIC: [u8; 8] = *b"CCOPOLB\x00";
-/// The format version this build writes and reads.
-pub const VERSION: u16 = 1;
+/// The format version this build writes and reads. 2: the network's input is 16-bit
+/// (`shared::policy::INPUT_LIMIT`), so the normalisation gains of a version-1 blob, made for
+/// an 8-bit input, mean something else.
+pub const VERSION: u16 = 2;
 /// Magic, version and payload length.
 pub const HEADER_LEN: usize = 14;
 /// The trailing CRC-32.

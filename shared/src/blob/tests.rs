@@ -146,7 +146,7 @@ fn every_single_bit_flip_is_caught_by_its_own_check() {
             let ok = match byte {
                 0..8 => matches!(r, Err(BlobError::BadMagic { .. })),
                 8..10 => {
-                    matches!(r, Err(BlobError::UnsupportedVersion { found, supported: 1 }) if found != 1)
+                    matches!(r, Err(BlobError::UnsupportedVersion { found, supported: VERSION }) if found != VERSION)
                 }
                 10..14 => matches!(
                     r,
@@ -237,12 +237,13 @@ fn wrong_magic_version_and_task_are_named() {
     b[0] = b'X';
     assert!(matches!(decode(&b), Err(BlobError::BadMagic { found }) if found[0] == b'X'));
     let mut b = bytes.clone();
-    b[8] = 2;
+    // A version-1 blob (8-bit input) is refused, not misread.
+    b[8] = 1;
     assert_eq!(
         decode(&b),
         Err(BlobError::UnsupportedVersion {
-            found: 2,
-            supported: 1
+            found: 1,
+            supported: VERSION
         })
     );
     assert!(matches!(decode(b"hello"), Err(BlobError::BadMagic { .. })));
