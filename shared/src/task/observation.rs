@@ -10,7 +10,7 @@ use core::f64::consts::PI;
 use libm::{cos, sin};
 
 use super::geometry::ScoopTip;
-use super::{Morphology, ShapeId, ShapeKind};
+use super::{MAX_MORPHOLOGY, Morphology, ShapeId, ShapeKind, TaskId};
 use crate::wire::RobotState;
 
 /// Where an observation entry's value is read from, before its scale.
@@ -161,19 +161,43 @@ pub fn observe(
     }
     let kind = shape_spec.kind;
     for (dst, field) in out.iter_mut().zip(spec.observation) {
-        *dst = (read(field.read, morphology, shape, kind, state) / field.scale) as f32;
+        *dst = (read(field.read, morphology.values(), shape, kind, state) / field.scale) as f32;
     }
     Ok(n)
 }
 
-/// The value `what` reads from the state, the design and the shape, before its scale.
-fn read(
-    what: Read,
-    morphology: &Morphology,
-    shape: ShapeId,
-    kind: ShapeKind,
-    s: &RobotState,
-) -> f64 {
+/// The range `[low, high]` of observation entry `field` of `task` over every design within the
+/// schema's bounds and every shape of the set, as [`observe`] writes it (rounded to f32, so an
+/// entry at a bound lies within it); `None` for an entry that reads the scene's state, which
+/// nothing bounds.
+pub fn static_range(task: TaskId, field: &ObsField) -> Option<(f32, f32)> {
+    match field.read {
+        Object(_) | ObjectVelocity(_) | Tool(_) | Goal(_) | Joint(_) | ObjectInTool(_)
+        | GoalInTool(_) | CubeInGripper(_) | CubePitchInGripper => return None,
+        Design(_) | Shape | ShapeRadius | CubeHalf | TipLength | TipCurvature => {}
+    }
+    let spec = task.spec();
+    let n = spec.morphology.len();
+    let (mut lower, mut upper) = ([0.0; MAX_MORPHOLOGY], [0.0; MAX_MORPHOLOGY]);
+    for (i, p) in spec.morphology.iter().enumerate() {
+        (lower[i], upper[i]) = (p.lower, p.upper);
+    }
+    let state = RobotState::ZERO;
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    // Every entry that depends on the design is one of its values, so the bounds' corners
+    // bound it.
+    for design in [&lower[..n], &upper[..n]] {
+        for (k, shape) in spec.shapes.iter().enumerate() {
+            let v = (read(field.read, design, ShapeId(k as u8), shape.kind, &state) / field.scale)
+                as f32;
+            (lo, hi) = (lo.min(v), hi.max(v));
+        }
+    }
+    Some((lo, hi))
+}
+
+/// The value `what` reads from the state, the design's values and the shape, before its scale.
+fn read(what: Read, design: &[f64], shape: ShapeId, kind: ShapeKind, s: &RobotState) -> f64 {
     let tool_frame = |p: [f64; 2]| to_frame(p, s.tool_xy(), s.tool_yaw());
     match what {
         Object(i) => s.object_pose[i],
@@ -181,7 +205,7 @@ fn read(
         Tool(i) => s.tool_pose[i],
         Goal(i) => s.goal[i],
         Joint(i) => s.joints[i],
-        Design(i) => morphology.values()[i],
+        Design(i) => design[i],
         Shape => shape.0 as f64,
         ShapeRadius => kind.bounding_radius(),
         CubeHalf => match kind {
@@ -192,8 +216,8 @@ fn read(
         GoalInTool(i) => tool_frame(s.goal_xy())[i],
         CubeInGripper(i) => scoop_relative(s)[i],
         CubePitchInGripper => s.object_pitch() - s.tool_pitch(),
-        TipLength => ScoopTip::from_values(morphology.values()).length,
-        TipCurvature => ScoopTip::from_values(morphology.values()).curvature,
+        TipLength => ScoopTip::from_values(design).length,
+        TipCurvature => ScoopTip::from_values(design).curvature,
     }
 }
 
@@ -310,6 +334,42 @@ mod tests {
                     _ => continue,
                 };
                 assert_eq!(out[k], (want / field.scale) as f32, "{task} {}", field.name);
+            }
+        }
+    }
+
+    #[test]
+    fn design_and_shape_entries_lie_in_their_static_ranges_and_state_entries_have_none() {
+        for task in TaskId::ALL {
+            let spec = task.spec();
+            let mut s = RobotState::ZERO;
+            s.object_pose = [0.3, -0.2, 0.1, 0.0, 0.2, 1.0];
+            for (k, _) in spec.shapes.iter().enumerate() {
+                let m = Morphology::midpoint(task);
+                let mut out = [0.0f32; 32];
+                observe(&m, ShapeId(k as u8), &s, &mut out).unwrap();
+                for (j, field) in spec.observation.iter().enumerate() {
+                    match (static_range(task, field), field.read) {
+                        (Some((lo, hi)), _) => assert!(
+                            lo <= out[j] && out[j] <= hi,
+                            "{task} {}: {} outside [{lo}, {hi}]",
+                            field.name,
+                            out[j]
+                        ),
+                        (None, Design(_) | Shape | TipLength | TipCurvature) => {
+                            panic!("{task} {}: a design entry has no range", field.name)
+                        }
+                        (None, _) => {}
+                    }
+                    if let Design(i) = field.read {
+                        let p = &spec.morphology[i];
+                        let want = (
+                            (p.lower / field.scale) as f32,
+                            (p.upper / field.scale) as f32,
+                        );
+                        assert_eq!(static_range(task, field), Some(want), "{task}");
+                    }
+                }
             }
         }
     }
