@@ -23,12 +23,25 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from . import _native
 
-__all__ = ["CageEnv", "CageVecEnv", "fast_mee", "make", "make_vec", "TASKS"]
+__all__ = [
+    "CageEnv",
+    "CageVecEnv",
+    "evaluation_seed",
+    "fast_mee",
+    "make",
+    "make_vec",
+    "TASKS",
+]
+
+#: The seed of episode ``index`` of ``codesign evaluate --seed seed``: a Python policy
+#: evaluated on ``reset(seed=evaluation_seed(seed, i))`` for ``i`` in ``range(n)`` plays the
+#: very episodes ``codesign evaluate --episodes n --seed seed`` plays.
+evaluation_seed = _native.evaluation_seed
 
 #: The task names, in the paper's order.
 TASKS: tuple = tuple(_native.tasks())
 
-_SEED_LIMIT = 2**63
+_SEED_LIMIT = 2**64
 
 
 def _spaces(bounds, act_dim: int):
@@ -95,10 +108,14 @@ class CageEnv(gymnasium.Env):
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         """Starts an episode. The same ``seed`` gives the same episode, bit for bit; without
         one the episode's seed is drawn from the generator the last seed started."""
-        super().reset(seed=seed)
         if seed is not None and not 0 <= seed < _SEED_LIMIT:
-            raise ValueError(f"seed: {seed} must be in [0, 2**63)")
-        episode_seed = int(seed) if seed is not None else int(self.np_random.integers(_SEED_LIMIT))
+            raise ValueError(f"seed: {seed} must be in [0, 2**64)")
+        super().reset(seed=seed)
+        episode_seed = (
+            int(seed)
+            if seed is not None
+            else int(self.np_random.integers(_SEED_LIMIT, dtype=np.uint64))
+        )
         obs = self._env.reset(episode_seed)
         info = {"design": self._env.design(), "shape": self._env.shape(), "seed": episode_seed}
         return obs, info
@@ -168,9 +185,9 @@ class CageVecEnv(VectorEnv):
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         if seed is None:
-            seed = int(np.random.default_rng().integers(_SEED_LIMIT))
+            seed = int(np.random.default_rng().integers(_SEED_LIMIT, dtype=np.uint64))
         if not 0 <= seed < _SEED_LIMIT:
-            raise ValueError(f"seed: {seed} must be in [0, 2**63)")
+            raise ValueError(f"seed: {seed} must be in [0, 2**64)")
         return self._env.reset(int(seed)), {}
 
     def step(self, actions):

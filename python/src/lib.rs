@@ -442,6 +442,13 @@ fn task_observation_bounds(task: &str) -> PyResult<(Vec<f64>, Vec<f64>)> {
     Ok(observation_bounds(task_of(task)?))
 }
 
+/// The seed of episode `index` of `codesign evaluate --seed seed` (and of every evaluation that
+/// shares its episodes): evaluating a Python policy on these seeds plays the same episodes.
+#[pyfunction]
+fn evaluation_seed(seed: u64, index: u64) -> u64 {
+    derive_seed(seed, 0, index)
+}
+
 /// The task names, in the order of the paper's table.
 #[pyfunction]
 fn tasks() -> Vec<&'static str> {
@@ -455,5 +462,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fast_mee, m)?)?;
     m.add_function(wrap_pyfunction!(tasks, m)?)?;
     m.add_function(wrap_pyfunction!(task_observation_bounds, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation_seed, m)?)?;
     Ok(())
 }

@@ -103,6 +103,17 @@ def test_the_vectorised_worlds_step_as_the_single_ones_do():
     assert ended_once
 
 
+def test_every_u64_seed_is_taken_and_others_are_refused():
+    env = cagecoopt.make("catch")
+    big = cagecoopt.evaluation_seed(12345, 0)
+    assert big >= 2**63
+    assert env.reset(seed=big)[1]["seed"] == big
+    assert env.reset(seed=2**64 - 1)[1]["seed"] == 2**64 - 1
+    for bad in (-1, 2**64):
+        with pytest.raises(ValueError, match="seed"):
+            env.reset(seed=bad)
+
+
 def test_pinned_design_and_shape_are_the_episodes():
     env = cagecoopt.make("vpush", design=[1.2], shape="square")
     _, info = env.reset(seed=1)
