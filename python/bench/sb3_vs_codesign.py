@@ -8,6 +8,7 @@ SB3's batch shape (1 environment x 2,048 steps, minibatches of 64, 10 epochs, le
 
 Needs `pip install ./python stable-baselines3` and a release `codesign` (`--codesign`).
 Usage: python python/bench/sb3_vs_codesign.py [--task catch] [--steps 100352] [--seeds 1,2,3]
+       [--learners sb3,codesign]
 """
 
 import argparse
@@ -77,7 +78,7 @@ def run_codesign(binary, task, steps, seed, episodes, work):
                         "--task", task, "--sigma", "0", "--episodes", str(episodes),
                         "--seed", str(EVAL_SEED), "--json", "--quiet"],
                        check=True, capture_output=True, text=True)
-    return json.loads(r.stdout)["successes"], wall
+    return json.loads(r.stdout)["result"]["successes"], wall
 
 
 def main():
@@ -87,17 +88,20 @@ def main():
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--codesign", default="target/release/codesign")
+    ap.add_argument("--learners", default="sb3,codesign", help="which to run: sb3, codesign or both")
     a = ap.parse_args()
     print(f"{a.task}, sigma 0, {a.steps:,} steps, {a.episodes} evaluation episodes (seed {EVAL_SEED})")
     print("| learner | seed | success (95% CI) | training steps/s |")
     print("|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for seed in [int(s) for s in a.seeds.split(",")]:
-            for name, run in [
-                ("SB3 PPO, defaults", lambda: run_sb3(a.task, a.steps, seed, a.episodes)),
-                ("codesign train, SB3's shape",
-                 lambda: run_codesign(a.codesign, a.task, a.steps, seed, a.episodes, work)),
-            ]:
+            learners = {
+                "sb3": ("SB3 PPO, defaults", lambda: run_sb3(a.task, a.steps, seed, a.episodes)),
+                "codesign": ("codesign train, SB3's shape",
+                             lambda: run_codesign(a.codesign, a.task, a.steps, seed, a.episodes,
+                                                  work)),
+            }
+            for name, run in (learners[k] for k in a.learners.split(",")):
                 wins, wall = run()
                 p, lo, hi = wilson(wins, a.episodes)
                 print(f"| {name} | {seed} | {p:.2f} ({lo:.2f}-{hi:.2f}) | {a.steps / wall:,.0f} |",
