@@ -3,8 +3,9 @@
 //! The network maps an observation to a policy action in `[-1, 1]` (the mean of the trained
 //! Gaussian policy; [`crate::task::action::scale_action`] clamps and scales it). Weights and
 //! hidden activations are int8; the input is 16-bit ([`INPUT_LIMIT`]): rounded to 8 bits, the
-//! observation alone cost trained policies 6-9 % of the action range (p99), more than every
-//! other stage together, because a policy acts on small differences of large coordinates.
+//! observation alone cost part-trained VPush and Scoop policies 6.7-8.7 % of the action range
+//! (p99), more than every other stage together, because a policy acts on small differences of
+//! large coordinates.
 //!
 //! 1. Input: `q_i = clamp(round((x_i - mean_i) * gain_i), -32767, 32767)`. `gain_i` folds the
 //!    observation normalisation `1/std_i` and the input quantisation step together, so layer 0
