@@ -44,6 +44,19 @@ TASKS: tuple = tuple(_native.tasks())
 _SEED_LIMIT = 2**64
 
 
+def _native_args(design, shape, sigma, fidelity, mee_weight, horizon):
+    """The positional arguments of ``_native.Env`` and ``_native.VecEnv`` after the task (and
+    the number of worlds): the design as floats, the shape as its name or index in text."""
+    return (
+        None if design is None else [float(v) for v in design],
+        None if shape is None else str(shape),
+        sigma,
+        fidelity,
+        mee_weight,
+        horizon,
+    )
+
+
 def _spaces(bounds, act_dim: int):
     # The observation's box is the task's: the design's entries within the schema's bounds,
     # the shape's within the set's; positions and velocities are not clipped, so unbounded.
@@ -90,13 +103,7 @@ class CageEnv(gymnasium.Env):
         horizon: Optional[int] = None,
     ):
         self._env = _native.Env(
-            task,
-            None if design is None else [float(v) for v in design],
-            None if shape is None else str(shape),
-            sigma,
-            fidelity,
-            mee_weight,
-            horizon,
+            task, *_native_args(design, shape, sigma, fidelity, mee_weight, horizon)
         )
         self.task = task
         #: Simulated seconds one action lasts.
@@ -155,21 +162,22 @@ class CageVecEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, task: str, num_envs: int, **kwargs: Any):
-        design = kwargs.pop("design", None)
-        shape = kwargs.pop("shape", None)
+    def __init__(
+        self,
+        task: str,
+        num_envs: int,
+        design: Optional[Sequence[float]] = None,
+        shape: Union[str, int, None] = None,
+        sigma: Optional[float] = None,
+        fidelity: str = "kinematic",
+        mee_weight: Optional[float] = None,
+        horizon: Optional[int] = None,
+    ):
         self._env = _native.VecEnv(
             task,
             int(num_envs),
-            None if design is None else [float(v) for v in design],
-            None if shape is None else str(shape),
-            kwargs.pop("sigma", None),
-            kwargs.pop("fidelity", "kinematic"),
-            kwargs.pop("mee_weight", None),
-            kwargs.pop("horizon", None),
+            *_native_args(design, shape, sigma, fidelity, mee_weight, horizon),
         )
-        if kwargs:
-            raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
         self.task = task
         self.num_envs = self._env.num_envs
         self.single_observation_space, self.single_action_space = _spaces(

@@ -99,10 +99,12 @@ pub fn breakdown(
     q: &Quantised,
     states: &[Vec<f64>],
 ) -> Breakdown {
-    let float = |s: &[f64]| emulate(agent, stats, q, Stages::NONE, s);
-    let with = |stages: Stages| {
+    // The reference is the float policy's own forward pass, as export's verification runs it.
+    let mut norm = vec![0.0; stats.mean.len()];
+    let mut with = |stages: Stages| {
         action_error_of(states, |s, a, b| {
-            *a = float(s);
+            stats.normalise(s, &mut norm);
+            agent.actor.forward_one(&norm, a);
             *b = emulate(agent, stats, q, stages, s);
         })
     };
