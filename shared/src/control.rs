@@ -698,6 +698,76 @@ mod tests {
     }
 
     #[test]
+    fn a_cage_break_is_the_mee_falling_to_zero_while_the_tool_is_commanded_to_move() {
+        let task = TaskId::VPush;
+        let p = policy(task);
+        let blob = p.blob();
+        let m = blob.morphology.clone();
+        // The V's mouth cages an object just ahead of the apex; 2 m ahead it is free.
+        let at = |seq: u64, ahead: f64| {
+            let mut s = state(task, seq);
+            s.object_pose[0] = s.tool_pose[0] + ahead;
+            s.object_pose[1] = s.tool_pose[1];
+            s
+        };
+        let caged = (1..200)
+            .map(|k| k as f64 * 0.005)
+            .find(|d| min_escape_energy(&m, ShapeId(0), &at(1, *d)) > 0.0)
+            .expect("a caged position ahead of the apex");
+        let pushing = |c: &Controller<'_>, threshold: f64| {
+            c.velocity()
+                .iter()
+                .zip(task.spec().actions)
+                .any(|(v, a)| v.abs() > threshold * a.scale)
+        };
+        let run = |config: ControllerConfig, stop_first: bool| {
+            let mut c = Controller::new(&blob, config).unwrap();
+            let mut seq = 1;
+            let mut step = |c: &mut Controller<'_>, ahead: f64| {
+                c.step(Some(&at(seq, ahead)), now(seq));
+                seq += 1;
+                c.take_events() & telemetry_events::CAGE_BREAK != 0
+            };
+            let mut breaks = std::vec::Vec::new();
+            // Free from the start while moving: nothing was caged, nothing breaks.
+            breaks.extend((0..300).map(|_| step(&mut c, 2.0)));
+            breaks.extend((0..300).map(|_| step(&mut c, caged)));
+            if stop_first {
+                c.request_stop();
+                breaks.extend((0..500).map(|_| step(&mut c, caged)));
+                assert!(c.velocity().iter().all(|v| *v == 0.0));
+            }
+            let moving = pushing(&c, config.pushing_threshold);
+            // Out of the cage, staying out, caged again and out again.
+            breaks.extend((0..300).map(|_| step(&mut c, 2.0)));
+            breaks.extend((0..300).map(|_| step(&mut c, caged)));
+            breaks.extend((0..300).map(|_| step(&mut c, 2.0)));
+            let at: std::vec::Vec<usize> = (0..breaks.len()).filter(|k| breaks[*k]).collect();
+            assert_eq!(c.counters().cage_breaks as usize, at.len());
+            (at, moving)
+        };
+        let config = ControllerConfig::new(ShapeId(0));
+        // The random policy drives the tool well above the pushing threshold.
+        let (at, moving) = run(config, false);
+        assert!(moving, "the test's policy must command motion");
+        assert_eq!(
+            at,
+            [600, 1200],
+            "a break on the first free cycle after each cage"
+        );
+        // Brought to rest first, the same escapes are not breaks.
+        let (at, moving) = run(config, true);
+        assert!(!moving);
+        assert_eq!(at, [] as [usize; 0]);
+        // Nor are they below the pushing threshold: no command reaches twice the action scale.
+        let lazy = ControllerConfig {
+            pushing_threshold: 2.0,
+            ..config
+        };
+        assert_eq!(run(lazy, false).0, [] as [usize; 0]);
+    }
+
+    #[test]
     fn a_deadline_miss_is_raised_once_per_telemetry_window() {
         let p = policy(TaskId::VPush);
         let blob = p.blob();
