@@ -22,8 +22,8 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "catch",
         [
-            "6fa7b9484e2a256d5bd718f91a1e1c6491bc3cc7472ea1219a2a7a7b4d13e2ae",
-            "7de8b8cead7f01dfbd075b0d38c51bce8b8114cc37632853af9e30c1e8b7aa7a",
+            "e2b83f5e5c5e89adea08e51c0c29d2add9bb9e81a09ef3c620d491321d44eea7",
+            "fb0516c67283ca9ef1a141a05be4a31be4ee3a2c89a18ef8afe00dc246c68e2b",
             "2b4646919f243760d6a5a1dec9e1f7211f43af0b82152d0313eb41df1e9f9b53",
             "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
             "7c60fb7b4fc5fae8a0002e7322a6c66b907dfef3bb3f36188ab967248bc7c45b",
@@ -32,8 +32,8 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "vpush",
         [
-            "57382ed9830b0dcffb4b666fa2d0c3abf97084854ec147611ebe94dc2b81ee9d",
-            "9df88a067bda1c771eaa53eaff8ff7ccf51fffed2bbe7150e2271f4fa0803855",
+            "137418b188f2b1b55203e70078c2a77d3a137cf8bdbb37018e7d14d43b66faf5",
+            "c9d76bae33e09fa8ff014f9ef5c8cbaa0ee01a339140ec8e8e51864f0defed61",
             "b2fb7117e6093c2df5f6b39de18fb258fc68d02a3635f059eda67a25f949431b",
             "ef1bacb3174ec7e13eac1de64475ba18c09cba37dd018cec3ccf5d4e4ff642fa",
             "4c3da469ce96e94076d89ee84924ee010946e9f1ba420045110cc638ca2c3be0",
@@ -42,8 +42,8 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "3d80f07e9c2f48f75018dca3de6fc1f83f317f44aceaf15dd9f37683fc918658",
-            "113394c906293a5bdc589376541b779233bba88f52d663e59459b345b541f6d7",
+            "7ebc01df36b27e80d6e5da86862aeb9b3248513780c4975209aa5ca3b4986590",
+            "3614abacd0841e10eedb4413f9685eacb561f757e4b61f1d664c3aac62dcd9bd",
             "7236cf30a97f6eb3ff23c843f9118fa0a3ce00aa6c168bfdf9284527593cba99",
             "47bca5468d301ed9991fe7fc1b1b0ba4b5a142927cfdcfa6c4de9d599ac0efa0",
             "e36e76fe8e37b06ad9188cc6e864ccf423279149ad6676fb27089e5f8c34b0eb",
@@ -52,8 +52,8 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "scoop",
         [
-            "fd1867dfa710964135959a00aa27e6e60449049032a8bb7eb4fe47bbf392a703",
-            "845693f5c96d289f085e3e11e6b88dd148031beebe41c4810024d1051cb781d6",
+            "0a80006296a32c2d841111a6f5b84b26ec7248ed16082f065531c34eaaee3ca2",
+            "61c46207bab99eb5190dde3d4146fcdae6e4d9d9427c88ed191b7e50c361d29e",
             "10ded7d7b4919ba7d587e798089e4976b0860609b421ca11f7673231a81dcbae",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",
             "0806841002c9298950a0ef9597a93da3a8cdcac285f37b7dae8440bf05816196",

@@ -9,8 +9,9 @@ use super::train::TrainState;
 
 /// The first eight bytes of a checkpoint.
 pub const MAGIC: [u8; 8] = *b"CCOPCKPT";
-/// The format version written and read.
-pub const VERSION: u16 = 1;
+/// The format version written and read. Version 2 added the normalisation switches to the
+/// hyperparameters; a version-1 checkpoint is refused by name.
+pub const VERSION: u16 = 2;
 /// No checkpoint is larger (a 2 x 256 network is under 2 MB).
 pub const MAX_LEN: usize = 64 << 20;
 

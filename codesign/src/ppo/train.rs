@@ -50,6 +50,15 @@ pub struct PpoConfig {
     pub gae_lambda: f64,
     /// Normalise advantages per minibatch. Default true.
     pub norm_adv: bool,
+    /// Normalise observations by their running mean and standard deviation (gymnasium's
+    /// `NormalizeObservation`, as CleanRL wraps its environments). Default true. Off, the
+    /// statistics stay at mean 0 and variance 1, so the policy sees the observation as the
+    /// environment gives it (clipped at 10), as Stable-Baselines3's PPO does by default.
+    pub normalize_obs: bool,
+    /// Divide rewards by the running standard deviation of the discounted return (gymnasium's
+    /// `NormalizeReward`, as CleanRL wraps its environments). Default true. Off, the critic
+    /// learns the returns in the reward's own units, as Stable-Baselines3's PPO does by default.
+    pub normalize_reward: bool,
     /// The loss's settings (see [`LossConfig`]).
     pub loss: LossConfig,
     /// Global gradient-norm clip (L2 norm of all parameters' gradients). Default 0.5.
@@ -74,6 +83,8 @@ impl Default for PpoConfig {
             gamma: 0.99,
             gae_lambda: 0.95,
             norm_adv: true,
+            normalize_obs: true,
+            normalize_reward: true,
             loss: LossConfig {
                 clip: 0.2,
                 clip_value: true,
@@ -278,7 +289,9 @@ impl Trainer {
                 .iter()
                 .map(|s| s.terminated || s.truncated)
                 .collect();
-            self.state.rewards.scale(&mut r, &done);
+            if cfg.normalize_reward {
+                self.state.rewards.scale(&mut r, &done);
+            }
             for i in 0..n {
                 let row = t * n + i;
                 let s = out.steps[i];
@@ -297,8 +310,10 @@ impl Trainer {
                     self.state.recent.pop_front();
                 }
             }
-            let rows: Vec<&[f64]> = (0..n).map(|i| self.envs.obs(i)).collect();
-            self.state.obs_stats.update(&rows);
+            if cfg.normalize_obs {
+                let rows: Vec<&[f64]> = (0..n).map(|i| self.envs.obs(i)).collect();
+                self.state.obs_stats.update(&rows);
+            }
         }
         self.state.global_step += batch as u64;
 
@@ -539,6 +554,39 @@ mod tests {
         // straight to the goal at the speed limit scores about -4.
         assert!(before < -20.0, "before {before}");
         assert!(after > -8.0, "PPO did not learn: {before} -> {after}");
+    }
+
+    #[test]
+    fn without_normalisation_the_statistics_stay_untouched_and_ppo_still_learns() {
+        let cfg = PpoConfig {
+            normalize_obs: false,
+            normalize_reward: false,
+            ..small_config()
+        };
+        let mut tr = Trainer::new(cfg.clone(), 7, point_mass_envs(4, 7));
+        while !tr.done() {
+            tr.update();
+        }
+        assert_eq!(tr.state.obs_stats, RunningStats::new(2));
+        assert_eq!(tr.state.rewards.stats, RunningStats::new(1));
+        let after = greedy_return(&tr.state.agent, &tr.state.obs_stats, 1000..1050);
+        assert!(
+            after > -8.0,
+            "PPO without normalisation did not learn: {after}"
+        );
+        // Each switch on its own changes the run.
+        let run = |obs: bool, reward: bool| {
+            let mut c = cfg.clone();
+            (c.normalize_obs, c.normalize_reward, c.total_steps) = (obs, reward, 4 * 128 * 2);
+            let mut t = Trainer::new(c, 7, point_mass_envs(4, 7));
+            while !t.done() {
+                t.update();
+            }
+            t.state.agent
+        };
+        let none = run(false, false);
+        assert_ne!(none, run(true, false));
+        assert_ne!(none, run(false, true));
     }
 
     #[test]
