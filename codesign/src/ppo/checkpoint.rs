@@ -9,8 +9,8 @@ use super::train::TrainState;
 
 /// The first eight bytes of a checkpoint.
 pub const MAGIC: [u8; 8] = *b"CCOPCKPT";
-/// The format version written and read. Version 2 added the normalisation switches to the
-/// hyperparameters; a version-1 checkpoint is refused by name.
+/// The format version written. Version 2 added the normalisation switches to the
+/// hyperparameters; version 1 is still read, with both switches on (how every such run trained).
 pub const VERSION: u16 = 2;
 /// No checkpoint is larger (a 2 x 256 network is under 2 MB).
 pub const MAX_LEN: usize = 64 << 20;
@@ -88,7 +88,7 @@ impl Checkpoint {
             return Err(CheckpointError::BadMagic);
         }
         let version = u16::from_le_bytes([bytes[8], bytes[9]]);
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(CheckpointError::Version(version));
         }
         let end = bytes.len() - 4;
@@ -98,9 +98,199 @@ impl Checkpoint {
         if stored != computed {
             return Err(CheckpointError::Checksum { stored, computed });
         }
-        let c: Checkpoint = postcard::from_bytes(&bytes[10..end])
-            .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+        let payload = &bytes[10..end];
+        let bad = |e: postcard::Error| CheckpointError::Payload(e.to_string());
+        let c: Checkpoint = if version == 1 {
+            postcard::from_bytes::<v1::Checkpoint>(payload)
+                .map_err(bad)?
+                .into()
+        } else {
+            postcard::from_bytes(payload).map_err(bad)?
+        };
         c.task()?;
         Ok(c)
+    }
+}
+
+/// Format 1's layout, which lacked the normalisation switches: read into today's with both on.
+mod v1 {
+    use std::collections::VecDeque;
+
+    use serde::{Deserialize, Serialize};
+
+    use super::EnvSettings;
+    use crate::env::EpisodeRecord;
+    use crate::ppo::adam::Adam;
+    use crate::ppo::agent::{Agent, LossConfig};
+    use crate::ppo::normalize::{RewardScaler, RunningStats};
+    use crate::ppo::train::{PpoConfig, TrainState};
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Config {
+        num_envs: usize,
+        rollout_len: usize,
+        total_steps: u64,
+        minibatches: usize,
+        epochs: usize,
+        learning_rate: f64,
+        anneal_lr: bool,
+        gamma: f64,
+        gae_lambda: f64,
+        norm_adv: bool,
+        loss: LossConfig,
+        max_grad_norm: f64,
+        hidden: Vec<usize>,
+        segment_updates: u64,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct State {
+        config: Config,
+        seed: u64,
+        agent: Agent,
+        adam: Adam,
+        obs_stats: RunningStats,
+        rewards: RewardScaler,
+        update: u64,
+        global_step: u64,
+        episodes: u64,
+        recent: VecDeque<EpisodeRecord>,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    pub struct Checkpoint {
+        env: EnvSettings,
+        state: State,
+    }
+
+    impl From<Checkpoint> for super::Checkpoint {
+        fn from(c: Checkpoint) -> Self {
+            let s = c.state;
+            let k = s.config;
+            super::Checkpoint {
+                env: c.env,
+                state: TrainState {
+                    config: PpoConfig {
+                        num_envs: k.num_envs,
+                        rollout_len: k.rollout_len,
+                        total_steps: k.total_steps,
+                        minibatches: k.minibatches,
+                        epochs: k.epochs,
+                        learning_rate: k.learning_rate,
+                        anneal_lr: k.anneal_lr,
+                        gamma: k.gamma,
+                        gae_lambda: k.gae_lambda,
+                        norm_adv: k.norm_adv,
+                        normalize_obs: true,
+                        normalize_reward: true,
+                        loss: k.loss,
+                        max_grad_norm: k.max_grad_norm,
+                        hidden: k.hidden,
+                        segment_updates: k.segment_updates,
+                    },
+                    seed: s.seed,
+                    agent: s.agent,
+                    adam: s.adam,
+                    obs_stats: s.obs_stats,
+                    rewards: s.rewards,
+                    update: s.update,
+                    global_step: s.global_step,
+                    episodes: s.episodes,
+                    recent: s.recent,
+                },
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ppo::agent::Agent;
+    use crate::ppo::train::PpoConfig;
+
+    fn checkpoint() -> Checkpoint {
+        let config = PpoConfig {
+            hidden: vec![8],
+            ..PpoConfig::default()
+        };
+        let agent = Agent::new(3, 1, &config.hidden, &mut shared::rng::Rng::new(4));
+        let n = agent.len();
+        Checkpoint {
+            env: EnvSettings {
+                task: TaskId::VPush as u8,
+                sigma: 0.5,
+                mee_weight: 1.0,
+                horizon: 300,
+            },
+            state: TrainState {
+                obs_stats: crate::ppo::normalize::RunningStats::new(3),
+                rewards: crate::ppo::normalize::RewardScaler::new(config.num_envs, config.gamma),
+                config,
+                seed: 9,
+                agent,
+                adam: crate::ppo::adam::Adam::new(n),
+                update: 20,
+                global_step: 40_960,
+                episodes: 77,
+                recent: Default::default(),
+            },
+        }
+    }
+
+    fn framed(version: u16, payload: &[u8]) -> Vec<u8> {
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(payload);
+        let crc = crc32(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn a_checkpoint_round_trips_and_another_version_is_refused_by_number() {
+        let c = checkpoint();
+        assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
+        let payload = postcard::to_stdvec(&c).unwrap();
+        assert_eq!(
+            Checkpoint::decode(&framed(3, &payload)),
+            Err(CheckpointError::Version(3))
+        );
+        // A format-2 payload is not a format-1 one.
+        assert!(matches!(
+            Checkpoint::decode(&framed(1, &payload)),
+            Err(CheckpointError::Payload(_))
+        ));
+    }
+
+    #[test]
+    fn a_format_1_checkpoint_reads_with_both_normalisations_on() {
+        // Written by the last format-1 build: `codesign train --task vpush --steps 512 --seed 5`
+        // with `{"ppo": {"hidden": [4], "num_envs": 1, "rollout_len": 256, "minibatches": 4,
+        // "epochs": 1}}`.
+        let bytes = include_bytes!("../../tests/data/checkpoint-format1.bin");
+        assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 1);
+        let c = Checkpoint::decode(bytes).unwrap();
+        assert_eq!(c.task(), Ok(TaskId::VPush));
+        assert_eq!(
+            (c.state.seed, c.state.global_step, c.state.update),
+            (5, 512, 2)
+        );
+        let k = &c.state.config;
+        assert_eq!(
+            (k.hidden.as_slice(), k.num_envs, k.rollout_len),
+            (&[4][..], 1, 256)
+        );
+        assert!(k.normalize_obs && k.normalize_reward);
+        // The trained state came through: the observation statistics counted its 512 steps.
+        assert!(
+            c.state.obs_stats.count > 512.0,
+            "{}",
+            c.state.obs_stats.count
+        );
+        // Written again, it is format 2 and reads back the same.
+        let again = c.encode();
+        assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
+        assert_eq!(Checkpoint::decode(&again).unwrap(), c);
     }
 }
