@@ -1,8 +1,8 @@
 """Stable-Baselines3's PPO against `codesign train` on the same world (not run in CI).
 
-Both learn Catch (or VPush) without disturbance with SB3's batch shape (1 environment x 2,048
-steps, minibatches of 64, 10 epochs, learning rate 3e-4); both deterministic policies are then
-scored on the very same episodes (the seeds of `codesign evaluate --seed 12345`,
+Both learn Catch (or VPush) without disturbance, codesign by default in SB3's batch shape
+(1 environment x 2,048 steps, minibatches of 64, 10 epochs, learning rate 3e-4); both
+deterministic policies are then scored on the very same episodes (the seeds of `codesign evaluate --seed 12345`,
 `cagecoopt.evaluation_seed`). For every budget in `--steps`, SB3 is scored at that point of one
 run (scoring time is not training time), codesign by a run of that budget (its learning rate is
 annealed over the run, as a user would run it). Prints success with a Wilson 95 % interval, the
@@ -10,11 +10,14 @@ training wall time and steps per second, per seed and budget, as a Markdown tabl
 seed, codesign's wall time to the success SB3 reached at the largest budget, against SB3's.
 
 codesign runs with the normalisation switches given by `--normalize` (default off: SB3's own
-default, and the difference that BENCHMARKS.md measured to matter), everything else its defaults.
+default, and the difference that BENCHMARKS.md measured to matter) and, with `--shape codesign`,
+in its own batch shape (8 environments x 256 steps, stepped in parallel) at SB3's learning rate;
+everything else is its defaults.
 
 Needs `pip install ./python stable-baselines3` and a release `codesign` (`--codesign`).
 Usage: python python/bench/sb3_vs_codesign.py [--task catch] [--steps 100352,1003520]
-       [--seeds 1,2,3] [--learners codesign,sb3] [--normalize off] [--torch-threads N]
+       [--seeds 1,2,3] [--learners codesign,sb3] [--normalize off] [--shape sb3|codesign]
+       [--torch-threads N]
 """
 
 import argparse
@@ -93,11 +96,12 @@ def run_sb3(task, budgets, seed, episodes):
     return score.rows
 
 
-def run_codesign(binary, task, budget, seed, episodes, work, normalize):
+def run_codesign(binary, task, budget, seed, episodes, work, normalize, shape):
     out = os.path.join(work, f"{task}-s{seed}-{budget}")
-    cfg = os.path.join(work, "sb3-shape.json")
+    cfg = os.path.join(work, "config.json")
+    ppo = dict(SB3_SHAPE) if shape == "sb3" else {"learning_rate": SB3_SHAPE["learning_rate"]}
     with open(cfg, "w") as f:
-        json.dump({"ppo": dict(SB3_SHAPE, normalize_obs=normalize, normalize_reward=normalize)}, f)
+        json.dump({"ppo": dict(ppo, normalize_obs=normalize, normalize_reward=normalize)}, f)
     start = time.perf_counter()
     subprocess.run([binary, "train", "--task", task, "--sigma", "0", "--steps", str(budget),
                     "--seed", str(seed), "--config", cfg, "--out", out, "--quiet"], check=True)
@@ -121,6 +125,8 @@ def main():
                     help="which to run, in order: codesign, sb3 or both")
     ap.add_argument("--normalize", default="off", choices=["on", "off"],
                     help="codesign's observation and reward normalisation")
+    ap.add_argument("--shape", default="sb3", choices=["sb3", "codesign"],
+                    help="codesign's batch shape: SB3's, or its own at SB3's learning rate")
     ap.add_argument("--torch-threads", type=int, default=0,
                     help="torch's intra-op threads for SB3 (0: torch's default)")
     a = ap.parse_args()
@@ -132,11 +138,12 @@ def main():
         import torch
         torch.set_num_threads(a.torch_threads)
     print(f"{a.task}, sigma 0, budgets {budgets}, {a.episodes} evaluation episodes "
-          f"(seed {EVAL_SEED}), codesign normalisation {a.normalize}")
+          f"(seed {EVAL_SEED}), codesign normalisation {a.normalize}, shape {a.shape}")
     print("| learner | seed | steps | success (95% CI) | training wall s | steps/s |")
     print("|---|---|---|---|---|---|")
     names = {"sb3": "SB3 PPO, defaults",
-             "codesign": f"codesign train, SB3's shape, normalisation {a.normalize}"}
+             "codesign": f"codesign train, {'SB3' if a.shape == 'sb3' else 'its own'} shape, "
+                         f"normalisation {a.normalize}"}
     with tempfile.TemporaryDirectory() as work:
         for seed in [int(s) for s in a.seeds.split(",")]:
             rows = {}
@@ -145,7 +152,7 @@ def main():
                     got = run_sb3(a.task, budgets, seed, a.episodes)
                 else:
                     got = [(b, *run_codesign(a.codesign, a.task, b, seed, a.episodes, work,
-                                             a.normalize == "on")) for b in budgets]
+                                             a.normalize == "on", a.shape)) for b in budgets]
                 rows[k] = got
                 for budget, wins, wall in got:
                     p, lo, hi = wilson(wins, a.episodes)
