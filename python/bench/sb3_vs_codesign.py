@@ -63,8 +63,9 @@ def evaluate_sb3(model, task, episodes):
     return wins
 
 
-def run_sb3(task, budgets, seed, episodes):
-    """One SB3 run to the largest budget, scored at each: [(budget, wins, training wall s)]."""
+def run_sb3(task, budgets, seed, episodes, report):
+    """One SB3 run to the largest budget, scored at each: [(budget, wins, training wall s)],
+    each row also given to `report` as soon as it is scored."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -88,6 +89,7 @@ def run_sb3(task, budgets, seed, episodes):
                 self.rows.append((self.todo.pop(0), evaluate_sb3(self.model, task, episodes),
                                   wall))
                 self.scoring += time.perf_counter() - t
+                report(*self.rows[-1])
 
     model = PPO("MlpPolicy", cagecoopt.make(task, sigma=0.0), seed=seed, device="cpu", verbose=0)
     score = Score()
@@ -148,16 +150,19 @@ def main():
         for seed in [int(s) for s in a.seeds.split(",")]:
             rows = {}
             for k in learners:
-                if k == "sb3":
-                    got = run_sb3(a.task, budgets, seed, a.episodes)
-                else:
-                    got = [(b, *run_codesign(a.codesign, a.task, b, seed, a.episodes, work,
-                                             a.normalize == "on", a.shape)) for b in budgets]
-                rows[k] = got
-                for budget, wins, wall in got:
+                def report(budget, wins, wall):
                     p, lo, hi = wilson(wins, a.episodes)
                     print(f"| {names[k]} | {seed} | {budget:,} | {p:.2f} ({lo:.2f}-{hi:.2f}) | "
                           f"{wall:,.0f} | {budget / wall:,.0f} |", flush=True)
+
+                if k == "sb3":
+                    rows[k] = run_sb3(a.task, budgets, seed, a.episodes, report)
+                else:
+                    rows[k] = []
+                    for b in budgets:
+                        rows[k].append((b, *run_codesign(a.codesign, a.task, b, seed, a.episodes,
+                                                         work, a.normalize == "on", a.shape)))
+                        report(*rows[k][-1])
             if "sb3" in rows and "codesign" in rows:
                 _, goal, sb3_wall = rows["sb3"][-1]
                 reach = [(b, wall) for b, wins, wall in rows["codesign"] if wins >= goal]
