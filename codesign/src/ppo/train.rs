@@ -53,7 +53,8 @@ pub struct PpoConfig {
     /// Normalise observations by their running mean and standard deviation (gymnasium's
     /// `NormalizeObservation`, as CleanRL wraps its environments). Default true. Off, the
     /// statistics stay at mean 0 and variance 1, so the policy sees the observation as the
-    /// environment gives it (clipped at 10), as Stable-Baselines3's PPO does by default.
+    /// environment gives it (clipped at 10, and divided by sqrt(1 + 1e-8)), as
+    /// Stable-Baselines3's PPO does by default.
     pub normalize_obs: bool,
     /// Divide rewards by the running standard deviation of the discounted return (gymnasium's
     /// `NormalizeReward`, as CleanRL wraps its environments). Default true. Off, the critic
