@@ -658,25 +658,35 @@ mod tests {
         }
     }
 
+    /// VPush state `seq` with the object `ahead` m straight in front of the V's apex.
+    fn ahead_of_the_v(seq: u64, ahead: f64) -> RobotState {
+        let mut s = state(TaskId::VPush, seq);
+        s.object_pose[0] = s.tool_pose[0] + ahead;
+        s.object_pose[1] = s.tool_pose[1];
+        s
+    }
+
+    /// The first distance ahead of the apex (in 5 mm steps) where the V of `m` cages the
+    /// object: just inside its mouth. 2 m ahead the object is free.
+    fn caged_distance(m: &crate::task::Morphology) -> f64 {
+        (1..200)
+            .map(|k| k as f64 * 0.005)
+            .find(|d| min_escape_energy(m, ShapeId(0), &ahead_of_the_v(1, *d)) > 0.0)
+            .expect("a caged position ahead of the apex")
+    }
+
     #[test]
     fn the_object_is_lost_after_a_second_out_of_the_cage_and_not_before() {
         let task = TaskId::VPush;
         let p = policy(task);
         let blob = p.blob();
         let mut c = Controller::new(&blob, ControllerConfig::new(ShapeId(0))).unwrap();
-        let m = blob.morphology.clone();
-        // An object just inside the V's mouth is caged; one 2 m ahead is not.
-        let at = |seq: u64, ahead: f64| {
-            let mut s = state(task, seq);
-            s.object_pose[0] = s.tool_pose[0] + ahead;
-            s.object_pose[1] = s.tool_pose[1];
-            s
-        };
-        let caged = (1..200)
-            .map(|k| k as f64 * 0.005)
-            .find(|d| min_escape_energy(&m, ShapeId(0), &at(1, *d)) > 0.0)
-            .expect("a caged position ahead of the apex");
-        assert_eq!(min_escape_energy(&m, ShapeId(0), &at(1, 2.0)), 0.0);
+        let caged = caged_distance(&blob.morphology);
+        assert_eq!(
+            min_escape_energy(&blob.morphology, ShapeId(0), &ahead_of_the_v(1, 2.0)),
+            0.0
+        );
+        let at = ahead_of_the_v;
         let mut seq = 1;
         let mut step = |c: &mut Controller<'_>, ahead: f64| {
             c.step(Some(&at(seq, ahead)), now(seq));
@@ -702,18 +712,8 @@ mod tests {
         let task = TaskId::VPush;
         let p = policy(task);
         let blob = p.blob();
-        let m = blob.morphology.clone();
-        // The V's mouth cages an object just ahead of the apex; 2 m ahead it is free.
-        let at = |seq: u64, ahead: f64| {
-            let mut s = state(task, seq);
-            s.object_pose[0] = s.tool_pose[0] + ahead;
-            s.object_pose[1] = s.tool_pose[1];
-            s
-        };
-        let caged = (1..200)
-            .map(|k| k as f64 * 0.005)
-            .find(|d| min_escape_energy(&m, ShapeId(0), &at(1, *d)) > 0.0)
-            .expect("a caged position ahead of the apex");
+        let caged = caged_distance(&blob.morphology);
+        let at = ahead_of_the_v;
         let pushing = |c: &Controller<'_>, threshold: f64| {
             c.velocity()
                 .iter()
