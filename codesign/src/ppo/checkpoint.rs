@@ -116,7 +116,7 @@ impl Checkpoint {
 mod v1 {
     use std::collections::VecDeque;
 
-    use serde::{Deserialize, Serialize};
+    use serde::Deserialize;
 
     use super::EnvSettings;
     use crate::env::EpisodeRecord;
@@ -125,7 +125,7 @@ mod v1 {
     use crate::ppo::normalize::{RewardScaler, RunningStats};
     use crate::ppo::train::{PpoConfig, TrainState};
 
-    #[derive(Serialize, Deserialize)]
+    #[derive(Deserialize)]
     pub struct Config {
         num_envs: usize,
         rollout_len: usize,
@@ -143,7 +143,7 @@ mod v1 {
         segment_updates: u64,
     }
 
-    #[derive(Serialize, Deserialize)]
+    #[derive(Deserialize)]
     pub struct State {
         config: Config,
         seed: u64,
@@ -157,7 +157,7 @@ mod v1 {
         recent: VecDeque<EpisodeRecord>,
     }
 
-    #[derive(Serialize, Deserialize)]
+    #[derive(Deserialize)]
     pub struct Checkpoint {
         env: EnvSettings,
         state: State,
