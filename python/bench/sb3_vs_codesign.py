@@ -3,9 +3,9 @@
 Both learn Catch (or VPush) without disturbance, codesign by default in SB3's batch shape
 (1 environment x 2,048 steps, minibatches of 64, 10 epochs, learning rate 3e-4); both
 deterministic policies are then scored on the very same episodes (the seeds of
-`codesign evaluate --seed 12345`, `cagecoopt.evaluation_seed`). For every budget in `--steps`, SB3 is scored at that point of one
-run (scoring time is not training time), codesign by a run of that budget (its learning rate is
-annealed over the run, as a user would run it). Prints success with a Wilson 95 % interval, the
+`codesign evaluate --seed 12345`, `cagecoopt.evaluation_seed`). For every budget in `--steps`,
+SB3 is scored at that point of one run (scoring time is not training time), codesign by a run of
+that budget (its learning rate is annealed over the run, as a user would run it). Prints success with a Wilson 95 % interval, the
 training wall time and steps per second, per seed and budget, as a Markdown table; then, per
 seed, codesign's wall time to the success SB3 reached at the largest budget, against SB3's.
 
