@@ -83,6 +83,10 @@ def run_sb3(task, budgets, seed, episodes, report):
         # Called as each rollout starts, after the previous update: the policy has then
         # learned from exactly `num_timesteps` steps.
         def _on_rollout_start(self):
+            self.score_due()
+
+        def score_due(self):
+            """Scores every budget the run has reached and not yet scored."""
             while self.todo and self.num_timesteps >= self.todo[0]:
                 wall = time.perf_counter() - self.start - self.scoring
                 t = time.perf_counter()
@@ -94,7 +98,7 @@ def run_sb3(task, budgets, seed, episodes, report):
     model = PPO("MlpPolicy", cagecoopt.make(task, sigma=0.0), seed=seed, device="cpu", verbose=0)
     score = Score()
     model.learn(total_timesteps=max(budgets), callback=score)
-    score._on_rollout_start()
+    score.score_due()  # the last update ends the run without starting another rollout
     return score.rows
 
 
