@@ -1,7 +1,8 @@
 //! Both ends of the iceoryx2 protocol (feature `ipc`): the robot publishes [`RobotState`] and
-//! reads [`Command`]; the runtime reads states and publishes commands and [`Telemetry`]. The
-//! services are `<prefix>/<suffix>` with the settings of [`crate::wire::service`], defined here
-//! once for `runtime` and `firmware-sim` (and a bridge to a real robot) alike.
+//! reads [`Command`]; the runtime reads states and publishes commands and [`Telemetry`];
+//! observers read telemetry ([`TelemetryPorts`]) or states ([`StateWatch`]). The services are
+//! `<prefix>/<suffix>` with the settings of [`crate::wire::service`], defined here once for
+//! `runtime` and `firmware-sim` (and a bridge to a real robot) alike.
 //!
 //! Setup (`open`, `update_connections`) may allocate inside iceoryx2; sending and receiving do
 //! not (iceoryx2 0.9.3, checked by `runtime/tests/ipc_allocations.rs`). Errors are values that
@@ -146,6 +147,19 @@ fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
         .map_err(failed(what.1))
 }
 
+/// Drains `states` and returns the newest state (by sequence number) in it.
+fn newest_state(
+    states: &Subscriber<ipc::Service, RobotState, ()>,
+) -> Result<Option<RobotState>, PortError> {
+    let mut newest: Option<RobotState> = None;
+    while let Some(s) = states.receive().map_err(failed("receive state"))? {
+        if newest.is_none_or(|n| s.seq > n.seq) {
+            newest = Some(*s);
+        }
+    }
+    Ok(newest)
+}
+
 /// Whether SIGINT or SIGTERM has arrived, waiting `cycle` first (`Duration::ZERO`: just look).
 /// Latched in `seen`: iceoryx2 reports a signal to one `Node::wait` only (it swaps the last
 /// signal out), so a process that waits in more than one place would otherwise lose it.
@@ -262,6 +276,33 @@ impl TelemetryPorts {
     }
 }
 
+/// An observer's port: the robot's states in (a lab dashboard; the HIL tests, to act on what the
+/// robot reports instead of on a guess of how long it takes).
+pub struct StateWatch {
+    /// The node (kept alive while the port is).
+    pub node: Node<ipc::Service>,
+    states: Subscriber<ipc::Service, RobotState, ()>,
+}
+
+impl StateWatch {
+    /// Opens (or creates) the state service of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<StateWatch, PortError> {
+        let node = node()?;
+        let states = subscriber(
+            &node,
+            prefix,
+            service::STATE_SUFFIX,
+            ("open state service", "create state subscriber"),
+        )?;
+        Ok(StateWatch { node, states })
+    }
+
+    /// Drains the state buffer and returns the newest state (by sequence number) in it.
+    pub fn newest_state(&self) -> Result<Option<RobotState>, PortError> {
+        newest_state(&self.states)
+    }
+}
+
 /// The runtime's ports: states in, commands and telemetry out.
 pub struct RuntimePorts {
     /// The node (kept alive while the ports are).
@@ -332,13 +373,7 @@ impl RuntimePorts {
 
     /// Drains the state buffer and returns the newest state (by sequence number) in it.
     pub fn newest_state(&self) -> Result<Option<RobotState>, PortError> {
-        let mut newest: Option<RobotState> = None;
-        while let Some(s) = self.states.receive().map_err(failed("receive state"))? {
-            if newest.is_none_or(|n| s.seq > n.seq) {
-                newest = Some(*s);
-            }
-        }
-        Ok(newest)
+        newest_state(&self.states)
     }
 
     /// Publishes a command.

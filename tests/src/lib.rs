@@ -1,6 +1,7 @@
 //! Hardware-in-the-loop tests: `runtime run` against `firmware-sim serve` as separate processes
 //! over iceoryx2, in lock-step, with unique service names. This library holds what the tests
-//! share: finding the two binaries, making blobs, running the same control path in-process.
+//! share: finding the two binaries, making blobs, watching the robot's states, running the same
+//! control path in-process.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -14,6 +15,7 @@ use firmware_sim::serve::Robot;
 use firmware_sim::{Fidelity, SceneConfig};
 use shared::blob::{Provenance, decode};
 use shared::control::{Controller, ControllerConfig};
+pub use shared::ports::StateWatch;
 use shared::rng::Rng;
 use shared::task::{Morphology, ShapeId, TaskId};
 use shared::wire::RobotState;
@@ -112,6 +114,33 @@ pub fn spawn_sim(task: TaskId, service: &str, extra: &[&str]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn firmware-sim")
+}
+
+/// Watches the robot's states until one satisfies `done` (at most 30 s: these VMs wake threads
+/// tens of milliseconds late, never seconds). On a timeout, kills `children` and panics with
+/// `what`.
+pub fn watch_until(
+    watch: &StateWatch,
+    children: &mut [&mut Child],
+    what: &str,
+    done: impl Fn(&RobotState) -> bool,
+) -> RobotState {
+    let start = std::time::Instant::now();
+    let mut last = None;
+    while start.elapsed() < std::time::Duration::from_secs(30) {
+        if let Some(s) = watch.newest_state().expect("read robot states") {
+            if done(&s) {
+                return s;
+            }
+            last = Some(s);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    for c in children.iter_mut() {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+    panic!("no robot state {what} within 30 s; the last one: {last:?}");
 }
 
 /// `runtime run` of `blob` on `service`, with extra arguments.

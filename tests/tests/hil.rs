@@ -211,37 +211,49 @@ fn a_frozen_robot_brings_a_safe_stop_and_resumes_when_allowed() {
 
 #[test]
 fn a_killed_runtime_leaves_the_robot_stopped_by_its_reflex_and_a_new_one_can_take_over() {
+    use shared::wire::state_flags::REFLEX_STOP;
     let task = TaskId::Scoop;
     let dir = temp_dir("kill");
     let blob = dir.join("policy.blob");
     std::fs::write(&blob, blob_bytes(task, 3)).unwrap();
     let service = unique_service("kill");
     let fs = dir.join("sim.json");
-    // 2,000 cycles; a cycle without a command waits 5 ms, so the reflex comes 100 ms after the
-    // runtime dies.
-    let sim = spawn_sim(
+    // A session longer than the test (the second runtime ends it); a cycle without a command
+    // waits 5 ms, so the reflex comes 100 ms after the runtime dies. Each step waits for what the
+    // robot reports, not for a guess of how long the other side takes.
+    let mut sim = spawn_sim(
         task,
         &service,
         &[
             "--cycles",
-            "2000",
+            "100000000",
             "--cycle-timeout-ms",
             "5",
             "--final-state",
             fs.to_str().unwrap(),
         ],
     );
+    let watch = StateWatch::open(&service).expect("watch the robot's states");
     let mut rt = spawn_runtime(&blob, &service, &[]);
-    std::thread::sleep(std::time::Duration::from_millis(200));
+    let driven = watch_until(&watch, &mut [&mut sim, &mut rt], "past cycle 100", |s| {
+        s.seq >= 100
+    });
+    assert_eq!(driven.flags & REFLEX_STOP, 0, "{driven:?}");
     rt.kill().unwrap(); // SIGKILL: no cleanup of its iceoryx2 resources.
     let _ = rt.wait();
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    // A new runtime on the same service starts without manual cleanup and drives the rest.
+    let stopped = watch_until(&watch, &mut [&mut sim], "flagged REFLEX_STOP", |s| {
+        s.flags & REFLEX_STOP != 0
+    });
+    drop(watch);
+    // A new runtime on the same service starts without manual cleanup, drives 1,000 cycles
+    // and ends the episode.
     let rs = dir.join("rt2.json");
     let rt2 = spawn_runtime(
         &blob,
         &service,
         &[
+            "--cycles",
+            "1000",
             "--give-up-after",
             "50",
             "--state-timeout-ms",
@@ -250,22 +262,26 @@ fn a_killed_runtime_leaves_the_robot_stopped_by_its_reflex_and_a_new_one_can_tak
             rs.to_str().unwrap(),
         ],
     );
+    let (ok2, err2) = finish(rt2);
+    if !ok2 {
+        let _ = sim.kill();
+    }
     let (ok, err) = finish(sim);
+    assert!(ok2, "second runtime: {err2}");
     assert!(ok, "{err}");
-    let (ok, err) = finish(rt2);
-    assert!(ok, "second runtime: {err}");
     let (s, r2) = (read_json(&fs), read_json(&rs));
     assert!(s["reflex_stops"].as_u64().unwrap() >= 1, "{s}");
-    // The second runtime drove the robot to its last cycle, and the reflex cleared once its
-    // commands came.
-    assert!(r2["robot_cycles"].as_u64().unwrap() >= 100, "{r2}");
-    assert_eq!(r2["last_state"]["seq"], 2000, "{r2}");
-    let flags = s["last_state"]["flags"].as_u64().unwrap() as u32;
-    assert_eq!(
-        flags & shared::wire::state_flags::REFLEX_STOP,
-        0,
-        "the reflex did not clear: {s}"
+    assert_eq!(s["end"], "episode-done", "{s}");
+    // The second runtime drove the robot from after the reflex to the episode's end, and the
+    // reflex cleared once its commands came.
+    assert!(r2["robot_cycles"].as_u64().unwrap() >= 1000, "{r2}");
+    assert!(
+        r2["last_state"]["seq"].as_u64().unwrap() > stopped.seq,
+        "{r2} {stopped:?}"
     );
+    assert_eq!(s["last_state"]["seq"], r2["last_state"]["seq"], "{s} {r2}");
+    let flags = s["last_state"]["flags"].as_u64().unwrap() as u32;
+    assert_eq!(flags & REFLEX_STOP, 0, "the reflex did not clear: {s}");
 }
 
 #[test]
@@ -536,7 +552,7 @@ fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
     let service = unique_service("goes-away");
     let rs = dir.join("rt.json");
     let mut sim = spawn_sim(task, &service, &[]);
-    let rt = spawn_runtime(
+    let mut rt = spawn_runtime(
         &blob,
         &service,
         &[
@@ -548,7 +564,11 @@ fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
             rs.to_str().unwrap(),
         ],
     );
-    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let watch = StateWatch::open(&service).expect("watch the robot's states");
+    watch_until(&watch, &mut [&mut sim, &mut rt], "past cycle 100", |s| {
+        s.seq >= 100
+    });
+    drop(watch);
     sim.kill().expect("SIGKILL the simulator");
     let _ = sim.wait();
     let (ok, err) = finish(rt);

@@ -81,9 +81,13 @@ fn a_signal_mid_run_ends_the_episode_gracefully_and_the_simulator_with_it() {
     std::fs::write(&blob, blob_bytes(TaskId::PandaUPush, 3)).unwrap();
     for sig in ["INT", "TERM"] {
         let service = unique_service(&format!("sig-mid-{sig}"));
-        let sim = spawn_sim(TaskId::PandaUPush, &service, &["--mode", "lockstep"]);
-        let rt = spawn_runtime(&blob, &service, &["--mode", "lockstep"]);
-        std::thread::sleep(Duration::from_millis(1500));
+        let mut sim = spawn_sim(TaskId::PandaUPush, &service, &["--mode", "lockstep"]);
+        let mut rt = spawn_runtime(&blob, &service, &["--mode", "lockstep"]);
+        let watch = StateWatch::open(&service).expect("watch the robot's states");
+        watch_until(&watch, &mut [&mut sim, &mut rt], "past cycle 100", |s| {
+            s.seq >= 100
+        });
+        drop(watch);
         let (ok, err) = end_with(rt, sig, "runtime mid-run");
         assert!(ok, "runtime SIG{sig}: {err}");
         assert!(
