@@ -16,6 +16,8 @@ fn pipeline(out: &Path, config: &Path) -> Command {
         "--seed",
         "3",
         "--ablations",
+        "--budget",
+        "smoke",
     ])
     .arg("--config")
     .arg(config)
@@ -104,7 +106,9 @@ fn a_killed_pipeline_rerun_ends_as_an_uninterrupted_one() {
     let dir = std::env::temp_dir().join(format!("codesign-pipeline-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    // A short training run keeps the test fast; everything else is the quick budget.
+    // A short training run and the smoke budget keep the test fast: what it checks (every
+    // stage's files, the report, resuming after a kill in each long stage) is the same at
+    // any budget.
     let config = dir.join("config.json");
     std::fs::write(
         &config,

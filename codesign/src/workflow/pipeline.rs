@@ -37,18 +37,67 @@ use crate::workflow::train::{self, Training};
 /// How much search and evaluation a pipeline run spends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Budget {
+    /// A check that every stage runs and writes its files, in a minute or two (with a short
+    /// training from `--config`): 5 MTBO iterations, 20 episodes per sweep point and per final
+    /// evaluation. Its figures say nothing about the design.
+    Smoke,
     /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
     Quick,
     /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations.
     Paper,
 }
 
+/// What a [`Budget`] spends, stage by stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Spend {
+    /// MTBO iterations.
+    pub iterations: usize,
+    /// Episodes per MTBO query.
+    pub query_episodes: usize,
+    /// Episodes per disturbance level of each sweep.
+    pub sweep_episodes: usize,
+    /// Episodes of the final evaluations (the blob, and the random baseline).
+    pub final_episodes: usize,
+    /// Rollout states `export` measures the int8 error over, and its float-against-int8
+    /// evaluation episodes.
+    pub export: (usize, usize),
+}
+
 impl Budget {
     /// The command-line name, as `summary.json` records it.
     pub fn name(self) -> &'static str {
         match self {
+            Budget::Smoke => "smoke",
             Budget::Quick => "quick",
             Budget::Paper => "paper",
+        }
+    }
+
+    /// What this budget spends on `task`.
+    pub fn spend(self, task: TaskId) -> Spend {
+        let full = Spend {
+            iterations: task.spec().design_iterations as usize,
+            query_episodes: episodes_per_query(Method::Mtbo),
+            sweep_episodes: 250,
+            final_episodes: TEST_EPISODES,
+            export: (10_000, 200),
+        };
+        match self {
+            Budget::Smoke => Spend {
+                iterations: 5,
+                query_episodes: 5,
+                sweep_episodes: 20,
+                final_episodes: 20,
+                export: (2_000, 20),
+            },
+            // The quick budget halves the authors' episodes per MTBO query.
+            Budget::Quick => Spend {
+                iterations: 30,
+                query_episodes: full.query_episodes / 2,
+                sweep_episodes: 100,
+                ..full
+            },
+            Budget::Paper => full,
         }
     }
 }
@@ -102,17 +151,13 @@ fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>> {
 /// quiet). Returns the summary it wrote.
 pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     let task = a.task;
-    let quick = a.budget == Budget::Quick;
-    // The quick budget halves the authors' episodes per MTBO query.
-    let (iterations, sweep_episodes, query_episodes) = if quick {
-        (30, 100, episodes_per_query(Method::Mtbo) / 2)
-    } else {
-        (
-            task.spec().design_iterations as usize,
-            250,
-            episodes_per_query(Method::Mtbo),
-        )
-    };
+    let Spend {
+        iterations,
+        query_episodes,
+        sweep_episodes,
+        final_episodes,
+        export: (export_states, export_episodes),
+    } = a.budget.spend(task);
     crate::io::create_dir(&a.out)?;
 
     let train_dir = a.out.join(pipeline::TRAIN);
@@ -167,8 +212,8 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             morphology: None,
             from_optimize: Some(search_dir.clone()),
             out: blob_path.clone(),
-            states: 10_000,
-            episodes: 200,
+            states: export_states,
+            episodes: export_episodes,
             seed: 7,
             bound: export::ERROR_BOUND,
             accept_error: false,
@@ -187,7 +232,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         task,
         morphology: None,
         shape: None,
-        episodes: TEST_EPISODES,
+        episodes: final_episodes,
         sigma: None,
         seed: 12345,
         fidelity: Fidelity::Kinematic,
@@ -209,7 +254,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             seed: a.seed,
         },
         &world,
-        TEST_EPISODES,
+        final_episodes,
         12345,
     );
 
@@ -232,7 +277,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         &sweep_csv,
     )?;
 
-    if a.ablations || !quick {
+    if a.ablations || a.budget == Budget::Paper {
         for ab in ABLATIONS {
             let dir = a.out.join(ab.dir);
             let ckpt = dir.join(CHECKPOINT);
