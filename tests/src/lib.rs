@@ -95,7 +95,35 @@ pub fn blob_bytes(task: TaskId, seed: u64) -> Vec<u8> {
     .expect("encode")
 }
 
-/// `firmware-sim serve` for `task` at the arm fidelity, lock-step, with extra arguments.
+/// A blob whose policy commands `action` (in [-1, 1] per component) whatever it observes, for
+/// `task` at its midpoint design: a scripted motion through the real control path.
+pub fn constant_blob(task: TaskId, action: &[f64]) -> Vec<u8> {
+    let spec = task.spec();
+    let (obs, act) = (spec.observation.len(), spec.actions.len());
+    assert_eq!(action.len(), act, "one value per action");
+    let mut rng = Rng::new(1);
+    let mut agent = Agent::new(obs, act, &[64, 64], &mut rng);
+    let out = &mut agent.actor.layers[2];
+    out.w.iter_mut().for_each(|w| *w = 0.0);
+    out.b.copy_from_slice(action);
+    let stats = RunningStats::new(obs);
+    let states: Vec<Vec<f64>> = (0..200)
+        .map(|_| (0..obs).map(|_| rng.normal(0.0, 1.0)).collect())
+        .collect();
+    let q = quantise(&agent, &stats, &states).expect("quantise");
+    q.encode(
+        &Morphology::midpoint(task),
+        Provenance {
+            seed: 0,
+            training_steps: 0,
+            success_rate: 0.0,
+        },
+    )
+    .expect("encode")
+}
+
+/// `firmware-sim serve` for `task` at the arm fidelity, lock-step, with extra arguments (seed 5
+/// unless they give one).
 pub fn spawn_sim(task: TaskId, service: &str, extra: &[&str]) -> Child {
     Command::new(binary("firmware-sim"))
         .args([
@@ -104,11 +132,14 @@ pub fn spawn_sim(task: TaskId, service: &str, extra: &[&str]) -> Child {
             task.name(),
             "--service",
             service,
-            "--seed",
-            "5",
             "--fidelity",
             "arm",
         ])
+        .args(if extra.contains(&"--seed") {
+            &[][..]
+        } else {
+            &["--seed", "5"][..]
+        })
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -174,17 +205,30 @@ pub fn finish(mut child: Child) -> (bool, String) {
 /// The HIL control path in one process: the robot of `firmware-sim serve` and the runtime's
 /// controller, cycle by cycle, exactly as lock-step serves them. Returns the last state.
 pub fn in_process(task: TaskId, blob: &[u8], seed: u64, cycles: u64) -> RobotState {
-    let blob = decode(blob).expect("blob");
     let mut config = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), seed);
     config.fidelity = Fidelity::Arm;
+    in_process_with(config, blob, cycles, |_, _, _| {})
+}
+
+/// [`in_process`] on any scene (at arm fidelity), calling `each` with the cycle, the state and
+/// the controller after every step. Returns the last state.
+pub fn in_process_with(
+    mut config: SceneConfig,
+    blob: &[u8],
+    cycles: u64,
+    mut each: impl FnMut(u64, &RobotState, &mut Controller),
+) -> RobotState {
+    let blob = decode(blob).expect("blob");
+    config.fidelity = Fidelity::Arm;
+    let shape = config.shape;
     let mut robot = Robot::new(config).expect("scene");
-    let mut controller =
-        Controller::new(&blob, ControllerConfig::new(ShapeId(0))).expect("controller");
+    let mut controller = Controller::new(&blob, ControllerConfig::new(shape)).expect("controller");
     let mut last = RobotState::ZERO;
-    for _ in 0..cycles {
+    for cycle in 0..cycles {
         let s = robot.state();
         let cmd = controller.step(Some(&s), s.stamp_ns);
         robot.finish_cycle(Some(&cmd));
+        each(cycle, &s, &mut controller);
         last = s;
     }
     last

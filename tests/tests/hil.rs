@@ -722,3 +722,89 @@ fn runtime_monitor_prints_the_telemetry_of_a_run() {
         String::from_utf8_lossy(&silent.stderr)
     );
 }
+
+#[test]
+fn the_cage_monitor_flags_an_object_knocked_out_of_the_cage_and_never_one_kept_in_it() {
+    use firmware_sim::SceneConfig;
+    use shared::task::{Morphology, ShapeId};
+    use shared::wire::{pose, telemetry_events::OBJECT_LOST};
+    let task = TaskId::PandaUPush;
+    // Seed 2: the object starts in front of the mouth; at sigma 10 it is caged for 0.8 s, then
+    // knocked out for good after 1.1 s (found by scanning seeds 1-15 on this control path).
+    let seed = 2;
+    let scene = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), seed);
+    // A scripted push: full speed in -y (where the U's mouth faces at the start), aimed at the
+    // object from the tool's starting point.
+    let start = firmware_sim::serve::Robot::new(scene.clone())
+        .expect("scene")
+        .state();
+    let (dx, dy) = (
+        start.object_pose[pose::X] - start.tool_pose[pose::X],
+        start.object_pose[pose::Y] - start.tool_pose[pose::Y],
+    );
+    assert!(dy < 0.0 && dx.abs() < dy.abs(), "seed {seed}: {start:?}");
+    let blob_bytes = constant_blob(task, &[dx / dy.abs(), -1.0, 0.0]);
+    let dir = temp_dir("cage");
+    let blob = dir.join("push.blob");
+    std::fs::write(&blob, &blob_bytes).unwrap();
+    // 3 s: the push stays inside the workspace; a loss needs 1 s out of the cage.
+    let cycles = 3000;
+    let lost_after = 1000;
+    // No disturbance: the object is pushed inside the U to the end. A large one (10 N, the
+    // training value is 1.8): it is caged, knocked out, and stays out.
+    for (sigma, knocked_out) in [(0.0, false), (10.0, true)] {
+        let mut caged = Vec::new();
+        let mut lost = Vec::new();
+        in_process_with(
+            scene.clone().sigma(sigma),
+            &blob_bytes,
+            cycles,
+            |k, _, c| {
+                if c.min_escape_energy() > 0.0 {
+                    caged.push(k);
+                }
+                if c.take_events() & OBJECT_LOST != 0 {
+                    lost.push(k);
+                }
+            },
+        );
+        // The cage was real: caged for at least half a second.
+        assert!(
+            caged.len() >= 500,
+            "sigma {sigma}: caged {} cycles",
+            caged.len()
+        );
+        let last_caged = *caged.last().unwrap();
+        if knocked_out {
+            // Out for good before the end, and flagged once, 1 s of robot time after the
+            // first cycle out.
+            assert!(
+                last_caged + lost_after < cycles,
+                "sigma {sigma}: {last_caged}"
+            );
+            assert_eq!(lost, [last_caged + 1 + lost_after], "sigma {sigma}");
+        } else {
+            assert_eq!(last_caged, cycles - 1, "sigma {sigma}");
+            assert!(lost.is_empty(), "sigma {sigma}: {lost:?}");
+        }
+        // The runtime against the simulator says the same (lock-step is the in-process path,
+        // bit for bit; the ramp to rest after --cycles is shorter than a loss).
+        let (sim, r) = hil_run_with(
+            task,
+            &blob,
+            &dir,
+            &format!("cage-{sigma}"),
+            &[
+                "--cycles",
+                "10000",
+                "--seed",
+                &seed.to_string(),
+                "--sigma",
+                &sigma.to_string(),
+            ],
+            &["--cycles", &cycles.to_string()],
+        );
+        assert_eq!(r["objects_lost"], lost.len(), "sigma {sigma}: {r}");
+        assert_eq!(sim["end"], "episode-done", "sigma {sigma}: {sim}");
+    }
+}
