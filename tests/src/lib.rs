@@ -79,20 +79,7 @@ pub fn blob_bytes(task: TaskId, seed: u64) -> Vec<u8> {
     for w in &mut agent.actor.layers[2].w {
         *w *= 60.0;
     }
-    let stats = RunningStats::new(obs);
-    let states: Vec<Vec<f64>> = (0..2000)
-        .map(|_| (0..obs).map(|_| rng.normal(0.0, 1.0)).collect())
-        .collect();
-    let q = quantise(&agent, &stats, &states).expect("quantise");
-    q.encode(
-        &Morphology::midpoint(task),
-        Provenance {
-            seed,
-            training_steps: 0,
-            success_rate: 0.0,
-        },
-    )
-    .expect("encode")
+    encode_blob(task, &agent, &mut rng, seed)
 }
 
 /// A blob whose policy commands `action` (in [-1, 1] per component) whatever it observes, for
@@ -106,15 +93,22 @@ pub fn constant_blob(task: TaskId, action: &[f64]) -> Vec<u8> {
     let out = &mut agent.actor.layers[2];
     out.w.iter_mut().for_each(|w| *w = 0.0);
     out.b.copy_from_slice(action);
+    encode_blob(task, &agent, &mut rng, 0)
+}
+
+/// `agent` as a blob for `task` at its midpoint design, quantised over 2,000 standard normal
+/// observations drawn from `rng`, without observation normalisation.
+fn encode_blob(task: TaskId, agent: &Agent, rng: &mut Rng, seed: u64) -> Vec<u8> {
+    let obs = task.spec().observation.len();
     let stats = RunningStats::new(obs);
-    let states: Vec<Vec<f64>> = (0..200)
+    let states: Vec<Vec<f64>> = (0..2000)
         .map(|_| (0..obs).map(|_| rng.normal(0.0, 1.0)).collect())
         .collect();
-    let q = quantise(&agent, &stats, &states).expect("quantise");
+    let q = quantise(agent, &stats, &states).expect("quantise");
     q.encode(
         &Morphology::midpoint(task),
         Provenance {
-            seed: 0,
+            seed,
             training_steps: 0,
             success_rate: 0.0,
         },
