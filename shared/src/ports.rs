@@ -147,6 +147,19 @@ fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
         .map_err(failed(what.1))
 }
 
+/// A subscriber to robot `prefix`'s states (the runtime's, or an observer's).
+fn state_subscriber(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+) -> Result<Subscriber<ipc::Service, RobotState, ()>, PortError> {
+    subscriber(
+        node,
+        prefix,
+        service::STATE_SUFFIX,
+        ("open state service", "create state subscriber"),
+    )
+}
+
 /// Drains `states` and returns the newest state (by sequence number) in it.
 fn newest_state(
     states: &Subscriber<ipc::Service, RobotState, ()>,
@@ -288,12 +301,7 @@ impl StateWatch {
     /// Opens (or creates) the state service of robot `prefix`.
     pub fn open(prefix: &str) -> Result<StateWatch, PortError> {
         let node = node()?;
-        let states = subscriber(
-            &node,
-            prefix,
-            service::STATE_SUFFIX,
-            ("open state service", "create state subscriber"),
-        )?;
+        let states = state_subscriber(&node, prefix)?;
         Ok(StateWatch { node, states })
     }
 
@@ -317,12 +325,7 @@ impl RuntimePorts {
     /// Opens (or creates) the state, command and telemetry services of robot `prefix`.
     pub fn open(prefix: &str) -> Result<RuntimePorts, PortError> {
         let node = node()?;
-        let states = subscriber(
-            &node,
-            prefix,
-            service::STATE_SUFFIX,
-            ("open state service", "create state subscriber"),
-        )?;
+        let states = state_subscriber(&node, prefix)?;
         let commands = publisher(
             &node,
             prefix,
