@@ -729,8 +729,9 @@ fn the_cage_monitor_flags_an_object_knocked_out_of_the_cage_and_never_one_kept_i
     use shared::task::{Morphology, ShapeId};
     use shared::wire::{pose, telemetry_events::OBJECT_LOST};
     let task = TaskId::PandaUPush;
-    // Seed 2: the object starts in front of the mouth; at sigma 10 it is caged for 0.8 s, then
-    // knocked out for good after 1.1 s (found by scanning seeds 1-15 on this control path).
+    // Seed 2: the object starts in front of the mouth; at sigma 10 it is caged for most of the
+    // first second, then knocked out for good (found by scanning seeds 1-15 at sigma 0-12 on this
+    // control path).
     let seed = 2;
     let scene = SceneConfig::new(Morphology::midpoint(task), ShapeId(0), seed);
     // A scripted push: full speed in -y (where the U's mouth faces at the start), aimed at the
@@ -749,7 +750,8 @@ fn the_cage_monitor_flags_an_object_knocked_out_of_the_cage_and_never_one_kept_i
     std::fs::write(&blob, &blob_bytes).unwrap();
     // 3 s: the push stays inside the workspace; a loss needs 1 s out of the cage.
     let cycles = 3000;
-    let lost_after = 1000;
+    // The monitor's rule in cycles of 1 ms (in_process_with runs the default ControllerConfig).
+    let lost_after = shared::control::ControllerConfig::new(ShapeId(0)).lost_after_ns / 1_000_000;
     // No disturbance: the object is pushed inside the U to the end. A large one (10 N, the
     // training value is 1.8): it is caged, knocked out, and stays out.
     for (sigma, knocked_out) in [(0.0, false), (10.0, true)] {
