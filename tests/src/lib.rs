@@ -168,6 +168,15 @@ pub fn watch_until(
     panic!("no robot state {what} within 30 s; the last one: {last:?}");
 }
 
+/// Waits until the robot on `service` is past `cycle` (a runtime is driving it), as
+/// [`watch_until`] does.
+pub fn wait_past_cycle(service: &str, cycle: u64, children: &mut [&mut Child]) {
+    let watch = StateWatch::open(service).expect("watch the robot's states");
+    watch_until(&watch, children, &format!("past cycle {cycle}"), |s| {
+        s.seq >= cycle
+    });
+}
+
 /// `runtime run` of `blob` on `service`, with extra arguments.
 pub fn spawn_runtime(blob: &Path, service: &str, extra: &[&str]) -> Child {
     Command::new(binary("runtime"))

@@ -564,11 +564,7 @@ fn a_runtime_without_a_robot_says_so_and_one_whose_robot_goes_away_flags_it() {
             rs.to_str().unwrap(),
         ],
     );
-    let watch = StateWatch::open(&service).expect("watch the robot's states");
-    watch_until(&watch, &mut [&mut sim, &mut rt], "past cycle 100", |s| {
-        s.seq >= 100
-    });
-    drop(watch);
+    wait_past_cycle(&service, 100, &mut [&mut sim, &mut rt]);
     sim.kill().expect("SIGKILL the simulator");
     let _ = sim.wait();
     let (ok, err) = finish(rt);

@@ -83,11 +83,7 @@ fn a_signal_mid_run_ends_the_episode_gracefully_and_the_simulator_with_it() {
         let service = unique_service(&format!("sig-mid-{sig}"));
         let mut sim = spawn_sim(TaskId::PandaUPush, &service, &["--mode", "lockstep"]);
         let mut rt = spawn_runtime(&blob, &service, &["--mode", "lockstep"]);
-        let watch = StateWatch::open(&service).expect("watch the robot's states");
-        watch_until(&watch, &mut [&mut sim, &mut rt], "past cycle 100", |s| {
-            s.seq >= 100
-        });
-        drop(watch);
+        wait_past_cycle(&service, 100, &mut [&mut sim, &mut rt]);
         let (ok, err) = end_with(rt, sig, "runtime mid-run");
         assert!(ok, "runtime SIG{sig}: {err}");
         assert!(

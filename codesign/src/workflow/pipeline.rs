@@ -37,8 +37,8 @@ use crate::workflow::train::{self, Training};
 /// How much search and evaluation a pipeline run spends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Budget {
-    /// A check that every stage runs and writes its files, in a minute or two (with a short
-    /// training from `--config`): 5 MTBO iterations, 20 episodes per sweep point and per final
+    /// A check that every stage runs and writes its files, quickly (with a short training from
+    /// `--config`): 5 MTBO iterations, 20 episodes per sweep point and per final
     /// evaluation. Its figures say nothing about the design.
     Smoke,
     /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
