@@ -23,6 +23,7 @@
 
 use crate::blob::PolicyBlob;
 use crate::mee::min_escape_energy;
+use crate::task::franka::{ArmSpec, JOINTS};
 use crate::task::joints::inside_limits;
 use crate::task::observation::observe;
 use crate::task::{CONTROL_PERIOD_NS, MAX_ACTION, MAX_OBSERVATION, ShapeId};
@@ -83,6 +84,9 @@ pub struct ControllerConfig {
     /// The object counts as lost (out of the cage for good) once its MEE, after being above 0,
     /// has stayed 0 for this long, ns of robot time.
     pub lost_after_ns: u64,
+    /// The arm whose joint limits a sane state keeps (Panda-UPush on a real Franka: the one it
+    /// reports); `None`, the task's own joint table (the simulated Panda's).
+    pub arm: Option<&'static ArmSpec>,
 }
 
 impl ControllerConfig {
@@ -97,6 +101,7 @@ impl ControllerConfig {
             pushing_threshold: 0.05,
             settle_cycles: 2000,
             lost_after_ns: 1_000_000_000,
+            arm: None,
         }
     }
 }
@@ -293,7 +298,12 @@ impl<'b> Controller<'b> {
             && now_ns.saturating_sub(s.stamp_ns) <= self.config.max_age_ns
             && s.task == self.blob.task() as u16
             && s.shape == self.config.shape.0 as u16
-            && inside_limits(spec.joints, &s.joints)
+            && match self.config.arm {
+                None => inside_limits(spec.joints, &s.joints),
+                Some(arm) => {
+                    (0..JOINTS).all(|i| (arm.q_min[i]..=arm.q_max[i]).contains(&s.joints[i]))
+                }
+            }
     }
 
     /// One 1 ms cycle. `state` is the newest state received since the last cycle, if any;
@@ -912,6 +922,33 @@ mod tests {
         assert_eq!(c.mode(), Mode::Running);
         // And a good one is used again.
         assert_eq!(c.step(Some(&state(task, 14)), now(14)).seq, 14);
+    }
+
+    #[test]
+    fn joint_limits_are_the_arms_the_config_names_or_else_the_tasks() {
+        use crate::task::franka::{FR3, PANDA};
+        let task = TaskId::PandaUPush;
+        let p = policy(task);
+        let blob = p.blob();
+        // Joint 6 at 4.0 rad: beyond the Panda's 3.7525, inside the FR3's 4.5169; joint 6 at
+        // 0.3 the other way round (the FR3's lower limit is 0.5445).
+        for (q6, arm, sane) in [
+            (4.0, None, false),
+            (4.0, Some(&PANDA), false),
+            (4.0, Some(&FR3), true),
+            (0.3, None, true),
+            (0.3, Some(&FR3), false),
+        ] {
+            let config = ControllerConfig {
+                arm,
+                ..ControllerConfig::new(ShapeId(0))
+            };
+            let mut c = Controller::new(&blob, config).unwrap();
+            let mut s = state(task, 1);
+            s.joints[5] = q6;
+            c.step(Some(&s), now(1));
+            assert_eq!(c.counters().stale == 0, sane, "q6 {q6}, arm {arm:?}");
+        }
     }
 
     #[test]

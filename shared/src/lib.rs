@@ -4,6 +4,7 @@
 //! the 1 kHz runtime (`runtime`) must agree on lives here exactly once, so that what `codesign`
 //! evaluated is, bit for bit, what `runtime` runs:
 //!
+//! - [`arm`]: the Franka arm's kinematics and Cartesian velocity servo (simulator and FCI runtime).
 //! - [`limits`]: the sizes and clocks everything builds on (a leaf: it imports nothing).
 //! - [`task`]: the four tasks of the paper (Catch, VPush, Panda-UPush, Scoop): morphology schemas,
 //!   shape sets, observation and action layouts, limits, disturbance and timing defaults.
@@ -24,6 +25,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod arm;
 pub mod blob;
 pub mod control;
 pub mod limits;

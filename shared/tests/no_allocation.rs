@@ -1,5 +1,6 @@
 //! The kernel allocates nothing: decoding a blob, 10,000 inferences, observations and MEE
-//! evaluations, counted by a global allocator that counts on this thread only.
+//! evaluations, controller steps, the arm's servo and kinematics, counted by a global allocator
+//! that counts on this thread only.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -175,6 +176,35 @@ fn a_hundred_thousand_controller_steps_allocate_nothing() {
         });
         assert_eq!(allocations, 0, "{task}: Controller::step allocated");
         assert!(controller.counters().safe_stops > 0);
+    }
+}
+
+#[test]
+fn the_arms_servo_and_kinematics_allocate_nothing() {
+    use shared::arm::{self, Servo};
+    use shared::task::franka::{FR3, PANDA, READY_POSE};
+    for spec in [&PANDA, &FR3] {
+        let mut servo = Servo::new(spec, 0.12);
+        let mut q = arm::place(spec, READY_POSE, 0.45, 0.25, 0.12, -1.5).expect("reachable");
+        let (sum, n, bytes) = counted(|| {
+            let mut sum = 0.0;
+            for k in 0..10_000 {
+                let t = k as f64 * 1e-3;
+                servo.step(&q, 1e-3, [0.1 * t.sin(), 0.05 * t.cos(), 0.2]);
+                for (qi, v) in q.iter_mut().zip(servo.dq) {
+                    *qi += v * 1e-3;
+                }
+                sum += arm::tool_pose(&arm::forward(&q))[5] + arm::twist(&q, &servo.dq)[0];
+            }
+            sum
+        });
+        assert!(sum.is_finite());
+        assert_eq!(
+            (n, bytes),
+            (0, 0),
+            "{}: {n} allocations, {bytes} bytes",
+            spec.name
+        );
     }
 }
 

@@ -46,7 +46,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
             "3614abacd0841e10eedb4413f9685eacb561f757e4b61f1d664c3aac62dcd9bd",
             "7236cf30a97f6eb3ff23c843f9118fa0a3ce00aa6c168bfdf9284527593cba99",
             "47bca5468d301ed9991fe7fc1b1b0ba4b5a142927cfdcfa6c4de9d599ac0efa0",
-            "e36e76fe8e37b06ad9188cc6e864ccf423279149ad6676fb27089e5f8c34b0eb",
+            "909bbdcd608285b5a65f0499a4b721b49550562361991762ff88d5fb8c3037c0",
         ],
     ),
     (

@@ -2,10 +2,9 @@
 //! Table top at z = 0 (the Panda's base plane); the tool's frame is at the flange, 0.12 m above
 //! the table *(ref)*, and its plates hang down to the objects' height.
 
-use std::f64::consts::FRAC_PI_2;
-
 use rapier3d::prelude::*;
 use shared::task::geometry::{U_HEIGHT, U_THICKNESS, U_TIP_HEIGHT, UTool};
+use shared::task::upush::{START_RANGE, START_YAW};
 use shared::wire::RobotState;
 
 use super::{Bodies, Fidelity, SceneConfig, SceneError};
@@ -16,9 +15,6 @@ use super::disturbance::Applied;
 
 /// Gap between the plates' lower edge and the table, m.
 const PLATE_CLEARANCE: f64 = 0.002;
-/// Start yaw of the tool: its opening faces -y, toward the object and goal (the reference
-/// resets put both at lower y than the end effector).
-pub const START_YAW: f64 = -FRAC_PI_2;
 /// Shortest distance between goal and object at reset *(ref)*.
 const MIN_GOAL_DISTANCE: f64 = 0.1;
 
@@ -85,7 +81,8 @@ impl UPush {
             ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(contact.floor as f32),
         );
         // Resets *(ref)*.
-        let ee = [rng.uniform(0.3, 0.6), rng.uniform(0.2, 0.3)];
+        let [(x0, x1), (y0, y1)] = START_RANGE;
+        let ee = [rng.uniform(x0, x1), rng.uniform(y0, y1)];
         let obj = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
         let goal = loop {
             let g = [rng.uniform(0.35, 0.55), rng.uniform(-0.3, obj[1] - 0.08)];
@@ -188,7 +185,7 @@ impl UPush {
         s.goal = [self.goal[0], self.goal[1], 0.0];
         if let Some(arm) = &self.arm {
             s.joints = arm.q;
-            s.joint_velocities = arm.dq;
+            s.joint_velocities = arm.dq();
             // A position-based kinematic body reports the velocity rapier derived from its
             // motion; the arm's own twist is the exact one.
             let t = arm.twist();

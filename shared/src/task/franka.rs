@@ -1,6 +1,8 @@
-//! The Franka Panda, from Franka's published documentation (see `docs/tasks.md`): the modified
-//! (Craig) DH table, joint and Cartesian limits, the ready pose and the communication reflex.
-//! `firmware-sim` simulates an arm with these numbers; `runtime` limits its commands to them.
+//! The Franka arms, from Franka's published documentation (see `docs/tasks.md` and
+//! `docs/franka.md`): the modified (Craig) DH table both the Panda (FER) and the FR3 share, each
+//! arm's joint and Cartesian limits ([`ArmSpec`]: [`PANDA`], [`FR3`]), the ready pose and the
+//! communication reflex. `firmware-sim` simulates a Panda with these numbers; `runtime` limits its
+//! commands to the numbers of the arm the robot reports.
 
 use core::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
@@ -70,6 +72,170 @@ pub const READY_POSE: [f64; JOINTS] = [
     FRAC_PI_2,
     FRAC_PI_4,
 ];
+
+/// The FR3's numbers (Franka's FR3 datasheet and libfranka's `rate_limiting.h` for FCI v10).
+pub mod fr3 {
+    use super::{JOINTS, RateLimits, VelocityEnvelope};
+
+    /// Joint position lower limits, rad (datasheet).
+    pub const Q_MIN: [f64; JOINTS] = [-2.7437, -1.7837, -2.9007, -3.0421, -2.8065, 0.5445, -3.0159];
+    /// Joint position upper limits, rad (datasheet).
+    pub const Q_MAX: [f64; JOINTS] = [2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159];
+    /// libfranka's `kLimitEps`: its rate limiter aims this far inside every robot threshold, so
+    /// that a limited signal never trips the robot's check by a rounding.
+    pub const LIMIT_EPS: f64 = 1e-3;
+    /// Joint speed limits, rad/s, one [`LIMIT_EPS`] inside the robot's 2.62 / 5.26 / 4.18.
+    pub const DQ_MAX: [f64; JOINTS] = [
+        2.62 - LIMIT_EPS,
+        2.62 - LIMIT_EPS,
+        2.62 - LIMIT_EPS,
+        2.62 - LIMIT_EPS,
+        5.26 - LIMIT_EPS,
+        4.18 - LIMIT_EPS,
+        5.26 - LIMIT_EPS,
+    ];
+    /// Joint acceleration limits, rad/s^2, inside the robot's 10.
+    pub const DDQ_MAX: [f64; JOINTS] = [10.0 - LIMIT_EPS; JOINTS];
+    /// Joint jerk limits, rad/s^3, inside the robot's 5000.
+    pub const DDDQ_MAX: [f64; JOINTS] = [5000.0 - LIMIT_EPS; JOINTS];
+    /// Cartesian translation limits (robot: 3 m/s, 9 m/s^2, 4500 m/s^3), inside by [`LIMIT_EPS`].
+    pub const TRANSLATION_LIMITS: RateLimits = RateLimits {
+        velocity: 3.0 - LIMIT_EPS,
+        acceleration: 9.0 - LIMIT_EPS,
+        jerk: 4500.0 - LIMIT_EPS,
+    };
+    /// Cartesian rotation limits (robot: 2.5 rad/s, 17 rad/s^2, 8500 rad/s^3).
+    pub const ROTATION_LIMITS: RateLimits = RateLimits {
+        velocity: 2.5 - LIMIT_EPS,
+        acceleration: 17.0 - LIMIT_EPS,
+        jerk: 8500.0 - LIMIT_EPS,
+    };
+    /// The position-based joint speed limits of the FR3 (libfranka's
+    /// `computeUpperLimitsJointVelocity`, from the robot's URDF): the allowed speed falls to zero
+    /// toward each joint limit.
+    pub const VELOCITY_ENVELOPE: [VelocityEnvelope; JOINTS] = [
+        VelocityEnvelope::new(-2.7501, 2.7501, 2.62, 0.30, 6.0),
+        VelocityEnvelope::new(-1.7918, 1.7918, 2.62, 0.20, 2.585),
+        VelocityEnvelope::new(-2.9065, 2.9065, 2.62, 0.20, 3.5),
+        VelocityEnvelope::new(-3.0481, -0.1458, 2.62, 0.30, 4.0),
+        VelocityEnvelope::new(-2.8101, 2.8101, 5.26, 0.35, 17.0),
+        VelocityEnvelope::new(0.54092, 4.5205, 4.18, 0.35, 5.5),
+        VelocityEnvelope::new(-3.0196, 3.0196, 5.26, 0.35, 17.0),
+    ];
+}
+
+/// One joint's position-based speed limit (the FR3's): moving toward a limit `d` away, the speed
+/// is at most `sqrt(2 deceleration d) - offset`, and never above `max_velocity`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityEnvelope {
+    /// Lower joint limit the envelope is measured from, rad.
+    pub q_min: f64,
+    /// Upper joint limit, rad.
+    pub q_max: f64,
+    /// Speed cap, rad/s.
+    pub max_velocity: f64,
+    /// Offset subtracted from the braking speed, rad/s.
+    pub offset: f64,
+    /// Deceleration the braking speed assumes, rad/s^2.
+    pub deceleration: f64,
+}
+
+impl VelocityEnvelope {
+    /// An envelope from its five numbers.
+    pub const fn new(
+        q_min: f64,
+        q_max: f64,
+        max_velocity: f64,
+        offset: f64,
+        deceleration: f64,
+    ) -> Self {
+        VelocityEnvelope {
+            q_min,
+            q_max,
+            max_velocity,
+            offset,
+            deceleration,
+        }
+    }
+
+    /// The same envelope with its deceleration at most half `acceleration`: one a joint limited
+    /// to `acceleration` follows as it closes, staying inside this one wherever this allows any
+    /// speed (the servo's; the robot judges by this one).
+    pub fn trackable(&self, acceleration: f64) -> VelocityEnvelope {
+        VelocityEnvelope {
+            deceleration: self.deceleration.min(acceleration) / 2.0,
+            ..*self
+        }
+    }
+
+    /// The allowed speed range `(lower, upper)` at joint position `q`, rad/s, one
+    /// [`fr3::LIMIT_EPS`] inside the robot's (libfranka's `kJointVelocityLimitsTolerance`).
+    pub fn range(&self, q: f64) -> (f64, f64) {
+        let brake = |d: f64| libm::sqrt((2.0 * self.deceleration * d).max(0.0)) - self.offset;
+        let upper = brake(self.q_max - q).max(0.0).min(self.max_velocity) - fr3::LIMIT_EPS;
+        let lower = -(brake(q - self.q_min).max(0.0).min(self.max_velocity)) + fr3::LIMIT_EPS;
+        (lower, upper)
+    }
+}
+
+/// The numbers of one arm the servo and the runtime limit commands to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmSpec {
+    /// The arm's name on the command line: `panda` or `fr3`.
+    pub name: &'static str,
+    /// Joint position lower limits, rad.
+    pub q_min: [f64; JOINTS],
+    /// Joint position upper limits, rad.
+    pub q_max: [f64; JOINTS],
+    /// Joint speed limits, rad/s.
+    pub dq_max: [f64; JOINTS],
+    /// Joint acceleration limits, rad/s^2.
+    pub ddq_max: [f64; JOINTS],
+    /// Joint jerk limits, rad/s^3.
+    pub dddq_max: [f64; JOINTS],
+    /// Cartesian translation limits.
+    pub translation: RateLimits,
+    /// Cartesian rotation limits.
+    pub rotation: RateLimits,
+    /// Position-based speed limits, where the arm has them (the FR3).
+    pub envelope: Option<[VelocityEnvelope; JOINTS]>,
+}
+
+/// The Franka Panda (FER, FCI v5); also the arm `firmware-sim` simulates.
+pub const PANDA: ArmSpec = ArmSpec {
+    name: "panda",
+    q_min: Q_MIN,
+    q_max: Q_MAX,
+    dq_max: DQ_MAX,
+    ddq_max: DDQ_MAX,
+    dddq_max: DDDQ_MAX,
+    translation: TRANSLATION_LIMITS,
+    rotation: ROTATION_LIMITS,
+    envelope: None,
+};
+
+/// The Franka Research 3 (FCI v10).
+pub const FR3: ArmSpec = ArmSpec {
+    name: "fr3",
+    q_min: fr3::Q_MIN,
+    q_max: fr3::Q_MAX,
+    dq_max: fr3::DQ_MAX,
+    ddq_max: fr3::DDQ_MAX,
+    dddq_max: fr3::DDDQ_MAX,
+    translation: fr3::TRANSLATION_LIMITS,
+    rotation: fr3::ROTATION_LIMITS,
+    envelope: Some(fr3::VELOCITY_ENVELOPE),
+};
+
+/// The arms by name.
+pub const ARMS: [&ArmSpec; 2] = [&PANDA, &FR3];
+
+impl ArmSpec {
+    /// The arm called `name` (`panda`, `fr3`).
+    pub fn by_name(name: &str) -> Option<&'static ArmSpec> {
+        ARMS.into_iter().find(|a| a.name == name)
+    }
+}
 
 /// After this many consecutive 1 ms cycles without a command the robot stops with a
 /// communication-constraints reflex.
@@ -148,12 +314,42 @@ mod tests {
     }
 
     #[test]
-    fn ready_pose_is_inside_the_joint_limits() {
+    fn ready_pose_is_inside_the_joint_limits_of_both_arms() {
+        for arm in ARMS {
+            for (i, r) in READY_POSE.iter().enumerate() {
+                assert!(
+                    arm.q_min[i] < *r && *r < arm.q_max[i],
+                    "{} joint {i}",
+                    arm.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_fr3_envelope_is_libfrankas_formula_and_closes_at_the_limits() {
+        // libfranka's computeUpperLimitsJointVelocity for joint 2 at q = 1.0: min(2.62,
+        // max(0, -0.2 + sqrt(5.17 (1.7918 - 1.0)))) - 1e-3.
+        let (lo, hi) = fr3::VELOCITY_ENVELOPE[1].range(1.0);
+        let expected = (-0.2f64 + (5.17f64 * (1.7918 - 1.0)).sqrt()).min(2.62) - 1e-3;
+        assert!((hi - expected).abs() < 1e-12, "{hi} {expected}");
+        // Mid-range the cap binds; at a limit the speed toward it is (about) zero.
+        assert!((lo + 2.62 - 1e-3).abs() < 1e-12, "{lo}");
+        for e in fr3::VELOCITY_ENVELOPE {
+            let (_, at_max) = e.range(e.q_max);
+            let (at_min, _) = e.range(e.q_min);
+            assert!(at_max <= 0.0 && at_min >= 0.0, "{e:?}");
+        }
+        // The datasheet's limits lie inside the URDF's the envelope is measured from.
         for i in 0..JOINTS {
+            let e = fr3::VELOCITY_ENVELOPE[i];
             assert!(
-                Q_MIN[i] < READY_POSE[i] && READY_POSE[i] < Q_MAX[i],
+                e.q_min <= fr3::Q_MIN[i] && fr3::Q_MAX[i] <= e.q_max,
                 "joint {i}"
             );
         }
+        assert_eq!(ArmSpec::by_name("fr3"), Some(&FR3));
+        assert_eq!(ArmSpec::by_name("panda"), Some(&PANDA));
+        assert_eq!(ArmSpec::by_name("ur5"), None);
     }
 }

@@ -18,7 +18,7 @@ pub mod observation;
 pub mod scoop;
 pub mod shape;
 pub mod success;
-mod upush;
+pub mod upush;
 mod vpush;
 
 use core::fmt;

@@ -15,6 +15,13 @@ use super::shape::{ShapeKind, ShapeSpec, shape, square};
 use super::{Contact, Disturbance, DisturbanceKind, FrictionRule, TaskId, TaskSpec, Timing};
 use crate::wire::pose::{X, Y, YAW};
 
+/// Start yaw of the tool: its opening faces -y, toward the object and goal (the reference
+/// resets put both at lower y than the end effector).
+pub const START_YAW: f64 = -core::f64::consts::FRAC_PI_2;
+
+/// Where the reference's resets put the flange, m: x in [0.3, 0.6], y in [0.2, 0.3] *(ref)*.
+pub const START_RANGE: [(f64, f64); 2] = [(0.3, 0.6), (0.2, 0.3)];
+
 pub(super) static SPEC: TaskSpec = TaskSpec {
     id: TaskId::PandaUPush,
     name: "panda-upush",
