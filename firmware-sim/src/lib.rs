@@ -9,10 +9,12 @@
 //! - [`scene`]: the worlds, at two fidelities: `kinematic` (the tool as a velocity-driven body,
 //!   the task's training physics step) and `arm` (the tool on the simulated robot under its
 //!   limits, physics every 1 ms control cycle);
-//! - [`arm`]: the simulated Franka Panda (DH kinematics, damped least squares, Franka's limits)
+//! - [`arm`]: the simulated Franka Panda (integrated from `shared::arm`'s kinematics and servo)
 //!   and the scoop gripper's joints;
 //! - [`serve`]: the robot over iceoryx2, lock-step or free-run, with the communication reflex and
 //!   fault injection;
+//! - [`perceive`]: a scene's object and goal published as perception, for a robot that reports only
+//!   its joints (FCI);
 //! - [`files`]: atomic file writes, for every binary of the workspace;
 //! - everything random comes from `shared::rng`.
 //!
@@ -21,6 +23,7 @@
 
 pub mod arm;
 pub mod files;
+pub mod perceive;
 pub mod scene;
 pub mod serve;
 

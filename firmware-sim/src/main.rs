@@ -50,10 +50,6 @@ struct SceneArgs {
 }
 
 #[derive(Debug, Subcommand)]
-#[expect(
-    clippy::large_enum_variant,
-    reason = "parsed once at start-up; boxing the serve flags would only obscure clap's derive"
-)]
 enum Command {
     /// Serve a scene over iceoryx2 as the robot: a state per 1 ms cycle, commands applied.
     Serve {
@@ -105,6 +101,29 @@ enum Command {
         /// Write the last state and the run's counters to this JSON file (atomically).
         #[arg(long)]
         final_state: Option<PathBuf>,
+    },
+    /// Publish a scene's object pose and goal as perception (`<name>/perception`), for
+    /// `runtime run --robot fci:HOST`: a stand-in for motion capture. The object stays where the
+    /// scene's reset puts it (nothing here moves it).
+    Perceive {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// iceoryx2 service name prefix.
+        #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
+        service: String,
+        /// Samples per second.
+        #[arg(long, default_value_t = 1000.0)]
+        rate_hz: f64,
+        /// Stop after this many seconds (default: until interrupted).
+        #[arg(long)]
+        seconds: Option<f64>,
+    },
+    /// Write the FR3 as a MuJoCo model (MJCF) for an FCI simulator (franka-sim's `$FR3_MJCF`):
+    /// the DH chain, the FR3's joint limits and Franka's published link inertias.
+    Fr3Model {
+        /// Where to write it (atomically).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Measure raw scene stepping on one core: simulated seconds per wall-clock second.
     Bench {
@@ -334,6 +353,28 @@ fn bench(tasks: Vec<TaskId>, sim_seconds: f64, repeats: u32) -> Result<(), Strin
     Ok(())
 }
 
+fn run_perceive(
+    scene: &SceneArgs,
+    service: String,
+    rate_hz: f64,
+    seconds: Option<f64>,
+) -> Result<(), String> {
+    let duration = match seconds {
+        None => None,
+        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(s) => return Err(format!("--seconds {s} must be a positive number")),
+    };
+    let config = firmware_sim::perceive::PerceiveConfig {
+        scene: scene.config()?,
+        service,
+        rate_hz,
+        duration,
+    };
+    let published = firmware_sim::perceive::perceive(&config)?;
+    eprintln!("firmware-sim perceive: {published} samples published");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -343,6 +384,16 @@ fn main() -> ExitCode {
             sim_seconds,
             repeats,
         } => bench(task, sim_seconds, repeats),
+        Command::Perceive {
+            scene,
+            service,
+            rate_hz,
+            seconds,
+        } => run_perceive(&scene, service, rate_hz, seconds),
+        Command::Fr3Model { out } => {
+            firmware_sim::files::write_atomically(&out, firmware_sim::arm::mjcf::fr3().as_bytes())
+                .map_err(|e| format!("{}: {e}", out.display()))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

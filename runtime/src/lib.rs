@@ -8,6 +8,7 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod fci;
 pub mod histogram;
 pub mod monitor;
 pub mod os;
@@ -440,18 +441,18 @@ fn cycles(
 
 /// The task's rules over the robot's states: the state reached by each policy period is
 /// judged, as training judges the state after each action.
-struct Judged {
-    judge: Judge,
-    first_seq: u64,
-    period: u64,
+pub(crate) struct Judged {
+    pub(crate) judge: Judge,
+    pub(crate) first_seq: u64,
+    pub(crate) period: u64,
     /// The sequence number of the next state to judge.
-    next: u64,
+    pub(crate) next: u64,
 }
 
 impl Judged {
     /// Judges `s` if it is the next period's state, or newer (a newer state stands in for a
     /// dropped one).
-    fn see(&mut self, s: &RobotState, o: &mut Outcome) {
+    pub(crate) fn see(&mut self, s: &RobotState, o: &mut Outcome) {
         if s.seq < self.next {
             return;
         }

@@ -1,4 +1,4 @@
-//! `runtime`: runs a policy blob at 1 kHz against a robot over iceoryx2.
+//! `runtime`: runs a policy blob at 1 kHz against a robot over iceoryx2 or a Franka's FCI.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
@@ -99,6 +99,43 @@ struct RunArgs {
     /// Write the summary as JSON to this file (atomically).
     #[arg(long)]
     summary_json: Option<PathBuf>,
+    /// The robot: `iceoryx2` (the simulator's protocol, on `--service`) or `fci:HOST[:PORT]`, a
+    /// Franka's own interface (Panda-UPush blobs; the object's pose from `--perception`).
+    #[arg(long, default_value = "iceoryx2")]
+    robot: String,
+    /// FCI: the arm you expect (`panda` or `fr3`); the run refuses a robot that reports the
+    /// other. By default the arm the robot reports.
+    #[arg(long)]
+    arm: Option<String>,
+    /// FCI: connect, read and print the robot's state, move nothing.
+    #[arg(long)]
+    dry_run: bool,
+    /// FCI: iceoryx2 service prefix of perception (`<name>/perception`).
+    #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
+    perception: String,
+    /// FCI: perception older than this many ms of robot time hides the object (safe stop).
+    #[arg(long, default_value_t = 50)]
+    perception_max_age_ms: u64,
+    /// FCI: the flange's start position `X,Y` (m, robot base frame), reached before the episode
+    /// at the task's height and yaw; the middle of the task's reset range by default.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    start: Option<Vec<f64>>,
+    /// FCI: `enforce` real-time scheduling as libfranka does (a PREEMPT_RT kernel), or `ignore`
+    /// it (a simulator on an ordinary kernel).
+    #[arg(long, value_enum, default_value_t = RealtimeArg::Enforce)]
+    realtime: RealtimeArg,
+    /// FCI fault injection for tests: `CYCLE:JOINT:RAD_S` adds RAD_S to joint JOINT's (1-7)
+    /// command from episode cycle CYCLE on, a jump the robot must refuse.
+    #[arg(long)]
+    fault_velocity_step: Option<String>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum RealtimeArg {
+    /// Refuse to run without real-time scheduling.
+    Enforce,
+    /// Run without (simulators, ordinary kernels).
+    Ignore,
 }
 
 #[derive(Debug, Subcommand)]
@@ -232,7 +269,8 @@ fn summary_json(s: &RunSummary, allocations: u64) -> String {
     .to_string()
 }
 
-fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
+/// The bytes of `--blob`.
+fn read_blob(args: &RunArgs) -> Result<Vec<u8>, String> {
     let bytes = std::fs::read(&args.blob).map_err(|e| format!("{}: {e}", args.blob.display()))?;
     if bytes.len() > MAX_BLOB_LEN {
         return Err(format!(
@@ -241,7 +279,15 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
             bytes.len()
         ));
     }
-    let blob = decode(&bytes).map_err(|e| format!("{}: {e}", args.blob.display()))?;
+    Ok(bytes)
+}
+
+/// The blob in `bytes` and the shape of a run, validated.
+fn load<'b>(
+    bytes: &'b [u8],
+    args: &RunArgs,
+) -> Result<(shared::blob::PolicyBlob<'b>, shared::task::ShapeId), String> {
+    let blob = decode(bytes).map_err(|e| format!("{}: {e}", args.blob.display()))?;
     let spec = blob.task().spec();
     let shape = spec.parse_shape(&args.shape).ok_or_else(|| {
         format!(
@@ -250,6 +296,207 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
             blob.task()
         )
     })?;
+    Ok((blob, shape))
+}
+
+/// The loop's real-time set-up: `--cpu`, `--fifo`, `--mlock`.
+fn real_time_setup(args: &RunArgs) -> Result<(), String> {
+    if let Some(cpu) = args.cpu {
+        runtime::os::pin_to_cpu(cpu)?;
+    }
+    if let Some(p) = args.fifo {
+        runtime::os::set_fifo(p)?;
+    }
+    if args.mlock {
+        runtime::os::lock_memory()?;
+    }
+    Ok(())
+}
+
+/// `--fault-velocity-step CYCLE:JOINT:RAD_S`.
+fn velocity_step(text: &str) -> Result<runtime::fci::VelocityStep, String> {
+    let bad = || {
+        format!(
+            "--fault-velocity-step '{text}' is not CYCLE:JOINT:RAD_S (JOINT 1 to 7, RAD_S finite)"
+        )
+    };
+    let parts: Vec<&str> = text.split(':').collect();
+    let [cycle, joint, step] = parts[..] else {
+        return Err(bad());
+    };
+    let at_cycle: u64 = cycle.parse().map_err(|_| bad())?;
+    let joint: usize = joint.parse().map_err(|_| bad())?;
+    let step: f64 = step.parse().map_err(|_| bad())?;
+    if !(1..=7).contains(&joint) || !step.is_finite() {
+        return Err(bad());
+    }
+    Ok(runtime::fci::VelocityStep {
+        at_cycle,
+        joint: joint - 1,
+        step,
+    })
+}
+
+fn run_fci(args: RunArgs, host: String) -> Result<(), String> {
+    use runtime::fci::{FciConfig, FciEnd, FciSummary};
+    if host.is_empty() {
+        return Err("--robot fci:HOST needs the robot's address".into());
+    }
+    let bytes = read_blob(&args)?;
+    let (blob, shape) = load(&bytes, &args)?;
+    let arm = match &args.arm {
+        None => None,
+        Some(name) => Some(
+            shared::task::franka::ArmSpec::by_name(name)
+                .ok_or_else(|| format!("--arm '{name}' is neither 'panda' nor 'fr3'"))?,
+        ),
+    };
+    let [(x0, x1), (y0, y1)] = shared::task::upush::START_RANGE;
+    let start = match args.start.as_deref() {
+        None => [(x0 + x1) / 2.0, (y0 + y1) / 2.0],
+        Some(&[x, y]) if x.is_finite() && y.is_finite() => [x, y],
+        Some(v) => return Err(format!("--start {v:?} must be two finite numbers X,Y in m")),
+    };
+    let fault = args
+        .fault_velocity_step
+        .as_deref()
+        .map(velocity_step)
+        .transpose()?;
+    if args.perception_max_age_ms == 0 {
+        return Err("--perception-max-age-ms must be at least 1".into());
+    }
+    let mut controller = ControllerConfig::new(shape);
+    controller.resume = args.resume_after_stop;
+    real_time_setup(&args)?;
+    let config = FciConfig {
+        host,
+        arm,
+        enforce_realtime: matches!(args.realtime, RealtimeArg::Enforce),
+        dry_run: args.dry_run,
+        perception: args.perception.clone(),
+        perception_max_age: Duration::from_millis(args.perception_max_age_ms),
+        controller,
+        cycles: args.cycles,
+        start,
+        connect_timeout: Duration::from_secs_f64(args.connect_timeout.clamp(0.0, 1e6)),
+        fault,
+    };
+    let mut summary = FciSummary::default();
+    let result = runtime::fci::run(&blob, &config, &mut summary, &|on| {
+        COUNTING.store(on, Ordering::SeqCst);
+    });
+    COUNTING.store(false, Ordering::SeqCst);
+    let allocations = ALLOCATIONS.load(Ordering::SeqCst);
+    result.map_err(|e| e.to_string())?;
+    let text = fci_summary_text(&summary, allocations);
+    eprintln!("{text}");
+    if let Some(path) = &args.summary_json {
+        write_atomically(path, &fci_summary_json(&summary, allocations))?;
+    }
+    match &summary.end {
+        FciEnd::Reflex(names) => Err(format!(
+            "the robot stopped the motion with a reflex: {names} (clear the robot's error before the next run)"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Writes `text` to `path` through a temporary file and a rename.
+fn write_atomically(path: &std::path::Path, text: &str) -> Result<(), String> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn fci_summary_text(s: &runtime::fci::FciSummary, allocations: u64) -> String {
+    use runtime::fci::FciEnd;
+    let q: Vec<String> = s.connected_q.iter().map(|v| format!("{v:.4}")).collect();
+    let mut t = format!(
+        "runtime (FCI): {} (FCI v{}), joints at connection [{}]",
+        s.arm,
+        s.fci_version,
+        q.join(", ")
+    );
+    if s.end == FciEnd::DryRun {
+        return t + "; dry run: nothing moved";
+    }
+    let us = |ns: u64| ns as f64 / 1000.0;
+    t += &format!(
+        "; start pose reached in {} cycles; episode {} cycles ({} ms of robot time); compute p50 {:.1} us, p99 {:.1} us, max {:.1} us; robot's command success rate min {:.3}, last {:.3}; {} safe stops, {} stale cycles, {} cage breaks, {} objects lost, {} clipped commands; {} allocations in the callback; ended: {}",
+        s.start_cycles,
+        s.cycles,
+        s.robot_ms,
+        us(s.compute.quantile(0.5)),
+        us(s.compute.quantile(0.99)),
+        us(s.compute.max()),
+        s.success_rate_min,
+        s.success_rate_last,
+        s.safe_stops,
+        s.stale,
+        s.cage_breaks,
+        s.objects_lost,
+        s.clipped,
+        allocations,
+        s.end.name()
+    );
+    if matches!(s.end, FciEnd::Cycles | FciEnd::Signal) {
+        t += &format!(
+            " (motion brought to rest in {} cycles, MotionFinished sent)",
+            s.ramp_cycles
+        );
+    }
+    t
+}
+
+fn fci_summary_json(s: &runtime::fci::FciSummary, allocations: u64) -> String {
+    let last = s.last_state.unwrap_or(shared::wire::RobotState::ZERO);
+    serde_json::json!({
+        "arm": s.arm,
+        "fci_version": s.fci_version,
+        "connected_q": s.connected_q,
+        "start_cycles": s.start_cycles,
+        "cycles": s.cycles,
+        "robot_ms": s.robot_ms,
+        "compute_ns": {"p50": s.compute.quantile(0.5), "p99": s.compute.quantile(0.99),
+                       "max": s.compute.max()},
+        "command_success_rate": {"min": s.success_rate_min, "last": s.success_rate_last},
+        "safe_stops": s.safe_stops,
+        "stale_cycles": s.stale,
+        "cage_breaks": s.cage_breaks,
+        "objects_lost": s.objects_lost,
+        "clipped": s.clipped,
+        "allocations_in_callback": allocations,
+        "end": s.end.name(),
+        "reflex": match &s.end { runtime::fci::FciEnd::Reflex(n) => Some(n.clone()), _ => None },
+        "ramp_cycles": s.ramp_cycles,
+        "outcome": {"success": s.outcome.success, "success_at": s.outcome.success_at,
+                    "ended_at": s.outcome.ended_at, "judged": s.outcome.judged},
+        "last_state": {"seq": last.seq, "flags": last.flags, "tool_pose": last.tool_pose,
+                       "object_pose": last.object_pose, "joints": last.joints},
+    })
+    .to_string()
+}
+
+fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
+    if let Some(host) = args.robot.strip_prefix("fci:") {
+        if free_seconds.is_some() {
+            return Err("`runtime bench` runs against the iceoryx2 robot only".into());
+        }
+        let host = host.to_string();
+        return run_fci(args, host);
+    }
+    if args.robot != "iceoryx2" {
+        return Err(format!(
+            "--robot '{}' is neither 'iceoryx2' nor 'fci:HOST'",
+            args.robot
+        ));
+    }
+    if args.dry_run || args.arm.is_some() || args.fault_velocity_step.is_some() {
+        return Err("--dry-run, --arm and --fault-velocity-step are for --robot fci:HOST".into());
+    }
+    let bytes = read_blob(&args)?;
+    let (blob, shape) = load(&bytes, &args)?;
     let mut controller = ControllerConfig::new(shape);
     controller.resume = args.resume_after_stop;
     let (pacing, cycles) = match (args.mode, free_seconds) {
@@ -267,15 +514,7 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
         ),
         (ModeArg::Free, None) => (Pacing::FreeRun, args.cycles),
     };
-    if let Some(cpu) = args.cpu {
-        runtime::os::pin_to_cpu(cpu)?;
-    }
-    if let Some(p) = args.fifo {
-        runtime::os::set_fifo(p)?;
-    }
-    if args.mlock {
-        runtime::os::lock_memory()?;
-    }
+    real_time_setup(&args)?;
     let config = RunConfig {
         service: args.service,
         pacing,
@@ -299,11 +538,8 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
         .saturating_sub(started.load(Ordering::SeqCst));
     result.map_err(|e| e.to_string())?;
     eprintln!("{}", summary_text(&summary, allocations));
-    if let Some(path) = args.summary_json {
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, summary_json(&summary, allocations))
-            .and_then(|()| std::fs::rename(&tmp, &path))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+    if let Some(path) = &args.summary_json {
+        write_atomically(path, &summary_json(&summary, allocations))?;
     }
     Ok(())
 }

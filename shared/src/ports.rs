@@ -17,7 +17,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use crate::wire::{Command, RobotState, Telemetry, service};
+use crate::wire::{Command, Perception, RobotState, Telemetry, service};
 
 /// The longest service name, bytes (iceoryx2's own limit is larger).
 pub const MAX_SERVICE_NAME: usize = 200;
@@ -308,6 +308,92 @@ impl StateWatch {
     /// Drains the state buffer and returns the newest state (by sequence number) in it.
     pub fn newest_state(&self) -> Result<Option<RobotState>, PortError> {
         newest_state(&self.states)
+    }
+}
+
+/// Perception's port: what it sees of the scene out (`firmware-sim perceive`, a motion-capture
+/// bridge).
+pub struct PerceptionPorts {
+    /// The node (kept alive while the port is).
+    pub node: Node<ipc::Service>,
+    samples: Publisher<ipc::Service, Perception, ()>,
+    stop: core::cell::Cell<u32>,
+}
+
+impl PerceptionPorts {
+    /// Opens (or creates) the perception service of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<PerceptionPorts, PortError> {
+        let node = node()?;
+        let samples = publisher(
+            &node,
+            prefix,
+            service::PERCEPTION_SUFFIX,
+            ("open perception service", "create perception publisher"),
+        )?;
+        Ok(PerceptionPorts {
+            node,
+            samples,
+            stop: core::cell::Cell::new(0),
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM has arrived (once it has, always), after waiting `cycle`.
+    pub fn stop_requested(&self, cycle: Duration) -> bool {
+        stopped(&self.node, &self.stop, cycle)
+    }
+
+    /// Publishes a sample.
+    pub fn publish(&self, sample: &Perception) -> Result<(), PortError> {
+        self.samples
+            .send_copy(*sample)
+            .map(|_| ())
+            .map_err(failed("publish perception"))
+    }
+}
+
+/// The runtime's perception input on the FCI path: the newest sample of the scene.
+pub struct PerceptionWatch {
+    /// The node (kept alive while the port is).
+    pub node: Node<ipc::Service>,
+    samples: Subscriber<ipc::Service, Perception, ()>,
+    stop: core::cell::Cell<u32>,
+}
+
+impl PerceptionWatch {
+    /// Opens (or creates) the perception service of robot `prefix`.
+    pub fn open(prefix: &str) -> Result<PerceptionWatch, PortError> {
+        let node = node()?;
+        let samples = subscriber(
+            &node,
+            prefix,
+            service::PERCEPTION_SUFFIX,
+            ("open perception service", "create perception subscriber"),
+        )?;
+        Ok(PerceptionWatch {
+            node,
+            samples,
+            stop: core::cell::Cell::new(0),
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM has arrived (once it has, always); does not wait.
+    pub fn stop_requested(&self) -> bool {
+        stopped(&self.node, &self.stop, Duration::ZERO)
+    }
+
+    /// Drains the buffer and returns the newest sample (by sequence number) in it.
+    pub fn newest(&self) -> Result<Option<Perception>, PortError> {
+        let mut newest: Option<Perception> = None;
+        while let Some(s) = self
+            .samples
+            .receive()
+            .map_err(failed("receive perception"))?
+        {
+            if newest.is_none_or(|n| s.seq > n.seq) {
+                newest = Some(*s);
+            }
+        }
+        Ok(newest)
     }
 }
 

@@ -21,6 +21,9 @@ pub mod service {
     pub const COMMAND_SUFFIX: &str = "command";
     /// The runtime's telemetry: `<name>/telemetry`.
     pub const TELEMETRY_SUFFIX: &str = "telemetry";
+    /// The object's pose and the goal, from perception (motion capture, or `firmware-sim
+    /// perceive`), for a robot that reports only its own joints (FCI): `<name>/perception`.
+    pub const PERCEPTION_SUFFIX: &str = "perception";
     /// Samples a subscriber buffers; the reader drains them and keeps the newest.
     pub const SUBSCRIBER_BUFFER: usize = 8;
     /// Samples a late subscriber receives on connecting (the newest state or command).
@@ -210,6 +213,46 @@ impl RobotState {
     }
 }
 
+/// What perception reports of the scene: the object's pose and twist and the goal, for a robot
+/// that measures only itself (a Franka over FCI). The runtime joins it with the arm's state into
+/// one [`RobotState`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[cfg_attr(feature = "ipc", type_name("cagecoopt::Perception/1"))]
+#[repr(C)]
+pub struct Perception {
+    /// Sequence number, +1 per published sample.
+    pub seq: u64,
+    /// Time of the sample on perception's clock, ns.
+    pub stamp_ns: u64,
+    /// [`state_flags`] bits: [`state_flags::OBJECT_LOST`] when the object is not tracked.
+    pub flags: u32,
+    /// [`crate::task::ShapeId`] of the object.
+    pub shape: u16,
+    /// Padding, always 0.
+    pub reserved: u16,
+    /// Object pose: x, y, z (m), roll, pitch, yaw (rad), in the robot's base frame.
+    pub object_pose: [f64; 6],
+    /// Object twist: vx, vy, vz (m/s), wx, wy, wz (rad/s).
+    pub object_twist: [f64; 6],
+    /// Goal position x, y, z (m).
+    pub goal: [f64; 3],
+}
+
+impl Perception {
+    /// An all-zero sample (sequence 0: "nothing received yet").
+    pub const ZERO: Perception = Perception {
+        seq: 0,
+        stamp_ns: 0,
+        flags: 0,
+        shape: 0,
+        reserved: 0,
+        object_pose: [0.0; 6],
+        object_twist: [0.0; 6],
+        goal: [0.0; 3],
+    };
+}
+
 /// The runtime's command for one 1 ms cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
@@ -291,6 +334,7 @@ mod tests {
             24 + 8 * (6 * 4 + 3 + 7 + 7)
         );
         assert_eq!(core::mem::size_of::<Command>(), 24 + 8 * MAX_ACTION);
+        assert_eq!(core::mem::size_of::<Perception>(), 24 + 8 * (6 + 6 + 3));
         assert_eq!(
             core::mem::size_of::<Telemetry>(),
             32 + 8 + 8 * MAX_ACTION + 8 + 24
