@@ -52,11 +52,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "scoop",
         [
-            "0a80006296a32c2d841111a6f5b84b26ec7248ed16082f065531c34eaaee3ca2",
+            "e58dcf85e9a92d130a512e82923e37a7ae1f670c03cc94c118862b886bca48ea",
             "61c46207bab99eb5190dde3d4146fcdae6e4d9d9427c88ed191b7e50c361d29e",
-            "10ded7d7b4919ba7d587e798089e4976b0860609b421ca11f7673231a81dcbae",
+            "e27f1590b96ac81c066251d1f1ddc9680267ba350f417d30ff9a273a26e4796b",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",
-            "0806841002c9298950a0ef9597a93da3a8cdcac285f37b7dae8440bf05816196",
+            "ee2045ccd2c3146c382c1ccc3d26834c68c2f352dcfe0d56bb8a441088ee9f93",
         ],
     ),
 ];

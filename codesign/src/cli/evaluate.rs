@@ -45,6 +45,12 @@ pub struct EvaluateArgs {
     /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
     #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
     pub fidelity: Fidelity,
+    /// With `--blob` in the training world: run it through the runtime's controller (its rate
+    /// limiting, its policy clock on the 1 ms cycle), as the HIL path does; for measuring where a
+    /// gap between the worlds comes from. Needs a task whose training physics steps at 1 ms
+    /// (Scoop).
+    #[arg(long, requires = "blob")]
+    pub controller: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -74,6 +80,7 @@ impl EvaluateArgs {
             sigma: self.sigma,
             seed: self.seed,
             fidelity: self.fidelity,
+            controller: self.controller,
             shard: self.shard,
             sampling: crate::eval::Sampling::from_flag(self.stochastic),
             quiet: self.quiet,
@@ -99,6 +106,8 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
         let path = if a.blob.is_some() {
             if arm {
                 "blob through the HIL control path"
+            } else if a.controller {
+                "blob through the runtime's controller"
             } else {
                 "blob (int8)"
             }

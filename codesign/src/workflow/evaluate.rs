@@ -41,6 +41,10 @@ pub struct Evaluation {
     pub seed: u64,
     /// World fidelity: the training world, or the HIL world in-process.
     pub fidelity: Fidelity,
+    /// A blob through the runtime's `Controller` (its rate limiting, its policy clock on the
+    /// 1 ms cycle) in the training world too: one step of the HIL path at a time, to measure
+    /// where a gap between the two worlds comes from. At the arm fidelity a blob always runs so.
+    pub controller: bool,
     /// Only this shard `(I, N)` of the episodes (I, I+N, I+2N, ...).
     pub shard: Option<(usize, usize)>,
     /// The float policy's mean action or a sample (a blob runs its mean, always).
@@ -92,6 +96,16 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         return Err(Error::setting("--episodes", " must be at least 1"));
     }
     let arm = a.fidelity == Fidelity::Arm;
+    if a.controller && !arm && a.task.spec().timing.physics_dt != shared::task::ARM_PHYSICS_DT {
+        return Err(Error::setting(
+            "--controller",
+            format!(
+                ": {}'s training world steps {} s, not the controller's 1 ms cycle; use --fidelity arm",
+                a.task,
+                a.task.spec().timing.physics_dt
+            ),
+        ));
+    }
     let mut cfg = TaskEnvConfig::new(a.task);
     cfg.shape = crate::inputs::shape(a.task, a.shape.as_deref())?;
     if arm {
@@ -100,6 +114,12 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
     let indices = shard_indices(a.episodes, a.shard)?;
     let (outcomes, source) = match (&a.policy, &a.blob) {
         (Some(path), None) => {
+            if a.controller {
+                return Err(Error::setting(
+                    "--controller",
+                    " runs a blob through the runtime's controller: give --blob FILE",
+                ));
+            }
             let c = load_checkpoint(path)?;
             let task = c.task().map_err(|e| Error::file(path, e))?;
             if task != a.task {
@@ -149,7 +169,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
                 None => cfg.sigma,
             };
             cfg.morphology = Some(blob.morphology.clone());
-            let r = if arm {
+            let r = if arm || a.controller {
                 controller_episodes(&blob, &cfg, &indices, a.seed, progress)?
             } else {
                 episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed, progress)
@@ -170,6 +190,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         "int8": a.blob.is_some(),
         "sigma": cfg.sigma,
         "fidelity": a.fidelity.name(),
+        "controller": a.blob.is_some() && (arm || a.controller),
         "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
         "shape": cfg.shape.map(|s| task.spec().shapes[s.0 as usize].name),
         "seed": a.seed,
@@ -181,4 +202,44 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         outcomes,
         result,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn asked(task: TaskId, controller: bool) -> Evaluation {
+        Evaluation {
+            policy: None,
+            blob: Some(PathBuf::from("/nonexistent/policy.blob")),
+            task,
+            morphology: None,
+            shape: None,
+            episodes: 10,
+            sigma: None,
+            seed: 1,
+            fidelity: Fidelity::Kinematic,
+            controller,
+            shard: None,
+            sampling: Sampling::Mean,
+            quiet: true,
+        }
+    }
+
+    #[test]
+    fn the_controller_path_is_refused_where_training_physics_is_not_the_1_ms_cycle() {
+        for task in TaskId::ALL {
+            let e = run_counted(&asked(task, true), &Progress::hidden())
+                .err()
+                .unwrap_or_else(|| panic!("{task}: evaluated a missing blob"))
+                .to_string();
+            // Scoop steps at 1 ms: it gets as far as reading the (missing) blob.
+            let refused = e.contains("--controller");
+            assert_eq!(refused, task != TaskId::Scoop, "{task}: {e}");
+            assert!(
+                refused || e.contains("/nonexistent/policy.blob"),
+                "{task}: {e}"
+            );
+        }
+    }
 }

@@ -236,6 +236,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         sigma: None,
         seed: 12345,
         fidelity: Fidelity::Kinematic,
+        controller: false,
         shard: None,
         sampling: Sampling::Mean,
         quiet: a.quiet,

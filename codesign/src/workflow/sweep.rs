@@ -74,6 +74,7 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
                     sigma: Some(sigma),
                     seed: a.seed,
                     fidelity: a.fidelity,
+                    controller: false,
                     shard: a.shard,
                     sampling: a.sampling,
                     quiet: true,

@@ -14,7 +14,7 @@ use shared::task::geometry::{
 };
 use shared::wire::RobotState;
 
-use super::{Bodies, Fidelity, SceneConfig};
+use super::{Bodies, SceneConfig};
 use crate::arm::gripper::Gripper;
 use shared::rng::Rng;
 
@@ -64,7 +64,6 @@ pub struct Scoop {
     pub bodies: Bodies,
     tip: ScoopTip,
     pub gripper: Gripper,
-    rate_limited: bool,
 }
 
 /// The right tip's segments at zero flex, in the tip's frame (origin at the finger's lower end).
@@ -229,7 +228,6 @@ impl Scoop {
             },
             tip,
             gripper,
-            rate_limited: config.fidelity == Fidelity::Arm,
         };
         scoop.place_parts(world, true);
         scoop
@@ -278,25 +276,9 @@ impl Scoop {
         // a step's worth of the stiff contact.
         let ease = |force: f64| (1.0 - force / limit).clamp(0.0, 1.0);
         let (close, down) = (ease(squeeze), ease(press));
-        let cmd = [
-            if command[0] < 0.0 {
-                command[0] * down
-            } else {
-                command[0]
-            },
-            command[1],
-            if command[2] > 0.0 {
-                -command[2] * close
-            } else {
-                -command[2]
-            },
-            if command[3] > 0.0 {
-                command[3] * close
-            } else {
-                command[3]
-            },
-        ];
-        let flags = self.gripper.step(dt, cmd, self.rate_limited);
+        // Closing is positive `v_close`, the opening shrinking.
+        let cmd = [command[0], command[1], -command[2], command[3]];
+        let flags = self.gripper.step(dt, cmd, close, down);
         self.place_parts(world, false);
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);

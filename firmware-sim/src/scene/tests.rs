@@ -88,6 +88,21 @@ fn same_config_and_commands_give_bit_identical_states() {
     }
 }
 
+#[test]
+fn scoops_two_fidelities_are_one_world() {
+    // Scoop's training physics steps at the arm's 1 ms and its gripper follows commands under
+    // the same joint limits in both: the same config and commands give the same bits.
+    let mut rng = Rng::new(11);
+    for seed in 0..3 {
+        let config = SceneConfig::new(random_morphology(TaskId::Scoop, &mut rng), ShapeId(0), seed);
+        let arm = SceneConfig {
+            fidelity: Fidelity::Arm,
+            ..config.clone()
+        };
+        assert_eq!(bits(&run(config, 600)), bits(&run(arm, 600)), "seed {seed}");
+    }
+}
+
 /// The segment a centred cuboid of the compound covers along its local x, in the tool frame.
 fn segments(scene: &Scene) -> Vec<[[f64; 2]; 2]> {
     let tool_collider = each_task!(&scene.task, t => t.bodies).tool_collider;
