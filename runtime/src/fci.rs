@@ -12,7 +12,8 @@
 //! steps, and turns its planar tool twist into joint velocities with [`shared::arm::Servo`] under
 //! the arm's limits (speed, acceleration, jerk, position and the FR3's position-based envelope).
 //! The run ends after `--cycles` or on SIGINT/SIGTERM with the controller's ramp to rest, then
-//! the servo's own ramp of the joint velocities to zero, and `MotionFinished`. A reflex of the
+//! the servo's own ramp of the joint velocities to zero, and `MotionFinished` (a signal during
+//! the move to the start pose ramps that motion to rest and ends the run there). A reflex of the
 //! robot ends it with the reflex's names; the robot keeps the error until its operator clears it.
 //!
 //! Nothing in the callback allocates: the controller, servo, histograms and ports are made
@@ -102,6 +103,8 @@ pub enum FciEnd {
     Cycles,
     /// SIGINT or SIGTERM; the motion brought to rest, `MotionFinished` sent.
     Signal,
+    /// SIGINT or SIGTERM during the move to the start pose: brought to rest there, no episode.
+    SignalBeforeEpisode,
     /// The robot aborted the motion with these reflexes (libfranka's error names).
     Reflex(String),
 }
@@ -114,6 +117,7 @@ impl FciEnd {
             FciEnd::DryRun => "dry-run".into(),
             FciEnd::Cycles => "cycles".into(),
             FciEnd::Signal => "signal".into(),
+            FciEnd::SignalBeforeEpisode => "signal-before-episode".into(),
             FciEnd::Reflex(names) => format!("reflex: {names}"),
         }
     }
@@ -237,8 +241,8 @@ pub enum FciError {
         /// `--shape`'s.
         asked: u16,
     },
-    /// A signal came before the motion started.
-    #[error("interrupted before the motion started")]
+    /// A signal came while waiting for perception, before anything moved.
+    #[error("interrupted while waiting for perception; nothing moved")]
     Interrupted,
     /// The robot refused a command or failed outside a motion.
     #[error("the robot: {0}")]
@@ -288,6 +292,37 @@ impl StartMotion {
         let s = (t / self.duration).clamp(0.0, 1.0);
         let ds = 30.0 * s * s * (1.0 - s) * (1.0 - s) / self.duration;
         core::array::from_fn(|i| (self.to[i] - self.from[i]) * ds)
+    }
+}
+
+/// Brings commanded joint velocities to rest under an arm's joint acceleration and jerk limits
+/// (libfranka's `limitRate` model, one joint at a time).
+struct JointRamp {
+    limits: [RateLimits; JOINTS],
+    a: [f64; JOINTS],
+}
+
+impl JointRamp {
+    /// A ramp for `arm`, starting from accelerations `a`.
+    fn new(arm: &ArmSpec, a: [f64; JOINTS]) -> Self {
+        JointRamp {
+            limits: core::array::from_fn(|i| RateLimits {
+                velocity: arm.dq_max[i],
+                acceleration: arm.ddq_max[i],
+                jerk: arm.dddq_max[i],
+            }),
+            a,
+        }
+    }
+
+    /// One 1 ms step of `v` toward zero; whether it is at rest.
+    fn step(&mut self, v: &mut [f64; JOINTS]) -> bool {
+        let mut at_rest = true;
+        for ((v, a), limits) in v.iter_mut().zip(&mut self.a).zip(&self.limits) {
+            (*v, *a) = limits.limit(1e-3, 0.0, *v, *a);
+            at_rest &= v.abs() < 1e-6 && a.abs() < 1e-3;
+        }
+        at_rest
     }
 }
 
@@ -379,14 +414,32 @@ pub fn run(
     let motion = StartMotion::new(arm, state.q, start_q);
     let end_cycle = (motion.duration * 1000.0).ceil() as u64 + 1;
     let mut k = 0u64;
+    // A signal during the approach brings it to rest under the joint limits and ends the run.
+    let (mut last, mut ramp) = ([0.0; JOINTS], None::<JointRamp>);
     let started = robot.control_joint_velocities(
         |_, _| {
             k += 1;
-            let v = JointVelocities::new(motion.velocity(k as f64 * 1e-3));
+            if ramp.is_none() && perception.stop_requested() {
+                let v = motion.velocity(k as f64 * 1e-3);
+                ramp = Some(JointRamp::new(
+                    arm,
+                    core::array::from_fn(|i| (v[i] - last[i]) / 1e-3),
+                ));
+            }
+            let v = match &mut ramp {
+                Some(r) => {
+                    if r.step(&mut last) {
+                        return motion_finished(JointVelocities::new([0.0; JOINTS]));
+                    }
+                    last
+                }
+                None => motion.velocity(k as f64 * 1e-3),
+            };
+            last = v;
             if k >= end_cycle {
                 motion_finished(JointVelocities::new([0.0; JOINTS]))
             } else {
-                v
+                JointVelocities::new(v)
             }
         },
         ControllerMode::JointImpedance,
@@ -397,8 +450,9 @@ pub fn run(
     if let Err(e) = started {
         return reflex_or_error(e, summary);
     }
-    if perception.stop_requested() {
-        return Err(FciError::Interrupted);
+    if ramp.is_some() {
+        summary.end = FciEnd::SignalBeforeEpisode;
+        return Ok(());
     }
 
     let start_state = robot.read_once().map_err(FciError::Robot)?;
@@ -486,11 +540,8 @@ struct Episode<'a> {
     fault: Option<VelocityStep>,
     first_ms: u64,
     k: u64,
-    /// The controller is done: the servo ramps the joint velocities to zero.
-    stopping: bool,
-    /// Per-joint limits of that ramp.
-    ramp: [RateLimits; JOINTS],
-    ramp_a: [f64; JOINTS],
+    /// The controller is done: the servo's joint velocities ramp to zero.
+    stopping: Option<JointRamp>,
 }
 
 impl<'a> Episode<'a> {
@@ -539,13 +590,7 @@ impl<'a> Episode<'a> {
             fault: config.fault,
             first_ms,
             k: 0,
-            stopping: false,
-            ramp: core::array::from_fn(|i| RateLimits {
-                velocity: arm.dq_max[i],
-                acceleration: arm.ddq_max[i],
-                jerk: arm.dddq_max[i],
-            }),
-            ramp_a: [0.0; JOINTS],
+            stopping: None,
         })
     }
 
@@ -590,13 +635,13 @@ impl<'a> Episode<'a> {
             self.controller.finish();
         }
         let mut dq = [0.0; JOINTS];
-        if !self.stopping {
+        if self.stopping.is_none() {
             let cmd = self.controller.step(Some(&s), s.stamp_ns);
             if cmd.flags & command_flags::FINISHING != 0 {
                 summary.ramp_cycles += 1;
             }
             if cmd.flags & command_flags::EPISODE_DONE != 0 {
-                self.stopping = true;
+                self.stopping = Some(JointRamp::new(self.servo.arm, self.servo.ddq));
             } else if self.k == 1 {
                 // A motion opens at the robot's standstill (its `dq_d`, zero after the start
                 // motion): the robot differences every later command from this one as from rest,
@@ -611,18 +656,12 @@ impl<'a> Episode<'a> {
             self.judged.see(&s, &mut summary.outcome);
             summary.last_state = Some(s);
         }
-        if self.stopping {
+        if let Some(ramp) = &mut self.stopping {
             // The servo's height and tilt hold keeps small joint speeds alive: ramp them to
             // zero under the joint limits, then finish at rest.
             summary.ramp_cycles += 1;
-            let mut at_rest = true;
-            for (i, v) in dq.iter_mut().enumerate() {
-                let (nv, na) = self.ramp[i].limit(1e-3, 0.0, self.servo.dq[i], self.ramp_a[i]);
-                self.servo.dq[i] = nv;
-                self.ramp_a[i] = na;
-                *v = nv;
-                at_rest &= nv.abs() < 1e-6 && na.abs() < 1e-3;
-            }
+            let at_rest = ramp.step(&mut self.servo.dq);
+            dq = self.servo.dq;
             if at_rest {
                 summary.cycles = self.k;
                 return motion_finished(JointVelocities::new([0.0; JOINTS]));

@@ -440,6 +440,9 @@ fn fci_summary_text(s: &runtime::fci::FciSummary, allocations: u64) -> String {
         allocations,
         s.end.name()
     );
+    if s.end == FciEnd::SignalBeforeEpisode {
+        t += " (the move to the start pose brought to rest, MotionFinished sent; no episode)";
+    }
     if matches!(s.end, FciEnd::Cycles | FciEnd::Signal) {
         t += &format!(
             " (motion brought to rest in {} cycles, MotionFinished sent)",

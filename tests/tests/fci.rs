@@ -115,11 +115,16 @@ fn runtime(
     service: &str,
     extra: &[&str],
 ) -> (bool, String, Option<serde_json::Value>) {
+    finish_runtime(spawn_fci_runtime(sim, dir, service, extra), dir)
+}
+
+/// The runtime of [`runtime`], started.
+fn spawn_fci_runtime(sim: &FrankaSim, dir: &Path, service: &str, extra: &[&str]) -> Child {
     let blob = dir.join("policy.blob");
     std::fs::write(&blob, blob_bytes(TaskId::PandaUPush, 3)).expect("write blob");
     let summary = dir.join("summary.json");
     let _ = std::fs::remove_file(&summary);
-    let mut child = Command::new(binary("runtime"))
+    Command::new(binary("runtime"))
         .args(["run", "--blob", blob.to_str().expect("utf-8")])
         .args(["--robot", &sim.robot(), "--realtime", "ignore"])
         .args(["--perception", service])
@@ -133,7 +138,12 @@ fn runtime(
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("spawn runtime");
+        .expect("spawn runtime")
+}
+
+/// Waits for a runtime of [`spawn_fci_runtime`]: (success, stderr, the summary JSON if written).
+fn finish_runtime(mut child: Child, dir: &Path) -> (bool, String, Option<serde_json::Value>) {
+    let summary = dir.join("summary.json");
     let mut err = String::new();
     if let Some(mut e) = child.stderr.take() {
         let _ = e.read_to_string(&mut err);
@@ -282,4 +292,44 @@ fn a_dry_run_reads_the_arm_and_moves_nothing_and_a_wrong_arm_or_no_perception_is
     let (ok, err, _) = runtime(&sim, &dir, &service, &["--connect-timeout", "1"]);
     assert!(!ok);
     assert!(err.contains("no perception sample on"), "{err}");
+}
+
+#[test]
+#[ignore = "needs franka-sim (CCO_FRANKA_SIM_PYTHON); .ci/run runs it"]
+fn a_signal_during_the_move_to_the_start_pose_brings_it_to_rest_and_ends_the_run() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = temp_dir("fci-signal");
+    let sim = FrankaSim::start(&dir, false);
+    let service = unique_service("fci-signal");
+    let mut eyes = perceive(&service);
+    let child = spawn_fci_runtime(&sim, &dir, &service, &["--cycles", "10000"]);
+    // The start motion takes about 11 s; interrupt it once the robot reports it under way.
+    let start = Instant::now();
+    while !sim
+        .log_text()
+        .contains("Switching control mode to: velocity")
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no motion started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let (ok, err, json) = finish_runtime(child, &dir);
+    let _ = eyes.kill();
+    let _ = eyes.wait();
+    let s = json.unwrap_or_else(|| panic!("no summary; runtime said:\n{err}"));
+    assert!(ok, "{err}");
+    assert_eq!(s["end"], "signal-before-episode", "{s}");
+    assert_eq!(s["reflex"], serde_json::Value::Null, "{s}");
+    // Interrupted part-way: the approach did not run to its end.
+    assert!(f(&s["start_cycles"]) < 9000.0, "{s}");
+    let log = sim.log_text();
+    assert!(!log.contains("motion limit violated"), "franka-sim:\n{log}");
 }
