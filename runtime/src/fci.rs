@@ -16,6 +16,9 @@
 //! the move to the start pose ramps that motion to rest and ends the run there). A reflex of the
 //! robot ends it with the reflex's names; the robot keeps the error until its operator clears it.
 //!
+//! Telemetry goes out every 100 cycles on `<--service>/telemetry`, as on the iceoryx2 path, so
+//! `runtime monitor` watches an FCI run too.
+//!
 //! Nothing in the callback allocates: the controller, servo, histograms and ports are made
 //! before the motion starts (the binary counts the callback's allocations and reports them).
 
@@ -28,7 +31,7 @@ use franka::{
 use shared::arm::{self, Servo};
 use shared::blob::PolicyBlob;
 use shared::control::{Controller, ControllerConfig, Mode};
-use shared::ports::{PerceptionWatch, PortError};
+use shared::ports::{FciPorts, PortError};
 use shared::task::franka::{ArmSpec, FR3, JOINTS, PANDA, RateLimits};
 use shared::task::geometry::U_TIP_HEIGHT;
 use shared::task::success::Judge;
@@ -45,6 +48,8 @@ use crate::{Judged, Outcome};
 pub const COLLISION_TORQUE: [f64; JOINTS] = [20.0; JOINTS];
 /// Cartesian collision thresholds, N and Nm.
 pub const COLLISION_FORCE: [f64; 6] = [20.0; 6];
+/// Telemetry goes out every this many episode cycles, as on the iceoryx2 path.
+pub const TELEMETRY_EVERY: u64 = 100;
 /// The cycles over which the robot computes its `control_command_success_rate`.
 pub const SUCCESS_RATE_WINDOW: u64 = 100;
 /// The start motion's speed bound, rad/s per joint: slow enough for an operator to watch.
@@ -76,6 +81,8 @@ pub struct FciConfig {
     pub dry_run: bool,
     /// iceoryx2 service prefix of perception.
     pub perception: String,
+    /// iceoryx2 service prefix the run's telemetry goes out on (`runtime monitor` reads it).
+    pub service: String,
     /// Perception older than this (robot time since its newest sample arrived) hides the
     /// object: the controller's safe stop follows.
     pub perception_max_age: Duration,
@@ -382,7 +389,8 @@ pub fn run(
         service: config.perception.clone(),
         source: Box::new(source),
     };
-    let perception = PerceptionWatch::open(&config.perception).map_err(perception_error)?;
+    let perception =
+        FciPorts::open(&config.perception, &config.service).map_err(perception_error)?;
     let first = wait_for_perception(&perception, config)?;
     if first.shape != config.controller.shape.0 as u16 {
         return Err(FciError::ShapeMismatch {
@@ -500,16 +508,15 @@ fn reflex_or_error(e: FrankaError, summary: &mut FciSummary) -> Result<(), FciEr
     }
 }
 
-fn wait_for_perception(
-    perception: &PerceptionWatch,
-    config: &FciConfig,
-) -> Result<Perception, FciError> {
+fn wait_for_perception(perception: &FciPorts, config: &FciConfig) -> Result<Perception, FciError> {
     let deadline = Instant::now() + config.connect_timeout;
     loop {
-        let newest = perception.newest().map_err(|source| FciError::Perception {
-            service: config.perception.clone(),
-            source: Box::new(source),
-        })?;
+        let newest = perception
+            .newest_perception()
+            .map_err(|source| FciError::Perception {
+                service: config.perception.clone(),
+                source: Box::new(source),
+            })?;
         if let Some(p) = newest {
             return Ok(p);
         }
@@ -530,7 +537,7 @@ fn wait_for_perception(
 struct Episode<'a> {
     controller: Controller<'a>,
     servo: Servo,
-    perception: &'a PerceptionWatch,
+    perception: &'a FciPorts,
     seen: Perception,
     /// Robot time when the newest perception sample arrived, ms.
     seen_at_ms: u64,
@@ -542,6 +549,7 @@ struct Episode<'a> {
     k: u64,
     /// The controller is done: the servo's joint velocities ramp to zero.
     stopping: Option<JointRamp>,
+    telemetry_seq: u64,
 }
 
 impl<'a> Episode<'a> {
@@ -549,7 +557,7 @@ impl<'a> Episode<'a> {
         blob: &'a PolicyBlob,
         arm: &'static ArmSpec,
         config: &FciConfig,
-        perception: &'a PerceptionWatch,
+        perception: &'a FciPorts,
         first: Perception,
         start: &franka::RobotState,
     ) -> Result<Episode<'a>, FciError> {
@@ -591,6 +599,7 @@ impl<'a> Episode<'a> {
             first_ms,
             k: 0,
             stopping: None,
+            telemetry_seq: 0,
         })
     }
 
@@ -606,7 +615,7 @@ impl<'a> Episode<'a> {
         {
             summary.success_rate_min = rate;
         }
-        if let Ok(Some(p)) = self.perception.newest() {
+        if let Ok(Some(p)) = self.perception.newest_perception() {
             self.seen = p;
             self.seen_at_ms = now_ms;
         }
@@ -637,6 +646,19 @@ impl<'a> Episode<'a> {
         let mut dq = [0.0; JOINTS];
         if self.stopping.is_none() {
             let cmd = self.controller.step(Some(&s), s.stamp_ns);
+            if self.k.is_multiple_of(TELEMETRY_EVERY) {
+                self.telemetry_seq += 1;
+                let t = crate::telemetry(
+                    self.telemetry_seq,
+                    now_ms.saturating_mul(CONTROL_PERIOD_NS),
+                    &mut self.controller,
+                    &cmd,
+                    rate,
+                    &summary.compute,
+                );
+                // Telemetry is for watching; a lost message does not stop the arm.
+                let _ = self.perception.publish_telemetry(&t);
+            }
             if cmd.flags & command_flags::FINISHING != 0 {
                 summary.ramp_cycles += 1;
             }

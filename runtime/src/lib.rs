@@ -401,23 +401,14 @@ fn cycles(
         summary.cycles += 1;
         if summary.cycles.is_multiple_of(config.telemetry_every) {
             telemetry_seq += 1;
-            let c = controller.counters();
-            let t = Telemetry {
-                seq: telemetry_seq,
-                stamp_ns: start.elapsed().as_nanos() as u64,
-                cycles: c.cycles,
-                state: controller.mode() as u32,
-                events: controller.take_events(),
-                min_escape_energy: controller.min_escape_energy(),
-                action: cmd.velocity,
-                stale_cycles: c.stale,
-                safe_stops: c.safe_stops,
-                command_success_rate: window.rate() as f32,
-                compute_p50_ns: summary.compute.quantile(0.5) as u32,
-                compute_p99_ns: summary.compute.quantile(0.99) as u32,
-                compute_max_ns: summary.compute.max() as u32,
-                reserved: 0,
-            };
+            let t = telemetry(
+                telemetry_seq,
+                start.elapsed().as_nanos() as u64,
+                controller,
+                &cmd,
+                window.rate(),
+                &summary.compute,
+            );
             ports.publish_telemetry(&t)?;
         }
         if cmd.flags & command_flags::EPISODE_DONE != 0 {
@@ -437,6 +428,35 @@ fn cycles(
     summary.objects_lost = c.objects_lost;
     summary.command_success_rate = window.rate();
     Ok(())
+}
+
+/// A telemetry message: the controller's mode, counters and events since the last message
+/// (taken from it), the last command's action, the command success rate and the compute times.
+pub(crate) fn telemetry(
+    seq: u64,
+    stamp_ns: u64,
+    controller: &mut Controller<'_>,
+    cmd: &Command,
+    command_success_rate: f64,
+    compute: &Histogram,
+) -> Telemetry {
+    let c = controller.counters();
+    Telemetry {
+        seq,
+        stamp_ns,
+        cycles: c.cycles,
+        state: controller.mode() as u32,
+        events: controller.take_events(),
+        min_escape_energy: controller.min_escape_energy(),
+        action: cmd.velocity,
+        stale_cycles: c.stale,
+        safe_stops: c.safe_stops,
+        command_success_rate: command_success_rate as f32,
+        compute_p50_ns: compute.quantile(0.5) as u32,
+        compute_p99_ns: compute.quantile(0.99) as u32,
+        compute_max_ns: compute.max() as u32,
+        reserved: 0,
+    }
 }
 
 /// The task's rules over the robot's states: the state reached by each policy period is

@@ -65,7 +65,7 @@ struct RunArgs {
     /// Pacing.
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     mode: ModeArg,
-    /// iceoryx2 service prefix of the robot.
+    /// iceoryx2 service prefix of the robot (with `--robot fci:HOST`: of the run's telemetry).
     #[arg(long, default_value = shared::wire::service::DEFAULT_NAME)]
     service: String,
     /// The object's shape: name or index in the blob task's set.
@@ -374,6 +374,7 @@ fn run_fci(args: RunArgs, host: String) -> Result<(), String> {
         enforce_realtime: matches!(args.realtime, RealtimeArg::Enforce),
         dry_run: args.dry_run,
         perception: args.perception.clone(),
+        service: args.service.clone(),
         perception_max_age: Duration::from_millis(args.perception_max_age_ms),
         controller,
         cycles: args.cycles,

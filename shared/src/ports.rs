@@ -351,27 +351,37 @@ impl PerceptionPorts {
     }
 }
 
-/// The runtime's perception input on the FCI path: the newest sample of the scene.
-pub struct PerceptionWatch {
-    /// The node (kept alive while the port is).
+/// The runtime's ports on the FCI path, where the robot itself is reached through its own
+/// interface: perception in (the newest sample of the scene), telemetry out.
+pub struct FciPorts {
+    /// The node (kept alive while the ports are).
     pub node: Node<ipc::Service>,
     samples: Subscriber<ipc::Service, Perception, ()>,
+    telemetry: Publisher<ipc::Service, Telemetry, ()>,
     stop: core::cell::Cell<u32>,
 }
 
-impl PerceptionWatch {
-    /// Opens (or creates) the perception service of robot `prefix`.
-    pub fn open(prefix: &str) -> Result<PerceptionWatch, PortError> {
+impl FciPorts {
+    /// Opens (or creates) perception `perception`'s service and robot `robot`'s telemetry
+    /// service (where `runtime monitor` reads it).
+    pub fn open(perception: &str, robot: &str) -> Result<FciPorts, PortError> {
         let node = node()?;
         let samples = subscriber(
             &node,
-            prefix,
+            perception,
             service::PERCEPTION_SUFFIX,
             ("open perception service", "create perception subscriber"),
         )?;
-        Ok(PerceptionWatch {
+        let telemetry = publisher(
+            &node,
+            robot,
+            service::TELEMETRY_SUFFIX,
+            ("open telemetry service", "create telemetry publisher"),
+        )?;
+        Ok(FciPorts {
             node,
             samples,
+            telemetry,
             stop: core::cell::Cell::new(0),
         })
     }
@@ -381,8 +391,8 @@ impl PerceptionWatch {
         stopped(&self.node, &self.stop, Duration::ZERO)
     }
 
-    /// Drains the buffer and returns the newest sample (by sequence number) in it.
-    pub fn newest(&self) -> Result<Option<Perception>, PortError> {
+    /// Drains the buffer and returns the newest perception sample (by sequence number) in it.
+    pub fn newest_perception(&self) -> Result<Option<Perception>, PortError> {
         let mut newest: Option<Perception> = None;
         while let Some(s) = self
             .samples
@@ -394,6 +404,14 @@ impl PerceptionWatch {
             }
         }
         Ok(newest)
+    }
+
+    /// Publishes telemetry.
+    pub fn publish_telemetry(&self, t: &Telemetry) -> Result<(), PortError> {
+        self.telemetry
+            .send_copy(*t)
+            .map(|_| ())
+            .map_err(failed("publish telemetry"))
     }
 }
 

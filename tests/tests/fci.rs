@@ -127,7 +127,7 @@ fn spawn_fci_runtime(sim: &FrankaSim, dir: &Path, service: &str, extra: &[&str])
     Command::new(binary("runtime"))
         .args(["run", "--blob", blob.to_str().expect("utf-8")])
         .args(["--robot", &sim.robot(), "--realtime", "ignore"])
-        .args(["--perception", service])
+        .args(["--perception", service, "--service", service])
         .args(if extra.contains(&"--connect-timeout") {
             &[][..]
         } else {
@@ -165,9 +165,33 @@ fn a_policy_drives_the_fr3_for_10_s_with_motion_limits_enforced_and_finishes_at_
     let sim = FrankaSim::start(&dir, false);
     let service = unique_service("fci-drive");
     let mut eyes = perceive(&service);
+    // Telemetry: `runtime monitor` watches the FCI run as it watches an iceoryx2 one.
+    let monitor = Command::new(binary("runtime"))
+        .args(["monitor", "--service", &service, "--count", "5", "--json"])
+        .args(["--timeout", "60"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn runtime monitor");
     let (ok, err, json) = runtime(&sim, &dir, &service, &["--cycles", "10000"]);
     let _ = eyes.kill();
     let _ = eyes.wait();
+    let out = monitor.wait_with_output().expect("monitor output");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!(lines.len(), 5, "{lines:?}");
+    for (i, t) in lines.iter().enumerate() {
+        // The first five messages: every 100 cycles of the episode, the policy running.
+        assert_eq!(t["cycles"], 100 * (i as u64 + 1), "{t}");
+        assert_eq!(t["mode"], "running", "{t}");
+    }
     let s = json.unwrap_or_else(|| panic!("no summary; runtime said:\n{err}"));
     eprintln!("{err}");
     assert!(
