@@ -107,7 +107,8 @@ fn the_flange_sits_where_the_published_geometry_puts_it() {
 }
 
 /// A servo driven from `q0` by `commands`, the arm following its commanded velocities exactly;
-/// checks every commanded joint velocity against `arm`'s limits and returns the final joints.
+/// checks every commanded joint velocity against `arm`'s limits and returns the final joints and
+/// the largest jerk over its limit (as a ratio) on the steps not checked for it.
 /// The jerk is checked on every step, or (`jerk_at_limits` false) on every step but those where
 /// the servo brakes a joint at its position limit: that braking stops the joint at zero speed
 /// with whatever deceleration it has, a jerk above the limit (a known gap: see `docs/franka.md`).
@@ -117,11 +118,12 @@ fn drive(
     steps: usize,
     jerk_at_limits: bool,
     mut command: impl FnMut(usize) -> [f64; 3],
-) -> [f64; JOINTS] {
+) -> ([f64; JOINTS], f64) {
     let dt = 1e-3;
     let mut q = q0;
     let mut servo = Servo::new(arm, forward(&q).translation.vector.z);
     let mut last = servo.clone();
+    let mut worst = 0.0f64;
     for k in 0..steps {
         let flags = servo.step(&q, dt, command(k));
         let check_jerk = jerk_at_limits || flags & state_flags::JOINT_LIMIT_CLIPPED == 0;
@@ -134,6 +136,9 @@ fn drive(
                 arm.name
             );
             let jerk = (a - last.ddq[i]) / dt;
+            if !check_jerk {
+                worst = worst.max(jerk.abs() / arm.dddq_max[i]);
+            }
             assert!(
                 !check_jerk || jerk.abs() <= arm.dddq_max[i] * (1.0 + 1e-9) + 1e-3,
                 "{} jerk{i} {jerk} at {k}",
@@ -163,7 +168,7 @@ fn drive(
         }
         last = servo.clone();
     }
-    q
+    (q, worst)
 }
 
 #[test]
@@ -171,7 +176,7 @@ fn on_both_arms_a_planar_twist_moves_the_flange_and_holds_height_and_tilt() {
     for arm in [&PANDA, &FR3] {
         let q0 = place(arm, READY_POSE, 0.45, 0.2, 0.25, 0.3).expect("reachable");
         let start = forward(&q0);
-        let q = drive(arm, q0, 1000, true, |_| [0.1, -0.05, 0.2]);
+        let (q, _) = drive(arm, q0, 1000, true, |_| [0.1, -0.05, 0.2]);
         let end = forward(&q);
         let d = end.translation.vector - start.translation.vector;
         // About 1 s at the commanded speed, minus the ramp-up under the jerk limits.
@@ -203,6 +208,7 @@ fn no_command_can_push_a_joint_past_either_arms_limits() {
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     for arm in [&PANDA, &FR3] {
+        let mut worst = 0.0f64;
         for _ in 0..20 {
             let q0: [f64; JOINTS] =
                 core::array::from_fn(|i| arm.q_min[i] + (arm.q_max[i] - arm.q_min[i]) * next());
@@ -217,7 +223,12 @@ fn no_command_can_push_a_joint_past_either_arms_limits() {
                     ]
                 }
             });
-            drive(arm, q0, wild.len(), false, |k| wild[k]);
+            worst = worst.max(drive(arm, q0, wild.len(), false, |k| wild[k]).1);
         }
+        // The known gap (docs/franka.md): braking at a position limit breaks the jerk limit.
+        std::eprintln!(
+            "{}: the worst jerk when braking at a position limit is {worst:.3} times the limit",
+            arm.name
+        );
     }
 }
