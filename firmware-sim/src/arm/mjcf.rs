@@ -114,8 +114,8 @@ const LINKS: [Inertial; JOINTS + 1] = [
 /// not in Franka's published description; the values the MuJoCo Menagerie's `fr3v2` model
 /// gives joints 1 to 4 (calibrated against a real FR3), used on every joint. The armature also
 /// keeps franka-sim's explicit velocity servo (up to 450 N m s/rad at a 1 ms step) stable: with
-/// the Menagerie's older `fr3` value of 0.1, joints 1 and 3 (aligned at the start pose) chatter
-/// at +-0.24 rad/s against each other while commanded still.
+/// the Menagerie's older `fr3` value of 0.1, joints 1 and 3 (aligned at the start pose) chattered
+/// at +-0.24 rad/s against each other while commanded still (`docs/franka.md`).
 pub const ARMATURE: f64 = 0.195;
 /// See [`ARMATURE`].
 pub const DAMPING: f64 = 0.21;
