@@ -164,9 +164,18 @@ fn state_subscriber(
 fn newest_state(
     states: &Subscriber<ipc::Service, RobotState, ()>,
 ) -> Result<Option<RobotState>, PortError> {
-    let mut newest: Option<RobotState> = None;
-    while let Some(s) = states.receive().map_err(failed("receive state"))? {
-        if newest.is_none_or(|n| s.seq > n.seq) {
+    newest(states, |s| s.seq, "receive state")
+}
+
+/// Drains `samples` and returns the newest sample in it by `seq`.
+fn newest<T: core::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    samples: &Subscriber<ipc::Service, T, ()>,
+    seq: fn(&T) -> u64,
+    step: &'static str,
+) -> Result<Option<T>, PortError> {
+    let mut newest: Option<T> = None;
+    while let Some(s) = samples.receive().map_err(failed(step))? {
+        if newest.is_none_or(|n| seq(&s) > seq(&n)) {
             newest = Some(*s);
         }
     }
@@ -393,17 +402,7 @@ impl FciPorts {
 
     /// Drains the buffer and returns the newest perception sample (by sequence number) in it.
     pub fn newest_perception(&self) -> Result<Option<Perception>, PortError> {
-        let mut newest: Option<Perception> = None;
-        while let Some(s) = self
-            .samples
-            .receive()
-            .map_err(failed("receive perception"))?
-        {
-            if newest.is_none_or(|n| s.seq > n.seq) {
-                newest = Some(*s);
-            }
-        }
-        Ok(newest)
+        newest(&self.samples, |p| p.seq, "receive perception")
     }
 
     /// Publishes telemetry.
