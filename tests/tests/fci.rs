@@ -89,22 +89,49 @@ impl FrankaSim {
     }
 }
 
-/// `firmware-sim perceive` of a Panda-UPush scene on `service`, until killed.
-fn perceive(service: &str) -> Child {
-    Command::new(binary("firmware-sim"))
-        .args([
-            "perceive",
-            "--task",
-            "panda-upush",
-            "--seed",
-            "3",
-            "--service",
+/// One test's set-up: the lock (one test at a time), a folder, franka-sim, a service prefix of
+/// its own and, when `perceiving`, `firmware-sim perceive` of a Panda-UPush scene on it. The
+/// perception process is killed on drop, a failing test's too.
+struct Bench {
+    dir: PathBuf,
+    sim: FrankaSim,
+    service: String,
+    eyes: Option<Child>,
+    _one: std::sync::MutexGuard<'static, ()>,
+}
+
+impl Bench {
+    fn new(tag: &str, enforce_comm_constraints: bool, perceiving: bool) -> Bench {
+        let one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+        let dir = temp_dir(tag);
+        let sim = FrankaSim::start(&dir, enforce_comm_constraints);
+        let service = unique_service(tag);
+        let eyes = perceiving.then(|| {
+            Command::new(binary("firmware-sim"))
+                .args(["perceive", "--task", "panda-upush", "--seed", "3"])
+                .args(["--service", &service])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("spawn firmware-sim perceive")
+        });
+        Bench {
+            dir,
+            sim,
             service,
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn firmware-sim perceive")
+            eyes,
+            _one: one,
+        }
+    }
+}
+
+impl Drop for Bench {
+    fn drop(&mut self) {
+        if let Some(eyes) = &mut self.eyes {
+            let _ = eyes.kill();
+            let _ = eyes.wait();
+        }
+    }
 }
 
 /// `runtime run --robot <sim>` of a trained-size Panda-UPush blob with `extra` arguments; returns
@@ -160,22 +187,17 @@ fn f(v: &serde_json::Value) -> f64 {
 #[test]
 #[ignore = "needs franka-sim (CCO_FRANKA_SIM_PYTHON); .ci/run runs it"]
 fn a_policy_drives_the_fr3_for_10_s_with_motion_limits_enforced_and_finishes_at_rest() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("fci-drive");
-    let sim = FrankaSim::start(&dir, false);
-    let service = unique_service("fci-drive");
-    let mut eyes = perceive(&service);
+    let bench = Bench::new("fci-drive", false, true);
+    let (sim, dir, service) = (&bench.sim, &bench.dir, &bench.service);
     // Telemetry: `runtime monitor` watches the FCI run as it watches an iceoryx2 one.
     let monitor = Command::new(binary("runtime"))
-        .args(["monitor", "--service", &service, "--count", "5", "--json"])
+        .args(["monitor", "--service", service, "--count", "5", "--json"])
         .args(["--timeout", "60"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn runtime monitor");
-    let (ok, err, json) = runtime(&sim, &dir, &service, &["--cycles", "10000"]);
-    let _ = eyes.kill();
-    let _ = eyes.wait();
+    let (ok, err, json) = runtime(sim, dir, service, &["--cycles", "10000"]);
     let out = monitor.wait_with_output().expect("monitor output");
     assert!(
         out.status.success(),
@@ -232,14 +254,9 @@ fn with_communication_constraints_enforced_a_run_ends_at_rest_or_on_the_named_re
     // These VMs wake threads tens of milliseconds late, so 20 lost cycles in a row can happen
     // here that a real-time lab PC would not lose: the run's figures are reported, and all it
     // may end on besides a clean finish is the robot's communication reflex, by name.
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("fci-comm");
-    let sim = FrankaSim::start(&dir, true);
-    let service = unique_service("fci-comm");
-    let mut eyes = perceive(&service);
-    let (ok, err, json) = runtime(&sim, &dir, &service, &["--cycles", "10000"]);
-    let _ = eyes.kill();
-    let _ = eyes.wait();
+    let bench = Bench::new("fci-comm", true, true);
+    let (sim, dir, service) = (&bench.sim, &bench.dir, &bench.service);
+    let (ok, err, json) = runtime(sim, dir, service, &["--cycles", "10000"]);
     eprintln!("fci with communication constraints: {err}");
     let s = json.unwrap_or_else(|| panic!("no summary; runtime said:\n{err}"));
     match s["end"].as_str() {
@@ -252,20 +269,15 @@ fn with_communication_constraints_enforced_a_run_ends_at_rest_or_on_the_named_re
 #[test]
 #[ignore = "needs franka-sim (CCO_FRANKA_SIM_PYTHON); .ci/run runs it"]
 fn a_velocity_jump_is_refused_by_the_robot_with_its_reflex_and_the_runtime_names_it() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("fci-jump");
-    let sim = FrankaSim::start(&dir, false);
-    let service = unique_service("fci-jump");
-    let mut eyes = perceive(&service);
+    let bench = Bench::new("fci-jump", false, true);
+    let (sim, dir, service) = (&bench.sim, &bench.dir, &bench.service);
     // 0.5 rad/s added to joint 4 within one cycle: 500 rad/s^2 against the FR3's 10.
     let (ok, err, json) = runtime(
-        &sim,
-        &dir,
-        &service,
+        sim,
+        dir,
+        service,
         &["--cycles", "10000", "--fault-velocity-step", "2000:4:0.5"],
     );
-    let _ = eyes.kill();
-    let _ = eyes.wait();
     let s = json.unwrap_or_else(|| panic!("no summary; runtime said:\n{err}"));
     assert!(!ok, "the runtime must fail on a reflex: {s}");
     let reflex = "joint_motion_generator_acceleration_discontinuity";
@@ -283,11 +295,9 @@ fn a_velocity_jump_is_refused_by_the_robot_with_its_reflex_and_the_runtime_names
 #[test]
 #[ignore = "needs franka-sim (CCO_FRANKA_SIM_PYTHON); .ci/run runs it"]
 fn a_dry_run_reads_the_arm_and_moves_nothing_and_a_wrong_arm_or_no_perception_is_refused() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("fci-dry");
-    let sim = FrankaSim::start(&dir, false);
-    let service = unique_service("fci-dry");
-    let (ok, err, json) = runtime(&sim, &dir, &service, &["--dry-run"]);
+    let bench = Bench::new("fci-dry", false, false);
+    let (sim, dir, service) = (&bench.sim, &bench.dir, &bench.service);
+    let (ok, err, json) = runtime(sim, dir, service, &["--dry-run"]);
     assert!(ok, "{err}");
     assert!(err.contains("dry run: nothing moved"), "{err}");
     let first = json.expect("summary")["connected_q"].clone();
@@ -296,7 +306,7 @@ fn a_dry_run_reads_the_arm_and_moves_nothing_and_a_wrong_arm_or_no_perception_is
     for (i, h) in home.iter().enumerate() {
         assert!((f(&first[i]) - h).abs() < 1e-3, "joint {i}: {first}");
     }
-    let (ok, err, json) = runtime(&sim, &dir, &service, &["--dry-run", "--arm", "fr3"]);
+    let (ok, err, json) = runtime(sim, dir, service, &["--dry-run", "--arm", "fr3"]);
     assert!(ok, "{err}");
     let second = json.expect("summary")["connected_q"].clone();
     for i in 0..7 {
@@ -306,14 +316,14 @@ fn a_dry_run_reads_the_arm_and_moves_nothing_and_a_wrong_arm_or_no_perception_is
         );
     }
 
-    let (ok, err, _) = runtime(&sim, &dir, &service, &["--arm", "panda"]);
+    let (ok, err, _) = runtime(sim, dir, service, &["--arm", "panda"]);
     assert!(!ok);
     assert!(
         err.contains("reports FCI v10 (fr3), but --arm panda was given"),
         "{err}"
     );
     // Nobody publishes perception on this service.
-    let (ok, err, _) = runtime(&sim, &dir, &service, &["--connect-timeout", "1"]);
+    let (ok, err, _) = runtime(sim, dir, service, &["--connect-timeout", "1"]);
     assert!(!ok);
     assert!(err.contains("no perception sample on"), "{err}");
 }
@@ -321,12 +331,9 @@ fn a_dry_run_reads_the_arm_and_moves_nothing_and_a_wrong_arm_or_no_perception_is
 #[test]
 #[ignore = "needs franka-sim (CCO_FRANKA_SIM_PYTHON); .ci/run runs it"]
 fn a_signal_during_the_move_to_the_start_pose_brings_it_to_rest_and_ends_the_run() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = temp_dir("fci-signal");
-    let sim = FrankaSim::start(&dir, false);
-    let service = unique_service("fci-signal");
-    let mut eyes = perceive(&service);
-    let child = spawn_fci_runtime(&sim, &dir, &service, &["--cycles", "10000"]);
+    let bench = Bench::new("fci-signal", false, true);
+    let (sim, dir, service) = (&bench.sim, &bench.dir, &bench.service);
+    let child = spawn_fci_runtime(sim, dir, service, &["--cycles", "10000"]);
     // The start motion takes about 11 s; interrupt it once the robot reports it under way.
     let start = Instant::now();
     while !sim
@@ -345,9 +352,7 @@ fn a_signal_during_the_move_to_the_start_pose_brings_it_to_rest_and_ends_the_run
         .status()
         .expect("kill");
     assert!(status.success());
-    let (ok, err, json) = finish_runtime(child, &dir);
-    let _ = eyes.kill();
-    let _ = eyes.wait();
+    let (ok, err, json) = finish_runtime(child, dir);
     let s = json.unwrap_or_else(|| panic!("no summary; runtime said:\n{err}"));
     assert!(ok, "{err}");
     assert_eq!(s["end"], "signal-before-episode", "{s}");
