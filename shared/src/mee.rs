@@ -115,56 +115,49 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     sliding_weight(TaskId::PandaUPush, shape) * (u.depth() - rel[0] + r).max(0.0)
 }
 
-/// Scoop (gravity): in the gripper's plane, the cube is cradled when its centre is between the
-/// fingers, its lowest point is below the rim, and the gap between the two tips somewhere below
-/// its bottom is narrower than the cube (it cannot drop through). Heights are along world up as
-/// seen in the gripper frame pitched by `pitch`: the rim is the lower of the two fingers' lower
-/// ends, where the cup of the tips opens into the channel between the fingers (a pitched
-/// gripper spills over its lower side; the tips' own highest points, which earlier versions
-/// took, can be a hook's end inside the cup); MEE = `m g (rim - bottom)` when cradled, 0
-/// otherwise. `rel` is the cube's centre in the gripper frame (x across, z up),
-/// `rel_pitch` its rotation in that plane, `opening` the distance between the fingers and `flex`
-/// the tips' flex angle. Assumes escape over a rim, in the plane.
-#[allow(clippy::too_many_arguments)]
+/// Scoop (gravity), in the gripper's plane (x across, z up, pitched by `pitch` about y): the
+/// least rise of the cube's centre, along world up, that takes it out of the tips' cup.
+///
+/// The cup opens upward into the channel between the fingers, along the line between their lower
+/// ends. The cube leaves through that opening the cheapest way: turned flat (turning costs no
+/// work where there is room), slid against the lower finger of a pitched gripper and raised
+/// until its bottom is on the opening line. MEE = `m g max(0, exit - start)`, the heights of the
+/// centre at that exit and now. It is 0 when the cube is outside the fingers, or when the gap
+/// between the tips somewhere below its centre is at least its width (it can drop through).
+///
+/// `rel` is the cube's centre in the gripper frame, `opening` the distance between the fingers
+/// and `flex` the tips' flex angle. Against the lattice reference on trained policies' states
+/// it misses a cube wedged tilted against the tips' slope (the reference rises without turning)
+/// and a cube behind a hooked tip's upturned end (`docs/tasks.md`, Scoop, MEE).
 pub fn scoop(
     tip: &ScoopTip,
     shape: &ShapeSpec,
     opening: f64,
     flex: f64,
     rel: [f64; 2],
-    rel_pitch: f64,
     pitch: f64,
 ) -> f64 {
-    let pts = tip.polyline(opening, flex);
-    if fabs(rel[0]) >= 0.5 * opening {
+    let half_opening = 0.5 * opening;
+    if fabs(rel[0]) >= half_opening {
         return 0.0;
     }
-    // World up in the gripper frame, and the cube's reach straight down.
-    let up = [-libm::sin(pitch), libm::cos(pitch)];
-    let height = |p: [f64; 2]| up[0] * p[0] + up[1] * p[1];
-    let down = libm::atan2(-up[1], -up[0]);
-    let bottom = height(rel) - shape.kind.support(rel_pitch, down);
-    let half_width = shape
-        .kind
-        .support(rel_pitch, 0.0)
-        .max(shape.kind.support(rel_pitch, PI));
-    // The cup's opening runs between the fingers' lower ends, where the tips start: the cube
-    // spills out over its lower end (between the fingers, up their channel).
-    let end = pts[0];
-    let rim = height(end).min(height([-end[0], end[1]]));
-    // The narrowest gap between the mirrored tips at points below the cube's bottom (in the
-    // gripper frame), counting points up to a quarter of the cube's half-width above it: a cube
-    // resting on (or, in the simulator, slightly into) the tips has none strictly below.
-    let bottom_z = rel[1] - shape.kind.support(rel_pitch, -FRAC_PI_2);
-    let gap = pts
+    let half = shape.kind.min_support();
+    // The narrowest gap between the mirrored tips at points below the cube's centre.
+    let gap = tip
+        .polyline(opening, flex)
         .iter()
-        .filter(|p| p[1] <= bottom_z + 0.25 * half_width)
+        .filter(|p| p[1] <= rel[1])
         .map(|p| 2.0 * p[0].max(0.0))
         .fold(f64::INFINITY, f64::min);
-    if bottom >= rim || gap >= 2.0 * half_width {
+    if gap >= 2.0 * half {
         return 0.0;
     }
-    shape.mass * GRAVITY * (rim - bottom)
+    // World up in the gripper frame; the exit against the lower finger, the cube's bottom on the
+    // opening line z = 0.
+    let up = [-libm::sin(pitch), libm::cos(pitch)];
+    let exit = -fabs(up[0]) * (half_opening - half).max(0.0) + up[1] * half;
+    let start = up[0] * rel[0] + up[1] * rel[1];
+    shape.mass * GRAVITY * (exit - start).max(0.0)
 }
 
 /// The fast MEE of the scene in `state` for the design `morphology` and object `shape`, J.
@@ -201,7 +194,6 @@ pub fn min_escape_energy(morphology: &Morphology, shape: ShapeId, state: &RobotS
             state.joints[2],
             state.joints[3],
             scoop_relative(state),
-            o[4] - t[4],
             t[4],
         ),
     };
@@ -317,30 +309,50 @@ mod tests {
         let lowest = pts.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
         // Cube resting with its bottom at the tips' lowest point.
         let rel = [0.0, lowest + 0.015];
-        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.0);
+        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0);
         assert!((e - 0.1 * 9.81 * (rim - lowest)).abs() < EPS, "{e}");
         // Above the tips entirely: free.
-        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0, 0.0), 0.0);
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0), 0.0);
         // Outside the fingers: free.
         assert_eq!(
-            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0, 0.0),
+            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0),
             0.0
         );
         // Resting a little into the tips (below their lowest sampled point): still cradled.
-        let sunk = scoop(&tip, cube, opening, 0.0, [0.0, lowest + 0.0145], 0.0, 0.0);
+        let sunk = scoop(&tip, cube, opening, 0.0, [0.0, lowest + 0.0145], 0.0);
         assert!(
             (sunk - 0.1 * 9.81 * (rim - lowest + 0.0005)).abs() < EPS,
             "{sunk}"
         );
         // Pitched, the gripper spills over its lower side: less energy than level.
-        let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.3);
+        let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.3);
         assert!(tilted > 0.0 && tilted < e, "{tilted} vs {e}");
+        // It leaves against the lower finger (+x for a positive pitch), its bottom on the
+        // opening line: the centre's rise along world up from where it is.
+        let (up_x, up_z) = (-f64::sin(0.3), f64::cos(0.3));
+        let exit = up_x * (0.5 * opening - 0.015) + up_z * 0.015;
+        let want = 0.1 * 9.81 * (exit - (up_x * rel[0] + up_z * rel[1]));
+        assert!((tilted - want).abs() < EPS, "{tilted} vs {want}");
+        // The same the other way: the pitch's sign picks the finger.
+        assert!((scoop(&tip, cube, opening, 0.0, rel, -0.3) - tilted).abs() < EPS);
+        // Held on the high side of the pitched cup, off its balance, it starts higher above the
+        // same exit: less work.
+        let high = scoop(&tip, cube, opening, 0.0, [-0.01, rel[1]], 0.3);
+        assert!(high > 0.0 && high < tilted, "{high} vs {tilted}");
+        // A cube already in the channel above the opening line: free.
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.02], 0.3), 0.0);
         // Fingers wide open with straight tips: the cube drops through the gap.
         let straight = ScoopTip::from_values(&[0.03, 10.0]);
         assert_eq!(
-            scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0, 0.0),
+            scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0),
             0.0
         );
+        // A cube whose corner pokes between the tips' ends, narrower than it is wide: the tips
+        // below its centre hold it, though none is below its bottom.
+        let ends = *tip.polyline(opening, 0.0).last().unwrap();
+        assert!(2.0 * ends[0] < 0.03);
+        let wedged = scoop(&tip, cube, opening, 0.0, [0.0, ends[1] - 0.002], 0.0);
+        assert!(wedged > 0.0, "{wedged}");
     }
 
     #[test]
