@@ -146,6 +146,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Optimize(a) if a.shard.is_some() => done(optimize::run_shard(a, &mut out)),
         Command::Optimize(a) => done(optimize::run(a, &mut out)),
         Command::Merge(a) => done(merge::run(a, &mut out)),
+        Command::Pipeline(a) if a.shard.is_some() => done(pipeline::run_shard(a, &mut out)),
         Command::Pipeline(a) => done(pipeline::run(a, &mut out)),
         Command::Report(a) => done(report::run(a, &mut out)),
         Command::Curves(a) => done(curves::run(a, &mut out)),

@@ -23,7 +23,8 @@ pub struct PipelineArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output folder: train/, mtbo/, policy.blob, sweep.csv, summary.json, report.md,
-    /// report.html and figures/.
+    /// report.html and figures/; with the paper budget also train-*/ (the ablations),
+    /// policies/ (the other seeds), table/, table-mean/ and comparison.md.
     #[arg(long, default_value = "runs/pipeline")]
     pub out: PathBuf,
     /// The paper's figures, drawn beside ours in the report (default: the ones shipped with
@@ -38,26 +39,72 @@ pub struct PipelineArgs {
     /// on by default with `--budget paper`. Each costs another training run.
     #[arg(long)]
     pub ablations: bool,
+    /// The policy seeds of the paper budget's comparison: each is trained in the paper's four
+    /// conditions (w/ and w/o MEE, w/ and w/o disturbance) for the table and the figures.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5")]
+    pub seeds: Vec<u64>,
+    /// Run only shard I of N of the paper budget's work (`I/N`): its share of the trainings,
+    /// then, once every shard's trainings are done, its share of the searches and sweeps. A run
+    /// without --shard afterwards does what is left and writes the tables, figures and report.
+    #[arg(long, value_parser = crate::shard::parse_shard)]
+    pub shard: Option<(usize, usize)>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
 }
 
+/// The pipeline the arguments ask for.
+fn pipeline(a: PipelineArgs) -> Result<Pipeline, String> {
+    let mut seeds = a.seeds.clone();
+    seeds.sort_unstable();
+    seeds.dedup();
+    if seeds.len() != a.seeds.len() || seeds.is_empty() {
+        return Err(format!(
+            "--seeds: give distinct seeds, at least one (got {:?})",
+            a.seeds
+        ));
+    }
+    Ok(Pipeline {
+        task: a.task,
+        budget: a.budget,
+        spend: a.budget.spend(a.task),
+        seeds: a.seeds,
+        config: a.config,
+        out: a.out,
+        paper: a.paper,
+        seed: a.seed,
+        ablations: a.ablations,
+        quiet: a.quiet,
+    })
+}
+
+/// Runs shard `--shard` of the paper budget's work and says what it did and what it waits for.
+pub fn run_shard(a: PipelineArgs, out: &mut impl Write) -> Result<(), String> {
+    let shard = a.shard.expect("called with --shard");
+    let p = pipeline(a)?;
+    let done = crate::workflow::pipeline::run_shard(&p, shard, out)?;
+    let (i, n) = shard;
+    if done.waiting_for.is_empty() {
+        let _ = writeln!(
+            out,
+            "shard {i}/{n}: {} trainings and {} searches, sweeps or own stages done; `codesign pipeline` with the same arguments and no --shard writes the tables, figures and report once every shard is done",
+            done.trainings, done.items
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "shard {i}/{n}: {} trainings done; its searches and sweeps wait for {} unfinished trainings of other shards (first: {}); run it again once they are done",
+            done.trainings,
+            done.waiting_for.len(),
+            done.waiting_for[0].display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs (or continues) the pipeline and prints its summary.
 pub fn run(a: PipelineArgs, out: &mut impl Write) -> Result<Summary, String> {
-    let summary = crate::workflow::pipeline::run(
-        &Pipeline {
-            task: a.task,
-            budget: a.budget,
-            config: a.config,
-            out: a.out,
-            paper: a.paper,
-            seed: a.seed,
-            ablations: a.ablations,
-            quiet: a.quiet,
-        },
-        out,
-    )?;
+    let summary = crate::workflow::pipeline::run(&pipeline(a)?, out)?;
     let design: Vec<String> = summary
         .names
         .iter()

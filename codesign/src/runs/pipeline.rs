@@ -1,6 +1,8 @@
 //! The files of a `codesign pipeline` folder: each stage's folder or file, the ablations'
 //! training folders and sweeps, and `summary.json` with its Markdown form `report.md`.
 
+use std::path::{Path, PathBuf};
+
 use serde::{Deserialize, Serialize};
 
 use crate::eval::EvalResult;
@@ -23,11 +25,14 @@ pub const REPORT_HTML: &str = "report.html";
 /// The report's figures (SVG, PNG).
 pub const FIGURES: &str = "figures";
 
-/// One of the paper's ablations: trained like the main policy but without the MEE term or
-/// without the disturbance.
+/// One of the paper's four training conditions: w/ or w/o the MEE term, w/ or w/o the
+/// disturbance. The main policy is trained w/ both; the others are the paper's ablations.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ablation {
-    /// Its folder under the pipeline's (`sweep-<name>.csv` beside it).
+pub struct Condition {
+    /// Its short name: `mee`, `nomee`, `mee-nodist`, `nomee-nodist`.
+    pub name: &'static str,
+    /// Its training folder under the pipeline's for the pipeline's own seed (`sweep-<name>.csv`
+    /// beside it for an ablation).
     pub dir: &'static str,
     /// Trained with `w_E = 0`.
     pub no_mee: bool,
@@ -35,31 +40,75 @@ pub struct Ablation {
     pub no_disturbance: bool,
 }
 
-impl Ablation {
+impl Condition {
     /// The sweep CSV of the ablation's float policy at the chosen design.
     pub fn sweep_csv(&self) -> String {
         format!("sweep-{}.csv", self.dir.trim_start_matches("train-"))
     }
 }
 
+/// The main policy's condition: w/ MEE, w/ disturbance.
+pub const MAIN: Condition = Condition {
+    name: "mee",
+    dir: TRAIN,
+    no_mee: false,
+    no_disturbance: false,
+};
+
 /// The paper's ablations, in the order its figure lists them after the full method.
-pub const ABLATIONS: [Ablation; 3] = [
-    Ablation {
+pub const ABLATIONS: [Condition; 3] = [
+    Condition {
+        name: "nomee",
         dir: "train-nomee",
         no_mee: true,
         no_disturbance: false,
     },
-    Ablation {
+    Condition {
+        name: "mee-nodist",
         dir: "train-nodist",
         no_mee: false,
         no_disturbance: true,
     },
-    Ablation {
+    Condition {
+        name: "nomee-nodist",
         dir: "train-nomee-nodist",
         no_mee: true,
         no_disturbance: true,
     },
 ];
+
+/// All four conditions, the main one first.
+pub const CONDITIONS: [Condition; 4] = [MAIN, ABLATIONS[0], ABLATIONS[1], ABLATIONS[2]];
+
+/// The paper budget's policies of the seeds other than the pipeline's own, one folder
+/// `<condition>-s<seed>` each.
+pub const POLICIES: &str = "policies";
+/// The paper's table with sampled actions, as the authors' rollouts (`codesign table
+/// --stochastic`).
+pub const TABLE: &str = "table";
+/// The same table with the mean action, as the runtime runs the blob.
+pub const TABLE_MEAN: &str = "table-mean";
+/// Each policy's sweep at the paper's sigmas with sampled actions, in its training folder.
+pub const PAPER_SWEEP: &str = "sweep-paper.csv";
+/// The comparison's pooled sweep figure (`figures/sweep4.{svg,png}`) and training curves
+/// (`figures/curves.{svg,png,csv}`), without extension.
+pub const SWEEP4_FIGURE: &str = "sweep4";
+/// See [`SWEEP4_FIGURE`].
+pub const CURVES_FIGURE: &str = "curves";
+/// The paper comparison's summary: both tables, the figures and the wall time of each stage.
+pub const COMPARISON_MD: &str = "comparison.md";
+
+/// The training folder of `condition` and `seed` in the pipeline folder `out` whose own seed is
+/// `main_seed`: the pipeline's own stages' folders for its seed, `policies/<name>-s<seed>`
+/// otherwise.
+pub fn policy_dir(out: &Path, condition: &Condition, seed: u64, main_seed: u64) -> PathBuf {
+    if seed == main_seed {
+        out.join(condition.dir)
+    } else {
+        out.join(POLICIES)
+            .join(format!("{}-s{seed}", condition.name))
+    }
+}
 
 /// What the pipeline produced.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -23,6 +23,13 @@ pub fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
     load_checkpoint_with_crc(path).map(|(c, _)| c)
 }
 
+/// Whether the training run in `dir` has done all its updates (its checkpoint reads and is at
+/// the last one).
+pub fn finished(dir: &Path) -> bool {
+    load_checkpoint(&dir.join(CHECKPOINT))
+        .is_ok_and(|c| c.state.update >= c.state.config.num_updates())
+}
+
 /// Reads a checkpoint file and the CRC-32 of its bytes (what a search records so that a resume
 /// cannot switch policies), naming the file in every error.
 pub fn load_checkpoint_with_crc(path: &Path) -> Result<(Checkpoint, u32)> {

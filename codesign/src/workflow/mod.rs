@@ -3,6 +3,7 @@
 //! of these; `pipeline` chains them.
 //!
 //! - [`pipeline`]: all of them in order, resumable stage by stage;
+//! - [`comparison`]: the paper budget's table and figures over policy seeds, shardable;
 //! - [`report`]: the figures and `report.html` of a pipeline folder;
 //! - [`sweep`]: the disturbance sweep;
 //! - [`table`]: the paper's MTBO/BO/GA comparison over policy seeds;
@@ -11,6 +12,7 @@
 //! - [`export`]: the int8 blob, verified before it is written;
 //! - [`optimize`]: the morphology search (MTBO, BO, GA, random), resumable and shardable.
 
+pub mod comparison;
 pub mod curves;
 pub mod evaluate;
 pub mod export;

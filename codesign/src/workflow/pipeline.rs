@@ -27,6 +27,7 @@ use crate::runs::optimize::STATE;
 use crate::runs::pipeline::{self, ABLATIONS, Summary, markdown};
 use crate::runs::sweep::{SweepPoint, csv};
 use crate::runs::train::CHECKPOINT;
+use crate::workflow::comparison::{self, ComparisonSpend};
 use crate::workflow::evaluate::{self, Evaluation};
 use crate::workflow::export::{self, Export};
 use crate::workflow::optimize::{self, Search};
@@ -43,7 +44,10 @@ pub enum Budget {
     Smoke,
     /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
     Quick,
-    /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations.
+    /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations,
+    /// and the paper's comparison: every `--seeds` policy in the four conditions, the table of
+    /// MTBO, BO and GA with sampled and with mean actions, every policy's sweep at the paper's
+    /// sigmas, the pooled sweep figure and the training curves over seeds.
     Paper,
 }
 
@@ -61,6 +65,8 @@ pub struct Spend {
     /// Rollout states `export` measures the int8 error over, and its float-against-int8
     /// evaluation episodes.
     pub export: (usize, usize),
+    /// The paper's comparison over policy seeds (`workflow::comparison`): the paper budget's.
+    pub comparison: Option<ComparisonSpend>,
 }
 
 impl Budget {
@@ -81,6 +87,7 @@ impl Budget {
             sweep_episodes: 250,
             final_episodes: TEST_EPISODES,
             export: (10_000, 200),
+            comparison: Some(ComparisonSpend::PAPER),
         };
         match self {
             Budget::Smoke => Spend {
@@ -89,12 +96,14 @@ impl Budget {
                 sweep_episodes: 20,
                 final_episodes: 20,
                 export: (2_000, 20),
+                comparison: None,
             },
             // The quick budget halves the authors' episodes per MTBO query.
             Budget::Quick => Spend {
                 iterations: 30,
                 query_episodes: full.query_episodes / 2,
                 sweep_episodes: 100,
+                comparison: None,
                 ..full
             },
             Budget::Paper => full,
@@ -107,8 +116,12 @@ impl Budget {
 pub struct Pipeline {
     /// The task.
     pub task: TaskId,
-    /// How much search and evaluation the run spends.
+    /// The budget's name, as `summary.json` records it.
     pub budget: Budget,
+    /// What the run spends: `budget.spend(task)`, or less for a test.
+    pub spend: Spend,
+    /// The policy seeds of the paper's comparison (with a spend that has one).
+    pub seeds: Vec<u64>,
     /// JSON file overriding the task's training defaults (as `codesign train --config`).
     pub config: Option<PathBuf>,
     /// The run's folder (`crate::runs::pipeline` names its contents).
@@ -117,7 +130,7 @@ pub struct Pipeline {
     pub paper: Option<PathBuf>,
     /// Seed of training and search.
     pub seed: u64,
-    /// Also train and sweep the paper's ablations (always with the paper budget).
+    /// Also train and sweep the paper's ablations (always with the paper comparison).
     pub ablations: bool,
     /// No progress bars or stage lines.
     pub quiet: bool,
@@ -148,8 +161,52 @@ fn sweep_to_csv(s: &Sweep, path: &Path) -> Result<Vec<SweepPoint>> {
 }
 
 /// Runs (or continues) the pipeline; each stage's name goes to `log` as it starts (unless
-/// quiet). Returns the summary it wrote.
+/// quiet). With the paper's comparison, its trainings come first and its tables and figures
+/// last, and the report shows them. Returns the summary it wrote.
 pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
+    crate::io::create_dir(&a.out)?;
+    if a.spend.comparison.is_some() {
+        comparison::run_trainings(a, log)?;
+    }
+    let summary = own_stages(a, log)?;
+    let table = match &a.spend.comparison {
+        Some(spend) => {
+            comparison::finish(a, spend, log)?;
+            Some(a.out.join(pipeline::TABLE))
+        }
+        None => None,
+    };
+    stage(log, a.quiet, "report");
+    report::run(&Report {
+        dir: a.out.clone(),
+        paper: a.paper.clone(),
+        table,
+        compare: vec![],
+    })?;
+    Ok(summary)
+}
+
+/// Runs shard `(i, n)`'s share of a pipeline with the paper's comparison
+/// (`workflow::comparison::run_shard`; the pipeline's own stages are one of its items). A run
+/// without a shard afterwards does what is left, writes the tables, figures and the report.
+pub fn run_shard(
+    a: &Pipeline,
+    shard: (usize, usize),
+    log: &mut impl Write,
+) -> Result<comparison::ShardDone> {
+    let Some(spend) = a.spend.comparison else {
+        return Err(Error::setting(
+            "--shard",
+            " needs the paper budget: only its comparison over policy seeds is split into shards",
+        ));
+    };
+    crate::io::create_dir(&a.out)?;
+    comparison::run_shard(a, &spend, shard, |log| own_stages(a, log).map(|_| ()), log)
+}
+
+/// The pipeline's own stages for its seed: train, search, export, evaluate, sweep, ablations,
+/// `summary.json` and `report.md`.
+fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     let task = a.task;
     let Spend {
         iterations,
@@ -157,7 +214,8 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         sweep_episodes,
         final_episodes,
         export: (export_states, export_episodes),
-    } = a.budget.spend(task);
+        comparison,
+    } = a.spend;
     crate::io::create_dir(&a.out)?;
 
     let train_dir = a.out.join(pipeline::TRAIN);
@@ -278,7 +336,7 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         &sweep_csv,
     )?;
 
-    if a.ablations || a.budget == Budget::Paper {
+    if a.ablations || comparison.is_some() {
         for ab in ABLATIONS {
             let dir = a.out.join(ab.dir);
             let ckpt = dir.join(CHECKPOINT);
@@ -337,12 +395,5 @@ pub fn run(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         &a.out.join(pipeline::REPORT_MD),
         markdown(&summary).as_bytes(),
     )?;
-    stage(log, a.quiet, "report");
-    report::run(&Report {
-        dir: a.out.clone(),
-        paper: a.paper.clone(),
-        table: None,
-        compare: vec![],
-    })?;
     Ok(summary)
 }

@@ -197,22 +197,36 @@ fn run_search(
 /// I/N`: one array task of a cluster each); a `table` run without a shard afterwards finds them
 /// finished and assembles the table. Returns how many searches this shard ran.
 pub fn run_shard(a: &TableSpec, (i, n): (usize, usize), log: &mut impl Write) -> Result<usize> {
-    let plan = plan(a)?;
-    if n > plan.len() {
+    let count = searches(a)?;
+    if n > count {
         return Err(Error::setting(
             "--shard",
-            format!(
-                " {i}/{n}: more shards than the table's {} searches",
-                plan.len()
-            ),
+            format!(" {i}/{n}: more shards than the table's {count} searches"),
         ));
     }
+    run_searches(a, |j| j % n == i, log)
+}
+
+/// How many searches the table holds.
+pub fn searches(a: &TableSpec) -> Result<usize> {
+    Ok(plan(a)?.len())
+}
+
+/// Runs (or resumes) the searches whose index in the table's order `pick` accepts; returns how
+/// many it ran.
+pub fn run_searches(
+    a: &TableSpec,
+    pick: impl Fn(usize) -> bool,
+    log: &mut impl Write,
+) -> Result<usize> {
+    let plan = plan(a)?;
     crate::io::create_dir(&a.out)?;
-    let mine: Vec<(usize, &Planned)> = plan.iter().enumerate().skip(i).step_by(n).collect();
-    for &(j, p) in &mine {
+    let mut ran = 0;
+    for (j, p) in plan.iter().enumerate().filter(|(j, _)| pick(*j)) {
         run_search(p, j + 1, plan.len(), a, log)?;
+        ran += 1;
     }
-    Ok(mine.len())
+    Ok(ran)
 }
 
 /// Runs (or resumes) every search of the table, writes `table.json` and `table.md` into its
