@@ -343,10 +343,7 @@ mod tests {
         assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.02], 0.3), 0.0);
         // Fingers wide open with straight tips: the cube drops through the gap.
         let straight = ScoopTip::from_values(&[0.03, 10.0]);
-        assert_eq!(
-            scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0),
-            0.0
-        );
+        assert_eq!(scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0), 0.0);
         // A cube whose corner pokes between the tips' ends, narrower than it is wide: the tips
         // below its centre hold it, though none is below its bottom.
         let ends = *tip.polyline(opening, 0.0).last().unwrap();
