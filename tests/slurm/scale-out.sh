@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The scale-out on a real Slurm, as a user runs it: the job arrays of docs/slurm-evaluate.sh,
-# docs/slurm-train.sh and docs/slurm-optimize-ga.sh, waited on with `sbatch --wait` or `squeue`,
+# docs/slurm-train.sh, docs/slurm-optimize-ga.sh and docs/slurm-paper.sh, waited on with `sbatch --wait` or `squeue`,
 # then merged; every merged result must equal the unsharded run's bit for bit, and an array
 # task cancelled with `scancel` must be named by `codesign merge` and completed by resubmitting
 # it alone. Needs a working Slurm (tests/slurm/setup-single-node.sh makes a one-node one) and a
@@ -92,6 +92,30 @@ table() {
 table tbl
 table tbl-whole
 same tbl.json tbl-whole.json
+
+step "paper: a tiny Catch comparison (2 seeds) through docs/slurm-paper.sh's three jobs, against the unsharded pipeline"
+echo '{"ppo": {"total_steps": 512, "num_envs": 4, "rollout_len": 64, "minibatches": 2, "epochs": 1, "hidden": [16, 16]}, "horizon": 40}' > tiny.json
+pflags=(--config "$work/tiny.json" --iterations 2 --episodes 2 --test-episodes 2 --sweep-episodes 2)
+submitted=$(SHARDS=2 SEEDS=1,2 SBATCH_FLAGS="--cpus-per-task=1" \
+    "$repo/docs/slurm-paper.sh" catch -- "${pflags[@]}")
+echo "   $submitted"
+jobs=$(echo "$submitted" | grep -o '[0-9][0-9]*' | tr '\n' ' ')
+deadline=$(($(date +%s) + 900))
+for job in $jobs; do
+    while [ -n "$(squeue -h -j "$job" 2>/dev/null)" ]; do
+        squeue -h -j "$job" -o %r | grep -q DependencyNeverSatisfied \
+            && fail "job $job waits for a job that failed (slurm-cagecoopt-paper-*.log)"
+        [ "$(date +%s)" -lt "$deadline" ] || fail "job $job still queued after 15 minutes"
+        sleep 0.5
+    done
+done
+[ -e runs/paper-catch/comparison.md ] || fail "the assembling job wrote no comparison.md"
+c pipeline --budget paper --task catch --seeds 1,2 --out paper-whole --quiet "${pflags[@]}" >/dev/null
+for f in table/table.json table-mean/table.json figures/curves.csv policies/nomee-nodist-s2/sweep-paper.csv; do
+    sed "s|runs/paper-catch/|OUT/|g" "runs/paper-catch/$f" > sharded.out
+    sed "s|paper-whole/|OUT/|g" "paper-whole/$f" > whole.out
+    same sharded.out whole.out
+done
 
 step "PASSED"
 rm -rf "$work"

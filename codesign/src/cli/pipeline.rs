@@ -48,6 +48,21 @@ pub struct PipelineArgs {
     /// without --shard afterwards does what is left and writes the tables, figures and report.
     #[arg(long, value_parser = crate::shard::parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// Iterations of every search (the pipeline's MTBO and the paper budget's tables) instead of
+    /// the budget's, e.g. for a quick check of the paper budget's whole path.
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Episodes per query of every search instead of the budget's (the authors' per method).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Test episodes per recommended design in the paper budget's tables instead of the
+    /// authors' per method.
+    #[arg(long)]
+    pub test_episodes: Option<usize>,
+    /// Episodes per sigma of every sweep instead of the budget's (the paper budget's policy
+    /// sweeps: per seed).
+    #[arg(long)]
+    pub sweep_episodes: Option<usize>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -64,10 +79,30 @@ fn pipeline(a: PipelineArgs) -> Result<Pipeline, String> {
             a.seeds
         ));
     }
+    let mut spend = a.budget.spend(a.task);
+    for (flag, v) in [
+        ("--iterations", a.iterations),
+        ("--episodes", a.episodes),
+        ("--test-episodes", a.test_episodes),
+        ("--sweep-episodes", a.sweep_episodes),
+    ] {
+        if v == Some(0) {
+            return Err(format!("{flag}: must be at least 1"));
+        }
+    }
+    spend.iterations = a.iterations.unwrap_or(spend.iterations);
+    spend.query_episodes = a.episodes.unwrap_or(spend.query_episodes);
+    spend.sweep_episodes = a.sweep_episodes.unwrap_or(spend.sweep_episodes);
+    if let Some(c) = &mut spend.comparison {
+        c.iterations = a.iterations.or(c.iterations);
+        c.query_episodes = a.episodes.or(c.query_episodes);
+        c.test_episodes = a.test_episodes.or(c.test_episodes);
+        c.sweep_episodes = a.sweep_episodes.unwrap_or(c.sweep_episodes);
+    }
     Ok(Pipeline {
         task: a.task,
         budget: a.budget,
-        spend: a.budget.spend(a.task),
+        spend,
         seeds: a.seeds,
         config: a.config,
         out: a.out,
