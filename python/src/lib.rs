@@ -53,10 +53,11 @@ fn config(
     }
     cfg.fidelity = match fidelity {
         "kinematic" => Fidelity::Kinematic,
+        "kinematic-fine" => Fidelity::KinematicFine,
         "arm" => Fidelity::Arm,
         other => {
             return Err(value_error(format!(
-                "fidelity: '{other}' is not 'kinematic' or 'arm'"
+                "fidelity: '{other}' is not 'kinematic', 'kinematic-fine' or 'arm'"
             )));
         }
     };
@@ -165,11 +166,7 @@ impl PyEnv {
     /// Simulated seconds one action lasts (its physics steps at this fidelity).
     #[getter]
     fn seconds_per_action(&self) -> f64 {
-        let t = &self.task.spec().timing;
-        match self.fidelity {
-            Fidelity::Kinematic => t.physics_dt * t.steps_per_action as f64,
-            Fidelity::Arm => t.period_cycles as f64 * shared::limits::ARM_PHYSICS_DT,
-        }
+        self.fidelity.steps_per_action(self.task) as f64 * self.fidelity.physics_dt(self.task)
     }
 
     /// `(low, high)` of every observation entry (see `observation_bounds`).

@@ -42,11 +42,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "7ebc01df36b27e80d6e5da86862aeb9b3248513780c4975209aa5ca3b4986590",
+            "66e71893f36521b892a647120e69277d38cbb843b377af4f02d194455e991929",
             "3614abacd0841e10eedb4413f9685eacb561f757e4b61f1d664c3aac62dcd9bd",
-            "7236cf30a97f6eb3ff23c843f9118fa0a3ce00aa6c168bfdf9284527593cba99",
-            "47bca5468d301ed9991fe7fc1b1b0ba4b5a142927cfdcfa6c4de9d599ac0efa0",
-            "909bbdcd608285b5a65f0499a4b721b49550562361991762ff88d5fb8c3037c0",
+            "dd2bc9be767ea81003b4a2076a8e929ded74db2e421da1ea0948a460e2ecdae1",
+            "6b689d7672bd2b58538d7fe76d1ad011ac96c1dfe0340e30c64f6545de55c1bc",
+            "031279dc8f411c9ae0106430e8d667c52bca2c9f36529eef1cf123b5590c6d7e",
         ],
     ),
     (

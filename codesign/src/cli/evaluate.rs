@@ -42,13 +42,15 @@ pub struct EvaluateArgs {
     /// Seed of the episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    /// World fidelity: kinematic (training world) or arm (the HIL world, in-process).
+    /// World fidelity: kinematic (training world), kinematic-fine (the training world's tool at
+    /// the HIL world's 1 ms step and policy period, for telling a gap's causes apart) or arm
+    /// (the HIL world, in-process).
     #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
     pub fidelity: Fidelity,
     /// With `--blob` in the training world: run it through the runtime's controller (its rate
     /// limiting, its policy clock on the 1 ms cycle), as the HIL path does; for measuring where a
-    /// gap between the worlds comes from. Needs a task whose training physics steps at 1 ms
-    /// (Scoop).
+    /// gap between the worlds comes from. Needs a 1 ms physics step: `--fidelity
+    /// kinematic-fine`, or Scoop's training world.
     #[arg(long, requires = "blob")]
     pub controller: bool,
     /// Print JSON instead of text.

@@ -36,7 +36,8 @@ pub struct SweepArgs {
     /// Seed of the episodes (the same episodes at every sigma).
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    /// World fidelity: kinematic (training world) or arm (with --blob: the HIL control path).
+    /// World fidelity: kinematic (training world), kinematic-fine (its tool at the 1 ms step) or
+    /// arm (with --blob: the HIL control path).
     #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
     pub fidelity: Fidelity,
     /// Also write the sweep to this CSV file.

@@ -96,21 +96,19 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         return Err(Error::setting("--episodes", " must be at least 1"));
     }
     let arm = a.fidelity == Fidelity::Arm;
-    if a.controller && !arm && a.task.spec().timing.physics_dt != shared::task::ARM_PHYSICS_DT {
+    let dt = a.fidelity.physics_dt(a.task);
+    if a.controller && dt != shared::task::ARM_PHYSICS_DT {
         return Err(Error::setting(
             "--controller",
             format!(
-                ": {}'s training world steps {} s, not the controller's 1 ms cycle; use --fidelity arm",
+                ": {}'s training world steps {dt} s, not the controller's 1 ms cycle; use --fidelity kinematic-fine or arm",
                 a.task,
-                a.task.spec().timing.physics_dt
             ),
         ));
     }
     let mut cfg = TaskEnvConfig::new(a.task);
     cfg.shape = crate::inputs::shape(a.task, a.shape.as_deref())?;
-    if arm {
-        cfg.fidelity = Fidelity::Arm;
-    }
+    cfg.fidelity = a.fidelity;
     let indices = shard_indices(a.episodes, a.shard)?;
     let (outcomes, source) = match (&a.policy, &a.blob) {
         (Some(path), None) => {

@@ -59,19 +59,21 @@ fn object_collider(shape: &shared::task::ShapeSpec, h: f32) -> ColliderBuilder {
 
 /// The physics step of a scene, s.
 fn physics_dt(config: &SceneConfig) -> f64 {
-    match config.fidelity {
-        Fidelity::Kinematic => config.task().spec().timing.physics_dt,
-        Fidelity::Arm => shared::task::ARM_PHYSICS_DT,
-    }
+    config.fidelity.physics_dt(config.task())
 }
 
-/// How the tool is driven. On the command line: `kinematic` or `arm`.
+/// How the tool is driven. On the command line: `kinematic`, `kinematic-fine` or `arm`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Fidelity {
-    /// The tool is a velocity-driven kinematic body: fast, for training.
+    /// The tool is a velocity-driven kinematic body at the task's training step: fast, for
+    /// training.
     Kinematic,
+    /// The training world's tool (a velocity-driven kinematic body, no limits) at the arm
+    /// fidelity's 1 ms physics step and policy period: a diagnostic world between the two,
+    /// which tells what of a gap between them is the step and what the robot.
+    KinematicFine,
     /// The tool rides on the simulated robot (Panda joints, scoop gripper joints), with its
-    /// limits: for hardware-in-the-loop runs.
+    /// limits, at the 1 ms control cycle: for hardware-in-the-loop runs.
     Arm,
 }
 
@@ -80,7 +82,27 @@ impl Fidelity {
     pub fn name(self) -> &'static str {
         match self {
             Fidelity::Kinematic => "kinematic",
+            Fidelity::KinematicFine => "kinematic-fine",
             Fidelity::Arm => "arm",
+        }
+    }
+
+    /// The physics step of `task`'s world at this fidelity, s: the task's training step, or the
+    /// 1 ms control cycle.
+    pub fn physics_dt(self, task: TaskId) -> f64 {
+        match self {
+            Fidelity::Kinematic => task.spec().timing.physics_dt,
+            Fidelity::KinematicFine | Fidelity::Arm => shared::task::ARM_PHYSICS_DT,
+        }
+    }
+
+    /// Physics steps per policy action of `task` at this fidelity: the training world's count,
+    /// or the policy period in 1 ms cycles (the same period within half a millisecond).
+    pub fn steps_per_action(self, task: TaskId) -> u32 {
+        let timing = &task.spec().timing;
+        match self {
+            Fidelity::Kinematic => timing.steps_per_action,
+            Fidelity::KinematicFine | Fidelity::Arm => timing.period_cycles as u32,
         }
     }
 }
@@ -297,8 +319,8 @@ impl Scene {
         &self.config
     }
 
-    /// Physics step, s: the task's training step at the kinematic fidelity, 1 ms at the arm
-    /// fidelity.
+    /// Physics step, s: the task's training step at the kinematic fidelity, 1 ms at the others
+    /// ([`Fidelity::physics_dt`]).
     pub fn dt(&self) -> f64 {
         physics_dt(&self.config)
     }

@@ -24,6 +24,18 @@ pub struct UPush {
     goal: [f64; 2],
     /// The arm (arm fidelity only).
     pub arm: Option<Panda>,
+    /// Without the arm: the tool's planar pose (x, y, yaw) and its last commanded twist.
+    free: Option<FreeTool>,
+}
+
+/// The training world's tool: its origin (the flange axis) follows the commanded planar twist,
+/// as the arm's end effector does (the authors' Panda moves its end-effector target and turns
+/// it about itself). A velocity-driven kinematic body would turn about its centre of mass
+/// instead, which in the U lies centimetres in front of the flange.
+#[derive(Debug)]
+struct FreeTool {
+    pose: [f64; 3],
+    twist: [f64; 3],
 }
 
 /// The tool's plates in the tool frame (x along the U's axis, z up, origin at the flange).
@@ -68,6 +80,14 @@ fn tool_pose_from_flange(f: &panda::Transform) -> Pose {
     )
 }
 
+/// The free tool's pose at planar pose `(x, y, yaw)`: the flange axis at `(x, y)`, turned by yaw.
+fn free_pose([x, y, yaw]: [f64; 3]) -> Pose {
+    Pose::from_parts(
+        Vector::new(x as f32, y as f32, U_TIP_HEIGHT as f32),
+        rapier3d::math::Rotation::from_rotation_z(yaw as f32),
+    )
+}
+
 impl UPush {
     pub fn build(
         world: &mut PhysicsWorld,
@@ -93,11 +113,10 @@ impl UPush {
 
         let u = UTool::from_values(config.morphology.values());
         let (arm, tool_builder) = match config.fidelity {
-            Fidelity::Kinematic => (
+            Fidelity::Kinematic | Fidelity::KinematicFine => (
                 None,
-                RigidBodyBuilder::kinematic_velocity_based()
-                    .translation(Vector::new(ee[0] as f32, ee[1] as f32, U_TIP_HEIGHT as f32))
-                    .rotation(Vector::new(0.0, 0.0, START_YAW as f32)),
+                RigidBodyBuilder::kinematic_position_based()
+                    .pose(free_pose([ee[0], ee[1], START_YAW])),
             ),
             Fidelity::Arm => {
                 let mut arm = Panda::ready();
@@ -136,6 +155,10 @@ impl UPush {
                 object_collider,
             },
             goal,
+            free: arm.is_none().then_some(FreeTool {
+                pose: [ee[0], ee[1], START_YAW],
+                twist: [0.0; 3],
+            }),
             arm,
         })
     }
@@ -151,15 +174,19 @@ impl UPush {
         let dt = world.integration_parameters.dt as f64;
         let mut flags = 0;
         let tool = &mut world.bodies[self.bodies.tool];
-        match &mut self.arm {
-            None => {
-                tool.set_linvel(Vector::new(command[0] as f32, command[1] as f32, 0.0), true);
-                tool.set_angvel(Vector::new(0.0, 0.0, command[2] as f32), true);
-            }
-            Some(arm) => {
+        match (&mut self.arm, &mut self.free) {
+            (Some(arm), _) => {
                 flags |= arm.step(dt, [command[0], command[1], command[2]]);
                 tool.set_next_kinematic_position(tool_pose_from_flange(&arm.flange()));
             }
+            (None, Some(free)) => {
+                free.twist = [command[0], command[1], command[2]];
+                for (p, v) in free.pose.iter_mut().zip(free.twist) {
+                    *p += v * dt;
+                }
+                tool.set_next_kinematic_position(free_pose(free.pose));
+            }
+            (None, None) => unreachable!("a scene has the arm or the free tool"),
         }
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
@@ -174,10 +201,9 @@ impl UPush {
         if let Some(arm) = &mut self.arm {
             arm.halt();
         }
-        let tool = &mut world.bodies[self.bodies.tool];
-        if tool.is_kinematic() && self.arm.is_none() {
-            tool.set_linvel(Vector::ZERO, true);
-            tool.set_angvel(Vector::ZERO, true);
+        if let Some(free) = &mut self.free {
+            free.twist = [0.0; 3];
+            world.bodies[self.bodies.tool].set_next_kinematic_position(free_pose(free.pose));
         }
     }
 
@@ -190,6 +216,11 @@ impl UPush {
             // motion; the arm's own twist is the exact one.
             let t = arm.twist();
             s.tool_twist = [t[0], t[1], t[2], t[3], t[4], t[5]];
+        }
+        if let Some(free) = &self.free {
+            // The origin's twist (rapier's would be the centre of mass's).
+            let [vx, vy, wz] = free.twist;
+            s.tool_twist = [vx, vy, 0.0, 0.0, 0.0, wz];
         }
     }
 }

@@ -7,7 +7,7 @@
 //! The pushing tasks push with the tool's mouth (the object in the V or the U) or with its back
 //! (the object against the outer face of the apex); Catch catches in a deep basket or on a flat
 //! plate with the same tracker; Scoop lifts with the tips turned in under the cube or with a side
-//! pinch alone. All four take about 10 s; `cargo test -p codesign --lib cage_matters --
+//! pinch alone. Catch, VPush and Scoop take a few seconds each, Panda-UPush about 30 s; `cargo test -p codesign --lib cage_matters --
 //! --nocapture` prints their figures (BENCHMARKS.md).
 
 use std::f64::consts::PI;
@@ -116,7 +116,7 @@ fn assert_cage_matters(
 /// apex (the object `inside` m behind it). `push` is the pushing speed, `gain` the position gain
 /// (1/s), `tol` the alignment within which it pushes; the result is in the action range.
 #[allow(clippy::too_many_arguments)]
-fn pusher(
+pub(super) fn pusher(
     task: TaskId,
     obs: &[f64],
     names: [&str; 7],
@@ -157,10 +157,10 @@ fn pusher(
         .collect()
 }
 
-const VPUSH_NAMES: [&str; 7] = [
+pub(super) const VPUSH_NAMES: [&str; 7] = [
     "obj_x", "obj_y", "tool_x", "tool_y", "tool_yaw", "goal_x", "goal_y",
 ];
-const UPUSH_NAMES: [&str; 7] = [
+pub(super) const UPUSH_NAMES: [&str; 7] = [
     "obj_x", "obj_y", "ee_x", "ee_y", "ee_yaw", "goal_x", "goal_y",
 ];
 
@@ -178,17 +178,20 @@ fn cage_matters_vpush() {
 }
 
 /// Panda-UPush, a U of v_angle pi/2, l1 0.1 m, straight distal segments of 0.05 m (depth
-/// 0.12 m) and the circle (r 0.04 m, at the walls 0.064 m from the apex), 24 episodes per sigma
-/// over 1.8 to 3.6 N.
+/// 0.12 m) and the circle (r 0.04 m, at the walls 0.064 m from the apex), 100 episodes per sigma
+/// over 2.0 to 3.6 N. Since the training world's tool turns about the flange as the arm's does
+/// (2026-12-18), pushing with the back succeeds about 0.50 here (it was 0.32 when the tool turned
+/// about its centre of mass, which swung the back across the object) and the mouth about 0.63:
+/// the margin is 0.08, with the episodes to tell it from chance.
 #[test]
 fn cage_matters_panda_upush() {
     let task = TaskId::PandaUPush;
     let design = [PI / 2.0, 0.1, 0.0, 0.05];
     let with_mouth = |_: u32, o: &[f64]| pusher(task, o, UPUSH_NAMES, true, 0.064, 0.05, 2.0, 0.02);
     let with_back = |_: u32, o: &[f64]| pusher(task, o, UPUSH_NAMES, false, 0.05, 0.05, 2.0, 0.02);
-    let caging = over_grid(task, upper(task), &design, 0, 24, &with_mouth);
-    let free = over_grid(task, upper(task), &design, 0, 24, &with_back);
-    assert_cage_matters(task, upper(task), caging, free, 0.15);
+    let caging = over_grid(task, upper(task), &design, 0, 100, &with_mouth);
+    let free = over_grid(task, upper(task), &design, 0, 100, &with_back);
+    assert_cage_matters(task, upper(task), caging, free, 0.08);
 }
 
 /// Catch, the same tracker under a deep basket (walls of 10 standing straight up) and a flat

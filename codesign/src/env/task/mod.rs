@@ -248,10 +248,7 @@ impl Env for TaskEnv {
         let mut cmd = [0.0f64; MAX_ACTION];
         scale_action(spec.actions, &a32, &mut cmd);
         self.last_action = action[0].clamp(-1.0, 1.0);
-        let steps = match self.config.fidelity {
-            Fidelity::Kinematic => spec.timing.steps_per_action,
-            Fidelity::Arm => spec.timing.period_cycles as u32,
-        };
+        let steps = self.config.fidelity.steps_per_action(self.config.task);
         let Some(scene) = self.scene.as_mut() else {
             return Step::default();
         };
@@ -379,3 +376,5 @@ mod rule_tests;
 
 #[cfg(test)]
 mod cage_tests;
+#[cfg(test)]
+mod fidelity_tests;

@@ -1,0 +1,225 @@
+//! Where a gap between the training world and the HIL world comes from, with the cage tests'
+//! hand-written pushers (no policy, so nothing learnt reacts to the difference): the same
+//! episodes in the training world (`kinematic`), in its tool at the HIL world's 1 ms step and
+//! policy period (`kinematic-fine`), and on the robot (`arm`). Between the first two only the
+//! integration step differs; between the last two only the robot (the Panda's joints under
+//! their limits, or the planar tasks' action limiter).
+//!
+//! The fast test checks that the fine world's tool is the training world's; the diagnostics print
+//! success per fidelity, the episodes lost and gained between them, and how the tool followed its
+//! commands on the robot (`cargo test -p codesign --release --lib fidelity_gap -- --ignored
+//! --nocapture`; BENCHMARKS.md, "Panda-UPush's HIL gap").
+
+use std::f64::consts::PI;
+
+use firmware_sim::Fidelity;
+use shared::task::{Morphology, ShapeId, TaskId};
+use shared::wire::state_flags;
+
+use super::cage_tests::{UPUSH_NAMES, VPUSH_NAMES, pusher};
+use super::{TaskEnv, TaskEnvConfig, wrap};
+use crate::env::Env;
+
+const FIDELITIES: [Fidelity; 3] = [Fidelity::Kinematic, Fidelity::KinematicFine, Fidelity::Arm];
+
+/// How the tool followed its commands over an episode, per policy action: the commanded planar
+/// displacement (twist times the action's duration) against the one the tool made.
+#[derive(Default)]
+struct Tracking {
+    actions: u64,
+    /// Sums of squared position (m^2) and yaw (rad^2) errors.
+    position_sq: f64,
+    yaw_sq: f64,
+    /// Worst position error, m.
+    position_max: f64,
+    /// Actions whose last physics step clipped a joint or Cartesian limit.
+    clipped: u64,
+}
+
+impl Tracking {
+    fn rms_mm(&self) -> f64 {
+        1e3 * (self.position_sq / self.actions.max(1) as f64).sqrt()
+    }
+
+    fn rms_mrad(&self) -> f64 {
+        1e3 * (self.yaw_sq / self.actions.max(1) as f64).sqrt()
+    }
+}
+
+/// One episode of `controller` from `seed`: success, with the tool's tracking added to `tracking`.
+fn episode(
+    config: &TaskEnvConfig,
+    seed: u64,
+    controller: &dyn Fn(&[f64]) -> Vec<f64>,
+    tracking: &mut Tracking,
+) -> bool {
+    let spec = config.task.spec();
+    let seconds = config.fidelity.steps_per_action(config.task) as f64
+        * config.fidelity.physics_dt(config.task);
+    let mut env = TaskEnv::new(config.clone());
+    let mut obs = vec![0.0; env.obs_dim()];
+    env.reset(seed, &mut obs);
+    let mut before = env.scene_state().expect("reset builds the scene").tool_pose;
+    loop {
+        let action = controller(&obs);
+        let s = env.step(&action, &mut obs);
+        let state = env.scene_state().expect("the scene stays");
+        let after = state.tool_pose;
+        let command: Vec<f64> = action
+            .iter()
+            .zip(spec.actions)
+            .map(|(a, f)| a.clamp(-1.0, 1.0) * f.scale * seconds)
+            .collect();
+        let (ex, ey) = (
+            after[0] - before[0] - command[0],
+            after[1] - before[1] - command[1],
+        );
+        let e = ex.hypot(ey);
+        tracking.actions += 1;
+        tracking.position_sq += e * e;
+        tracking.position_max = tracking.position_max.max(e);
+        tracking.yaw_sq += wrap(after[5] - before[5] - command[2]).powi(2);
+        let limits = state_flags::JOINT_LIMIT_CLIPPED | state_flags::CARTESIAN_LIMIT_CLIPPED;
+        tracking.clipped += (state.flags & limits != 0) as u64;
+        before = after;
+        if s.terminated || s.truncated {
+            return s.success;
+        }
+    }
+}
+
+/// Successes per fidelity over `episodes` episodes of `controller` (design and shape pinned, the
+/// training sigma), printed with the pairs lost and gained between neighbouring fidelities and
+/// the tracking; returns the successes and the trackings in [`FIDELITIES`] order.
+fn gap(
+    task: TaskId,
+    design: &[f64],
+    shape: u8,
+    episodes: u64,
+    controller: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> (Vec<Vec<bool>>, Vec<Tracking>) {
+    let mut wins = Vec::new();
+    let mut trackings = Vec::new();
+    for fidelity in FIDELITIES {
+        let config = TaskEnvConfig {
+            morphology: Some(Morphology::new(task, design).expect("a valid design")),
+            shape: Some(ShapeId(shape)),
+            fidelity,
+            ..TaskEnvConfig::new(task)
+        };
+        let mut tracking = Tracking::default();
+        let w: Vec<bool> = (0..episodes)
+            .map(|seed| episode(&config, seed, controller, &mut tracking))
+            .collect();
+        eprintln!(
+            "{task} {fidelity:>14}: success {}/{episodes} = {:.3}; tool against its command per \
+             action: position rms {:.2} mm (max {:.2}), yaw rms {:.2} mrad; {} of {} actions \
+             end clipped",
+            w.iter().filter(|&&x| x).count(),
+            w.iter().filter(|&&x| x).count() as f64 / episodes as f64,
+            tracking.rms_mm(),
+            1e3 * tracking.position_max,
+            tracking.rms_mrad(),
+            tracking.clipped,
+            tracking.actions
+        );
+        wins.push(w);
+        trackings.push(tracking);
+    }
+    for (i, j) in [(0, 1), (1, 2), (0, 2)] {
+        let lost = (0..episodes as usize)
+            .filter(|&e| wins[i][e] && !wins[j][e])
+            .count();
+        let gained = (0..episodes as usize)
+            .filter(|&e| !wins[i][e] && wins[j][e])
+            .count();
+        eprintln!(
+            "{task} {} -> {}: {lost} episodes lost, {gained} gained",
+            FIDELITIES[i], FIDELITIES[j]
+        );
+    }
+    (wins, trackings)
+}
+
+/// The cage test's U (v_angle pi/2, l1 0.1 m, straight distal segments of 0.05 m) and circle.
+const UPUSH_DESIGN: [f64; 4] = [PI / 2.0, 0.1, 0.0, 0.05];
+
+fn upush_pusher(obs: &[f64]) -> Vec<f64> {
+    pusher(
+        TaskId::PandaUPush,
+        obs,
+        UPUSH_NAMES,
+        true,
+        0.064,
+        0.05,
+        2.0,
+        0.02,
+    )
+}
+
+/// The fine world's tool is the training world's: it moves exactly as commanded (to f32's
+/// precision) and, without a disturbance, a free tool ends its first actions where the training
+/// world's does.
+#[test]
+fn the_fine_world_is_the_training_tool_at_one_millisecond() {
+    let task = TaskId::PandaUPush;
+    let mut poses = Vec::new();
+    for fidelity in [Fidelity::Kinematic, Fidelity::KinematicFine] {
+        assert_eq!(
+            fidelity.steps_per_action(task) as f64 * fidelity.physics_dt(task),
+            0.1,
+            "{fidelity}: Panda-UPush acts at 10 Hz"
+        );
+        let config = TaskEnvConfig {
+            sigma: 0.0,
+            morphology: Some(Morphology::new(task, &UPUSH_DESIGN).unwrap()),
+            shape: Some(ShapeId(0)),
+            fidelity,
+            ..TaskEnvConfig::new(task)
+        };
+        let mut env = TaskEnv::new(config);
+        let mut obs = vec![0.0; env.obs_dim()];
+        env.reset(3, &mut obs);
+        let start = env.scene_state().unwrap().tool_pose;
+        // Away from the object (it starts in front of the tool, at lower y).
+        for _ in 0..3 {
+            env.step(&[0.0, 1.0, 0.5], &mut obs);
+        }
+        let end = env.scene_state().unwrap().tool_pose;
+        poses.push((start, end));
+    }
+    let (k, f) = (poses[0], poses[1]);
+    for i in [0, 1, 5] {
+        assert_eq!(k.0[i], f.0[i], "pose {i}: both worlds start the tool alike");
+        assert!(
+            (k.1[i] - f.1[i]).abs() < 1e-4,
+            "pose {i}: the training world's tool at {}, the fine world's at {}",
+            k.1[i],
+            f.1[i]
+        );
+    }
+    assert!(k.1[1] - k.0[1] > 0.025, "the tool moved: {:?}", k);
+}
+
+/// Panda-UPush: 200 episodes of the mouth pusher at the training sigma in the three fidelities.
+#[test]
+#[ignore = "diagnostic, about a minute in release: --ignored --nocapture"]
+fn fidelity_gap_panda_upush() {
+    let (_, trackings) = gap(TaskId::PandaUPush, &UPUSH_DESIGN, 0, 200, &upush_pusher);
+    assert!(
+        trackings[1].rms_mm() < 0.01,
+        "the fine world's tool follows its command exactly ({:.4} mm)",
+        trackings[1].rms_mm()
+    );
+}
+
+/// VPush: 200 episodes of the mouth pusher (V of pi/3, the disk) at the training sigma. Its
+/// commanded twist is the V's centre of mass's, as Box2D's body velocity is in the authors'
+/// world, so the tool's origin (the apex) is off the command by the turn about that centre.
+#[test]
+#[ignore = "diagnostic, about a minute in release: --ignored --nocapture"]
+fn fidelity_gap_vpush() {
+    let task = TaskId::VPush;
+    let control = |o: &[f64]| pusher(task, o, VPUSH_NAMES, true, 0.4, 0.3, 2.0, 0.1);
+    gap(task, &[PI / 3.0], 0, 200, &control);
+}
