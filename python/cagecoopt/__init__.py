@@ -83,7 +83,8 @@ class CageEnv(gymnasium.Env):
             task's set if ``None``.
         sigma: the disturbance's strength (the task's units: a force in N, or a velocity kick
             in m/s for Catch); the task's training sigma if ``None``.
-        fidelity: ``"kinematic"`` (the training world) or ``"arm"`` (the tool on the simulated
+        fidelity: ``"kinematic"`` (the training world), ``"kinematic-fine"`` (its tool at the
+            arm's 1 ms physics step and policy period) or ``"arm"`` (the tool on the simulated
             Franka arm, as the 1 kHz hardware-in-the-loop path runs it).
         mee_weight: the weight of the MEE term in the reward (0: the paper's "w/o MEE");
             the task's default if ``None``.
