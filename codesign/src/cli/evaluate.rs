@@ -49,8 +49,8 @@ pub struct EvaluateArgs {
     pub fidelity: Fidelity,
     /// With `--blob` in the training world: run it through the runtime's controller (its rate
     /// limiting, its policy clock on the 1 ms cycle), as the HIL path does; for measuring where a
-    /// gap between the worlds comes from. Needs a 1 ms physics step: `--fidelity
-    /// kinematic-fine`, or Scoop's training world.
+    /// gap between the worlds comes from. Needs a task whose training world is the robot at 1 ms
+    /// (Scoop).
     #[arg(long, requires = "blob")]
     pub controller: bool,
     /// Print JSON instead of text.

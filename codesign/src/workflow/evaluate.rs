@@ -96,12 +96,15 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         return Err(Error::setting("--episodes", " must be at least 1"));
     }
     let arm = a.fidelity == Fidelity::Arm;
-    let dt = a.fidelity.physics_dt(a.task);
-    if a.controller && dt != shared::task::ARM_PHYSICS_DT {
+    // Off the arm, the controller meets the robot's own state only where the training world is
+    // the robot at 1 ms (Scoop's gripper joints); the Panda's joints, for one, exist on the arm
+    // alone, and its controller would stop safely at once.
+    let training_dt = a.task.spec().timing.physics_dt;
+    if a.controller && !arm && training_dt != shared::task::ARM_PHYSICS_DT {
         return Err(Error::setting(
             "--controller",
             format!(
-                ": {}'s training world steps {dt} s, not the controller's 1 ms cycle; use --fidelity kinematic-fine or arm",
+                ": {}'s training world steps {training_dt} s and has no robot state for the controller's 1 ms cycle; use --fidelity arm",
                 a.task,
             ),
         ));
@@ -226,17 +229,25 @@ mod tests {
 
     #[test]
     fn the_controller_path_is_refused_where_training_physics_is_not_the_1_ms_cycle() {
-        for task in TaskId::ALL {
-            let e = run_counted(&asked(task, true), &Progress::hidden())
+        // The fine world steps 1 ms too, but only Scoop's holds the robot's state.
+        for (task, fidelity) in TaskId::ALL
+            .into_iter()
+            .flat_map(|t| [(t, Fidelity::Kinematic), (t, Fidelity::KinematicFine)])
+        {
+            let a = Evaluation {
+                fidelity,
+                ..asked(task, true)
+            };
+            let e = run_counted(&a, &Progress::hidden())
                 .err()
                 .unwrap_or_else(|| panic!("{task}: evaluated a missing blob"))
                 .to_string();
             // Scoop steps at 1 ms: it gets as far as reading the (missing) blob.
             let refused = e.contains("--controller");
-            assert_eq!(refused, task != TaskId::Scoop, "{task}: {e}");
+            assert_eq!(refused, task != TaskId::Scoop, "{task} {fidelity}: {e}");
             assert!(
                 refused || e.contains("/nonexistent/policy.blob"),
-                "{task}: {e}"
+                "{task} {fidelity}: {e}"
             );
         }
     }

@@ -126,6 +126,19 @@ fn within(v: f64, (lo, hi): (f64, f64)) -> bool {
     (lo..=hi).contains(&v)
 }
 
+/// Whether the planar point `p` (tool or object, m) is inside a pushing task's workspace, which
+/// both must stay in (VPush: [0, 5]^2; Panda-UPush: [`UPUSH_X_BOUNDS`] x [`UPUSH_Y_BOUNDS`]);
+/// the other tasks have none.
+pub fn in_workspace(task: TaskId, p: [f64; 2]) -> bool {
+    match task {
+        TaskId::VPush => {
+            within(p[0], (0.0, VPUSH_WORKSPACE)) && within(p[1], (0.0, VPUSH_WORKSPACE))
+        }
+        TaskId::PandaUPush => within(p[0], UPUSH_X_BOUNDS) && within(p[1], UPUSH_Y_BOUNDS),
+        TaskId::Catch | TaskId::Scoop => true,
+    }
+}
+
 /// Held in the basket for [`CATCH_HOLD_STEPS`] actions in a row; ends on the table or out of
 /// the world.
 fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotState) -> Verdict {
@@ -154,8 +167,7 @@ fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotS
 fn vpush(j: &mut JudgeState, s: &RobotState) -> Verdict {
     let (o, t) = (s.object_xy(), s.tool_xy());
     j.succeeded |= dist(o, s.goal_xy()) < VPUSH_GOAL_RADIUS;
-    let inside =
-        |p: [f64; 2]| within(p[0], (0.0, VPUSH_WORKSPACE)) && within(p[1], (0.0, VPUSH_WORKSPACE));
+    let inside = |p| in_workspace(TaskId::VPush, p);
     Verdict {
         success: j.succeeded,
         terminated: !inside(o) || !inside(t),
@@ -168,7 +180,7 @@ fn vpush(j: &mut JudgeState, s: &RobotState) -> Verdict {
 fn upush(j: &mut JudgeState, s: &RobotState) -> Verdict {
     let (o, t) = (s.object_xy(), s.tool_xy());
     j.succeeded |= dist(o, s.goal_xy()) < UPUSH_GOAL_RADIUS;
-    let inside = |p: [f64; 2]| within(p[0], UPUSH_X_BOUNDS) && within(p[1], UPUSH_Y_BOUNDS);
+    let inside = |p| in_workspace(TaskId::PandaUPush, p);
     Verdict {
         success: j.succeeded,
         terminated: !inside(o) || !inside(t),

@@ -13,6 +13,7 @@
 use std::f64::consts::PI;
 
 use firmware_sim::Fidelity;
+use shared::task::success::in_workspace;
 use shared::task::{Morphology, ShapeId, TaskId};
 use shared::wire::state_flags;
 
@@ -34,6 +35,10 @@ struct Tracking {
     position_max: f64,
     /// Actions whose last physics step clipped a joint or Cartesian limit.
     clipped: u64,
+    /// Largest change of the tool's height over an action, m, and largest roll or pitch, rad
+    /// (the planar tasks' commands leave all three alone).
+    height_max: f64,
+    tilt_max: f64,
 }
 
 impl Tracking {
@@ -46,13 +51,26 @@ impl Tracking {
     }
 }
 
-/// One episode of `controller` from `seed`: success, with the tool's tracking added to `tracking`.
+/// How an episode ended.
+#[derive(Clone, Copy, Debug)]
+struct End {
+    success: bool,
+    /// Policy actions taken.
+    actions: u32,
+    /// Ended before the horizon (the task's termination rule), and why: the tool out of the
+    /// workspace, the object out of it (Panda-UPush's and VPush's rules; both may hold).
+    terminated: bool,
+    tool_out: bool,
+    object_out: bool,
+}
+
+/// One episode of `controller` from `seed`, with the tool's tracking added to `tracking`.
 fn episode(
     config: &TaskEnvConfig,
     seed: u64,
     controller: &dyn Fn(&[f64]) -> Vec<f64>,
     tracking: &mut Tracking,
-) -> bool {
+) -> End {
     let spec = config.task.spec();
     let seconds = config.fidelity.steps_per_action(config.task) as f64
         * config.fidelity.physics_dt(config.task);
@@ -60,6 +78,7 @@ fn episode(
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(seed, &mut obs);
     let mut before = env.scene_state().expect("reset builds the scene").tool_pose;
+    let before_actions = tracking.actions;
     loop {
         let action = controller(&obs);
         let s = env.step(&action, &mut obs);
@@ -79,66 +98,95 @@ fn episode(
         tracking.position_sq += e * e;
         tracking.position_max = tracking.position_max.max(e);
         tracking.yaw_sq += wrap(after[5] - before[5] - command[2]).powi(2);
+        tracking.height_max = tracking.height_max.max((after[2] - before[2]).abs());
+        tracking.tilt_max = tracking.tilt_max.max(after[3].abs().max(after[4].abs()));
         let limits = state_flags::JOINT_LIMIT_CLIPPED | state_flags::CARTESIAN_LIMIT_CLIPPED;
         tracking.clipped += (state.flags & limits != 0) as u64;
         before = after;
         if s.terminated || s.truncated {
-            return s.success;
+            let out = |p| !in_workspace(config.task, p);
+            return End {
+                success: s.success,
+                actions: tracking_actions(tracking, before_actions),
+                terminated: s.terminated,
+                tool_out: out(state.tool_xy()),
+                object_out: out(state.object_xy()),
+            };
         }
     }
 }
 
-/// Successes per fidelity over `episodes` episodes of `controller` (design and shape pinned, the
-/// training sigma), printed with the pairs lost and gained between neighbouring fidelities and
-/// the tracking; returns the successes and the trackings in [`FIDELITIES`] order.
+fn tracking_actions(tracking: &Tracking, before: u64) -> u32 {
+    (tracking.actions - before) as u32
+}
+
+/// `controller` from each of `seeds` in every fidelity of `base` (its fidelity replaced), printed
+/// per fidelity with its success, how its episodes ended and how the tool followed its commands,
+/// then the episodes lost and gained between the fidelities; the trackings in [`FIDELITIES`]
+/// order.
 fn gap(
-    task: TaskId,
-    design: &[f64],
-    shape: u8,
-    episodes: u64,
+    base: &TaskEnvConfig,
+    seeds: &[u64],
     controller: &dyn Fn(&[f64]) -> Vec<f64>,
-) -> (Vec<Vec<bool>>, Vec<Tracking>) {
-    let mut wins = Vec::new();
+) -> Vec<Tracking> {
+    let task = base.task;
+    let n = seeds.len();
+    let mut ends = Vec::new();
     let mut trackings = Vec::new();
     for fidelity in FIDELITIES {
         let config = TaskEnvConfig {
-            morphology: Some(Morphology::new(task, design).expect("a valid design")),
-            shape: Some(ShapeId(shape)),
             fidelity,
-            ..TaskEnvConfig::new(task)
+            ..base.clone()
         };
         let mut tracking = Tracking::default();
-        let w: Vec<bool> = (0..episodes)
-            .map(|seed| episode(&config, seed, controller, &mut tracking))
+        let e: Vec<End> = seeds
+            .iter()
+            .map(|&seed| episode(&config, seed, controller, &mut tracking))
             .collect();
+        let count = |f: &dyn Fn(&End) -> bool| e.iter().filter(|x| f(x)).count();
+        let wins = count(&|x| x.success);
         eprintln!(
-            "{task} {fidelity:>14}: success {}/{episodes} = {:.3}; tool against its command per \
-             action: position rms {:.2} mm (max {:.2}), yaw rms {:.2} mrad; {} of {} actions \
-             end clipped",
-            w.iter().filter(|&&x| x).count(),
-            w.iter().filter(|&&x| x).count() as f64 / episodes as f64,
+            "{task} {fidelity:>14}: success {wins}/{n} = {:.3}; {} ended early ({} of them \
+             successes; tool out {}, object out {}), mean length {:.0} actions; tool against its \
+             command per action: position rms {:.2} mm (max {:.2}), yaw rms {:.2} mrad, height \
+             change max {:.3} mm, tilt max {:.2} mrad; {} of {} actions end clipped",
+            wins as f64 / n as f64,
+            count(&|x| x.terminated),
+            count(&|x| x.terminated && x.success),
+            count(&|x| x.terminated && x.tool_out),
+            count(&|x| x.terminated && x.object_out),
+            e.iter().map(|x| x.actions as f64).sum::<f64>() / n as f64,
             tracking.rms_mm(),
             1e3 * tracking.position_max,
             tracking.rms_mrad(),
+            1e3 * tracking.height_max,
+            1e3 * tracking.tilt_max,
             tracking.clipped,
             tracking.actions
         );
-        wins.push(w);
+        ends.push(e);
         trackings.push(tracking);
     }
     for (i, j) in [(0, 1), (1, 2), (0, 2)] {
-        let lost = (0..episodes as usize)
-            .filter(|&e| wins[i][e] && !wins[j][e])
-            .count();
-        let gained = (0..episodes as usize)
-            .filter(|&e| !wins[i][e] && wins[j][e])
-            .count();
+        let pairs = || ends[i].iter().zip(&ends[j]);
+        let lost = pairs().filter(|(a, b)| a.success && !b.success).count();
+        let gained = pairs().filter(|(a, b)| !a.success && b.success).count();
+        let shorter = pairs().filter(|(a, b)| b.actions < a.actions).count();
         eprintln!(
-            "{task} {} -> {}: {lost} episodes lost, {gained} gained",
+            "{task} {} -> {}: {lost} episodes lost, {gained} gained; {shorter} shorter",
             FIDELITIES[i], FIDELITIES[j]
         );
     }
-    (wins, trackings)
+    trackings
+}
+
+/// `task` with the design and shape pinned, at the training sigma.
+fn pinned(task: TaskId, design: &[f64], shape: u8) -> TaskEnvConfig {
+    TaskEnvConfig {
+        morphology: Some(Morphology::new(task, design).expect("a valid design")),
+        shape: Some(ShapeId(shape)),
+        ..TaskEnvConfig::new(task)
+    }
 }
 
 /// The cage test's U (v_angle pi/2, l1 0.1 m, straight distal segments of 0.05 m) and circle.
@@ -205,7 +253,9 @@ fn the_fine_world_is_the_training_tool_at_one_millisecond() {
 #[test]
 #[ignore = "diagnostic, about a minute in release: --ignored --nocapture"]
 fn fidelity_gap_panda_upush() {
-    let (_, trackings) = gap(TaskId::PandaUPush, &UPUSH_DESIGN, 0, 200, &upush_pusher);
+    let seeds: Vec<u64> = (0..200).collect();
+    let base = pinned(TaskId::PandaUPush, &UPUSH_DESIGN, 0);
+    let trackings = gap(&base, &seeds, &upush_pusher);
     assert!(
         trackings[1].rms_mm() < 0.01,
         "the fine world's tool follows its command exactly ({:.4} mm)",
@@ -221,5 +271,40 @@ fn fidelity_gap_panda_upush() {
 fn fidelity_gap_vpush() {
     let task = TaskId::VPush;
     let control = |o: &[f64]| pusher(task, o, VPUSH_NAMES, true, 0.4, 0.3, 2.0, 0.1);
-    gap(task, &[PI / 3.0], 0, 200, &control);
+    let seeds: Vec<u64> = (0..200).collect();
+    gap(&pinned(task, &[PI / 3.0], 0), &seeds, &control);
+}
+
+/// A trained policy's gap: `CCO_GAP_POLICY` (a checkpoint) at the design `CCO_GAP_DESIGN`
+/// (comma-separated), its mean action, on `codesign evaluate`'s 200 episodes (seed 12345,
+/// random shapes, the sigma it trained with).
+#[test]
+#[ignore = "diagnostic of a trained policy: CCO_GAP_POLICY=CKPT CCO_GAP_DESIGN=v1,v2,.. --ignored --nocapture"]
+fn fidelity_gap_of_a_policy() {
+    use crate::eval::{FloatPolicy, Policy, Sampling};
+    let path = std::env::var("CCO_GAP_POLICY").expect("CCO_GAP_POLICY: a checkpoint");
+    let design: Vec<f64> = std::env::var("CCO_GAP_DESIGN")
+        .expect("CCO_GAP_DESIGN: the design's values")
+        .split(',')
+        .map(|v| v.trim().parse().expect("a number"))
+        .collect();
+    let c = crate::runs::train::load_checkpoint(std::path::Path::new(&path)).expect("a checkpoint");
+    let task = c.task().expect("a task");
+    let policy = FloatPolicy::of(&c, Sampling::Mean);
+    let base = TaskEnvConfig {
+        sigma: c.env.sigma,
+        mee_weight: c.env.mee_weight,
+        horizon: c.env.horizon,
+        morphology: Some(Morphology::new(task, &design).expect("a valid design")),
+        ..TaskEnvConfig::new(task)
+    };
+    let seeds: Vec<u64> = (0..200)
+        .map(|i| shared::rng::derive_seed(12345, 0, i))
+        .collect();
+    let act = |obs: &[f64]| {
+        let mut a = Vec::new();
+        policy.act(obs, &mut a);
+        a
+    };
+    gap(&base, &seeds, &act);
 }
