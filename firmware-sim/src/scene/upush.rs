@@ -88,6 +88,19 @@ fn free_pose([x, y, yaw]: [f64; 3]) -> Pose {
     )
 }
 
+/// Moves the kinematic tool to `next` in the coming step, its rotation taken on the current
+/// rotation's side of the quaternion sphere. rapier derives the body's angular velocity from the
+/// quaternions' difference, and the same rotation with the other sign reads as a full turn in
+/// one step: the flange's rotation matrix converted to a quaternion flips sign at some poses, and
+/// the tool then spun at 2 pi per millisecond for the contact solver, which threw the object
+/// metres away.
+fn follow(tool: &mut RigidBody, mut next: Pose) {
+    if next.rotation.dot(tool.position().rotation) < 0.0 {
+        next.rotation = -next.rotation;
+    }
+    tool.set_next_kinematic_position(next);
+}
+
 impl UPush {
     pub fn build(
         world: &mut PhysicsWorld,
@@ -177,14 +190,14 @@ impl UPush {
         match (&mut self.arm, &mut self.free) {
             (Some(arm), _) => {
                 flags |= arm.step(dt, [command[0], command[1], command[2]]);
-                tool.set_next_kinematic_position(tool_pose_from_flange(&arm.flange()));
+                follow(tool, tool_pose_from_flange(&arm.flange()));
             }
             (None, Some(free)) => {
                 free.twist = [command[0], command[1], command[2]];
                 for (p, v) in free.pose.iter_mut().zip(free.twist) {
                     *p += v * dt;
                 }
-                tool.set_next_kinematic_position(free_pose(free.pose));
+                follow(tool, free_pose(free.pose));
             }
             (None, None) => unreachable!("a scene has the arm or the free tool"),
         }
@@ -222,5 +235,30 @@ impl UPush {
             let [vx, vy, wz] = free.twist;
             s.tool_twist = [vx, vy, 0.0, 0.0, 0.0, wz];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rotation handed over with the other quaternion sign stays on the current one's side, so
+    /// the step sees no turn (the flip once read as a full turn per step and threw objects).
+    #[test]
+    fn the_tool_follows_a_sign_flipped_rotation_without_turning() {
+        let start = free_pose([0.4, 0.2, -1.078]);
+        let mut tool = RigidBodyBuilder::kinematic_position_based()
+            .pose(start)
+            .build();
+        let mut flipped = start;
+        flipped.rotation = -flipped.rotation;
+        follow(&mut tool, flipped);
+        let next = tool.next_position();
+        assert!(
+            next.rotation.dot(start.rotation) > 0.999_999,
+            "{:?}",
+            next.rotation
+        );
+        assert!(next.rotation.angle_between(start.rotation) < 1e-6);
     }
 }
