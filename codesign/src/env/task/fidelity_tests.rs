@@ -78,7 +78,7 @@ fn episode(
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(seed, &mut obs);
     let mut before = env.scene_state().expect("reset builds the scene").tool_pose;
-    let before_actions = tracking.actions;
+    let mut actions = 0;
     loop {
         let action = controller(&obs);
         let s = env.step(&action, &mut obs);
@@ -94,6 +94,7 @@ fn episode(
             after[1] - before[1] - command[1],
         );
         let e = ex.hypot(ey);
+        actions += 1;
         tracking.actions += 1;
         tracking.position_sq += e * e;
         tracking.position_max = tracking.position_max.max(e);
@@ -107,17 +108,13 @@ fn episode(
             let out = |p| !in_workspace(config.task, p);
             return End {
                 success: s.success,
-                actions: tracking_actions(tracking, before_actions),
+                actions,
                 terminated: s.terminated,
                 tool_out: out(state.tool_xy()),
                 object_out: out(state.object_xy()),
             };
         }
     }
-}
-
-fn tracking_actions(tracking: &Tracking, before: u64) -> u32 {
-    (tracking.actions - before) as u32
 }
 
 /// `controller` from each of `seeds` in every fidelity of `base` (its fidelity replaced), printed
