@@ -216,7 +216,7 @@ impl UPush {
         }
         if let Some(free) = &mut self.free {
             free.twist = [0.0; 3];
-            world.bodies[self.bodies.tool].set_next_kinematic_position(free_pose(free.pose));
+            follow(&mut world.bodies[self.bodies.tool], free_pose(free.pose));
         }
     }
 
