@@ -145,6 +145,13 @@ pub struct EvalResult {
     pub mean_caging: f64,
     /// Mean undiscounted return (NaN where no reward is computed: the HIL control path).
     pub mean_return: f64,
+    /// Episodes the task's rule ended before the horizon without success (the object dropped,
+    /// or out of the workspace); the rest of the failures ran to the horizon.
+    #[serde(default)]
+    pub ended_early: usize,
+    /// Mean length of the episodes in policy actions.
+    #[serde(default)]
+    pub mean_actions: f64,
 }
 
 /// The Wilson score interval of `k` successes in `n` trials at 95 %.
@@ -198,6 +205,10 @@ pub struct EpisodeEnd {
     pub caging: f64,
     /// Undiscounted return.
     pub ret: f64,
+    /// Ended by the task's rule before the horizon, without success.
+    pub ended_early: bool,
+    /// Policy actions taken.
+    pub actions: u32,
 }
 
 /// One episode from `seed`; a stochastic policy's noise comes from the episode's own stream.
@@ -227,6 +238,8 @@ pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> Episod
                 mee: mee / steps as f64,
                 caging: caging.score(),
                 ret,
+                ended_early: s.terminated && !s.success,
+                actions: steps,
             };
         }
     }
@@ -245,6 +258,10 @@ pub struct EpisodeOutcome {
     pub caging: f64,
     /// Undiscounted return (NaN on the HIL control path, which computes no reward).
     pub ret: f64,
+    /// Ended by the task's rule before the horizon, without success.
+    pub ended_early: bool,
+    /// Policy actions taken.
+    pub actions: u32,
 }
 
 /// The episodes `indices` of an evaluation from `seed`, in parallel, in the order given; each
@@ -267,6 +284,8 @@ pub fn episodes(
                 mee: e.mee,
                 caging: e.caging,
                 ret: e.ret,
+                ended_early: e.ended_early,
+                actions: e.actions,
             }
         })
         .collect()
@@ -290,6 +309,8 @@ pub fn summarise(outcomes: &[EpisodeOutcome]) -> EvalResult {
         mean_mee: runs.iter().map(|r| r.mee).sum::<f64>() / n,
         mean_caging: runs.iter().map(|r| r.caging).sum::<f64>() / n,
         mean_return: runs.iter().map(|r| r.ret).sum::<f64>() / n,
+        ended_early: runs.iter().filter(|r| r.ended_early).count(),
+        mean_actions: runs.iter().map(|r| f64::from(r.actions)).sum::<f64>() / n,
     }
 }
 
@@ -322,6 +343,10 @@ pub struct ControllerEpisode {
     pub caging: f64,
     /// Control cycles run.
     pub cycles: u64,
+    /// Policy periods run: the episode's length in policy actions.
+    pub periods: u32,
+    /// Ended by the task's rule before the horizon, without success.
+    pub ended_early: bool,
     /// Safe stops the controller entered.
     pub safe_stops: u32,
     /// The state that opened the last cycle (what `firmware-sim serve --final-state` reports
@@ -385,6 +410,8 @@ pub fn controller_episode(
                 mean_mee: mee / f64::from(periods),
                 caging: caging.score(),
                 cycles,
+                periods,
+                ended_early: terminated && !success,
                 safe_stops: controller.counters().safe_stops,
                 last_state: opened,
             });
@@ -412,6 +439,8 @@ pub fn controller_episodes(
                 mee: e.mean_mee,
                 caging: e.caging,
                 ret: f64::NAN,
+                ended_early: e.ended_early,
+                actions: e.periods,
             })
         })
         .collect()
@@ -547,6 +576,41 @@ pub(crate) mod tests {
         };
         assert_eq!(run(&sampled), run(&sampled));
         assert_ne!(run(&sampled), run(&policy(Sampling::Mean)));
+    }
+
+    #[test]
+    fn an_evaluation_counts_the_episodes_ended_early_and_their_length() {
+        let cfg = TaskEnvConfig::new(shared::task::TaskId::VPush);
+        // A pusher that drives the tool straight ahead: most objects leave the workspace.
+        struct Ahead;
+        impl Policy for Ahead {
+            fn act(&self, _: &[f64], action: &mut Vec<f64>) {
+                action.clear();
+                action.extend([1.0, 0.0, 0.0]);
+            }
+        }
+        let indices: Vec<u64> = (0..12).collect();
+        let outcomes = episodes(&Ahead, &cfg, &indices, 3, &Progress::hidden());
+        for o in &outcomes {
+            let horizon = cfg.horizon;
+            assert!(o.actions >= 1 && o.actions <= horizon, "{o:?}");
+            if !o.ended_early && !o.success {
+                assert_eq!(o.actions, horizon, "{o:?}");
+            }
+        }
+        let r = summarise(&outcomes);
+        let early = outcomes.iter().filter(|o| o.ended_early).count();
+        assert_eq!(r.ended_early, early);
+        assert!(early > 0, "{outcomes:?}");
+        let mean = outcomes.iter().map(|o| f64::from(o.actions)).sum::<f64>() / 12.0;
+        assert_eq!(r.mean_actions.to_bits(), mean.to_bits());
+        assert!(r.mean_actions < f64::from(cfg.horizon), "{r:?}");
+        // Through a shard file and back, nothing is lost.
+        let back: Vec<EpisodeOutcome> = outcomes
+            .iter()
+            .map(|o| EpisodeOutcome::from(&crate::shard::ShardOutcome::from(o)))
+            .collect();
+        assert_eq!(summarise(&back), r);
     }
 
     #[test]

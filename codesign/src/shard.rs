@@ -48,6 +48,12 @@ pub struct ShardOutcome {
     pub caging: f64,
     /// Return, if computed.
     pub ret: Option<f64>,
+    /// Ended by the task's rule before the horizon, without success.
+    #[serde(default)]
+    pub ended_early: bool,
+    /// Policy actions taken.
+    #[serde(default)]
+    pub actions: u32,
 }
 
 impl From<&EpisodeOutcome> for ShardOutcome {
@@ -58,6 +64,8 @@ impl From<&EpisodeOutcome> for ShardOutcome {
             mee: o.mee,
             caging: o.caging,
             ret: o.ret.is_finite().then_some(o.ret),
+            ended_early: o.ended_early,
+            actions: o.actions,
         }
     }
 }
@@ -70,6 +78,8 @@ impl From<&ShardOutcome> for EpisodeOutcome {
             mee: o.mee,
             caging: o.caging,
             ret: o.ret.unwrap_or(f64::NAN),
+            ended_early: o.ended_early,
+            actions: o.actions,
         }
     }
 }

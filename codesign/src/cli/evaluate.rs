@@ -123,8 +123,17 @@ pub fn run(a: EvaluateArgs, out: &mut impl Write) -> Result<EvalResult, String> 
         };
         writeln!(
             out,
-            "{task} ({path}, {} fidelity): success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes), mean MEE {:.4} J{ret}",
-            a.fidelity, r.success_rate, r.ci_low, r.ci_high, r.successes, r.episodes, r.mean_mee
+            "{task} ({path}, {} fidelity): success {:.3} (95% CI {:.3}-{:.3}, {} of {} episodes), mean MEE {:.4} J{ret}; \
+             {} ended early without success, {:.1} actions per episode",
+            a.fidelity,
+            r.success_rate,
+            r.ci_low,
+            r.ci_high,
+            r.successes,
+            r.episodes,
+            r.mean_mee,
+            r.ended_early,
+            r.mean_actions
         )
     };
     Ok(r)
