@@ -1,6 +1,6 @@
 #!/bin/bash
 # The paper's comparison for all four tasks on a Slurm cluster: per task, `codesign pipeline
-# --budget paper` (every policy seed in the paper's four conditions, the table of MTBO, BO and
+# --budget paper` (every policy seed in the paper's four conditions, two for Panda-UPush, the table of MTBO, BO and
 # GA with sampled and mean actions, every policy's sweep, the pooled sweep figure, the training
 # curves and the report) spread over a job array.
 #

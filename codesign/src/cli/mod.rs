@@ -13,6 +13,7 @@ pub mod merge;
 pub mod optimize;
 pub mod pipeline;
 pub mod report;
+pub mod search_size;
 pub mod sweep;
 pub mod table;
 mod tasks;

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use shared::task::TaskId;
 
 use crate::bo::Method;
-use crate::bo::rollouts::{episodes_per_query, test_episodes};
+use crate::cli::search_size::SearchSize;
 use crate::eval::Sampling;
 use crate::runs::optimize::{Best, GaShard};
 use crate::workflow::optimize::Search;
@@ -28,13 +28,8 @@ pub struct OptimizeArgs {
     /// ga (a population of 4 designs, every shape).
     #[arg(long, value_enum, ignore_case = true, default_value_t = Method::Mtbo)]
     pub method: Method,
-    /// Iterations (GA: generations); default the task's (50, Scoop 30).
-    #[arg(long)]
-    pub iterations: Option<usize>,
-    /// Episodes per (design, shape) evaluation (default: the authors' for the method, MTBO 20,
-    /// BO, GA and random 4).
-    #[arg(long)]
-    pub episodes: Option<usize>,
+    #[command(flatten)]
+    pub size: SearchSize,
     /// Disturbance sigma of the rollouts (default: the one the policy trained with).
     #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
@@ -51,10 +46,6 @@ pub struct OptimizeArgs {
     /// Continue the search saved in `--out` (bit-identical to never stopping).
     #[arg(long)]
     pub resume: bool,
-    /// Episodes of the final re-evaluation of the best design, random shapes (default: the
-    /// authors' for the method, MTBO 25, the others 20).
-    #[arg(long)]
-    pub test_episodes: Option<usize>,
     /// Sample the policy's actions from its Gaussian (seeded per episode, as the authors'
     /// rollouts do) instead of taking its mean.
     #[arg(long)]
@@ -79,18 +70,14 @@ impl OptimizeArgs {
             task: self.task,
             policy: self.policy.clone(),
             method: self.method,
-            iterations: self.iterations,
-            episodes: self
-                .episodes
-                .unwrap_or_else(|| episodes_per_query(self.method)),
+            iterations: self.size.iterations,
+            episodes: self.size.query_episodes(self.method),
             sigma: self.sigma,
             seed: self.seed,
             no_mee: self.no_mee,
             out: self.out.clone(),
             resume: self.resume,
-            test_episodes: self
-                .test_episodes
-                .unwrap_or_else(|| test_episodes(self.method)),
+            test_episodes: self.size.test_episodes(self.method),
             sampling: Sampling::from_flag(self.stochastic),
             quiet: self.quiet,
             shard: self.shard,

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use shared::task::TaskId;
 
+use crate::cli::search_size::SearchSize;
 use crate::runs::pipeline::Summary;
 use crate::workflow::pipeline::{Budget, Pipeline};
 
@@ -36,11 +37,13 @@ pub struct PipelineArgs {
     pub seed: u64,
     /// Also train the paper's ablations (w/o MEE, w/o disturbance, both; into train-nomee/,
     /// train-nodist/, train-nomee-nodist/) and sweep each at the chosen design (sweep-*.csv);
-    /// on by default with `--budget paper`. Each costs another training run.
+    /// on by default with `--budget paper`. Each costs another training run. Panda-UPush has
+    /// train-nomee/ only: the paper has no sweep for it.
     #[arg(long)]
     pub ablations: bool,
     /// The policy seeds of the paper budget's comparison: each is trained in the paper's four
-    /// conditions (w/ and w/o MEE, w/ and w/o disturbance) for the table and the figures.
+    /// conditions (w/ and w/o MEE, w/ and w/o disturbance) for the table and the figures;
+    /// Panda-UPush, whose paper figures have no sweep, w/ and w/o MEE only.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5")]
     pub seeds: Vec<u64>,
     /// Run only shard I of N of the paper budget's work (`I/N`): its share of the trainings,
@@ -48,17 +51,10 @@ pub struct PipelineArgs {
     /// without --shard afterwards does what is left and writes the tables, figures and report.
     #[arg(long, value_parser = crate::shard::parse_shard)]
     pub shard: Option<(usize, usize)>,
-    /// Iterations of every search (the pipeline's MTBO and the paper budget's tables) instead of
-    /// the budget's, e.g. for a quick check of the paper budget's whole path.
-    #[arg(long)]
-    pub iterations: Option<usize>,
-    /// Episodes per query of every search instead of the budget's (the authors' per method).
-    #[arg(long)]
-    pub episodes: Option<usize>,
-    /// Test episodes per recommended design in the paper budget's tables instead of the
-    /// authors' per method.
-    #[arg(long)]
-    pub test_episodes: Option<usize>,
+    /// The size of every search (the pipeline's MTBO and the paper budget's tables; the test
+    /// episodes are the tables'), e.g. small for a quick check of the paper budget's whole path.
+    #[command(flatten)]
+    pub size: SearchSize,
     /// Episodes per sigma of every sweep instead of the budget's (the paper budget's policy
     /// sweeps: per seed).
     #[arg(long)]
@@ -80,23 +76,18 @@ fn pipeline(a: PipelineArgs) -> Result<Pipeline, String> {
         ));
     }
     let mut spend = a.budget.spend(a.task);
-    for (flag, v) in [
-        ("--iterations", a.iterations),
-        ("--episodes", a.episodes),
-        ("--test-episodes", a.test_episodes),
-        ("--sweep-episodes", a.sweep_episodes),
-    ] {
-        if v == Some(0) {
-            return Err(format!("{flag}: must be at least 1"));
-        }
+    a.size.check()?;
+    if a.sweep_episodes == Some(0) {
+        return Err("--sweep-episodes: must be at least 1".into());
     }
-    spend.iterations = a.iterations.unwrap_or(spend.iterations);
-    spend.query_episodes = a.episodes.unwrap_or(spend.query_episodes);
+    let size = a.size;
+    spend.iterations = size.iterations.unwrap_or(spend.iterations);
+    spend.query_episodes = size.episodes.unwrap_or(spend.query_episodes);
     spend.sweep_episodes = a.sweep_episodes.unwrap_or(spend.sweep_episodes);
     if let Some(c) = &mut spend.comparison {
-        c.iterations = a.iterations.or(c.iterations);
-        c.query_episodes = a.episodes.or(c.query_episodes);
-        c.test_episodes = a.test_episodes.or(c.test_episodes);
+        c.iterations = size.iterations.or(c.iterations);
+        c.query_episodes = size.episodes.or(c.query_episodes);
+        c.test_episodes = size.test_episodes.or(c.test_episodes);
         c.sweep_episodes = a.sweep_episodes.unwrap_or(c.sweep_episodes);
     }
     Ok(Pipeline {

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use shared::task::TaskId;
 
 use crate::bo::Method;
+use crate::cli::search_size::SearchSize;
 use crate::runs::table::{Table, markdown};
 use crate::workflow::table::TableSpec;
 
@@ -32,17 +33,8 @@ pub struct TableArgs {
         default_value = "mtbo,bo,ga"
     )]
     pub methods: Vec<Method>,
-    /// Iterations per search (default: the task's).
-    #[arg(long)]
-    pub iterations: Option<usize>,
-    /// Episodes per (design, shape) evaluation (default: the authors' for each method, MTBO 20,
-    /// BO and GA 4).
-    #[arg(long)]
-    pub episodes: Option<usize>,
-    /// Test episodes per recommended design, random shapes (default: the authors' for each
-    /// method, MTBO 25, BO and GA 20).
-    #[arg(long)]
-    pub test_episodes: Option<usize>,
+    #[command(flatten)]
+    pub size: SearchSize,
     /// Sample the policies' actions from their Gaussians (seeded per episode, as the authors'
     /// rollouts do) instead of taking their means.
     #[arg(long)]
@@ -73,15 +65,16 @@ pub struct TableArgs {
 /// Runs (or resumes) every search of the table and prints it; with `--shard`, only the shard's
 /// searches (no table).
 pub fn run(a: TableArgs, out: &mut impl Write) -> Result<Option<Table>, String> {
+    a.size.check()?;
     let shard = a.shard;
     let spec = TableSpec {
         task: a.task,
         mee_policies: a.mee_policies,
         no_mee_policies: a.no_mee_policies,
         methods: a.methods,
-        iterations: a.iterations,
-        episodes: a.episodes,
-        test_episodes: a.test_episodes,
+        iterations: a.size.iterations,
+        episodes: a.size.episodes,
+        test_episodes: a.size.test_episodes,
         sampling: crate::eval::Sampling::from_flag(a.stochastic),
         sigma: a.sigma,
         seed: a.seed,

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use shared::task::TaskId;
 
 use crate::eval::EvalResult;
 use crate::runs::sweep::SweepPoint;
@@ -79,6 +80,22 @@ pub const ABLATIONS: [Condition; 3] = [
 
 /// All four conditions, the main one first.
 pub const CONDITIONS: [Condition; 4] = [MAIN, ABLATIONS[0], ABLATIONS[1], ABLATIONS[2]];
+
+/// The conditions `task`'s paper comparison trains, the main one first: all four where the
+/// paper has a disturbance sweep with them (Catch, VPush, Scoop); w/ and w/o MEE only for
+/// Panda-UPush, for which the paper has the table and no sweep, so that the policies trained
+/// without disturbance would serve no figure (each is another 2 M-step training).
+pub fn conditions(task: TaskId) -> &'static [Condition] {
+    match task {
+        TaskId::PandaUPush => &CONDITIONS[..2],
+        _ => &CONDITIONS,
+    }
+}
+
+/// The ablations of `task`: [`conditions`] after the main one.
+pub fn ablations(task: TaskId) -> &'static [Condition] {
+    &conditions(task)[1..]
+}
 
 /// The paper budget's policies of the seeds other than the pipeline's own, one folder
 /// `<condition>-s<seed>` each.

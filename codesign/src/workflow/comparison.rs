@@ -1,5 +1,5 @@
 //! The paper's comparison for one task, from nothing: the part of `codesign pipeline --budget
-//! paper` that trains every policy seed in the paper's four conditions, runs the paper's table
+//! paper` that trains every policy seed in the paper's conditions (`runs::pipeline::conditions`), runs the paper's table
 //! of MTBO, BO and GA over them (with sampled actions, as the authors' rollouts, and with the
 //! mean action beside), sweeps every policy at the paper's sigmas, and draws the pooled sweep
 //! figure and the training curves over seeds.
@@ -19,8 +19,8 @@ use crate::bo::Method;
 use crate::error::Result;
 use crate::eval::Sampling;
 use crate::runs::pipeline::{
-    COMPARISON_MD, CONDITIONS, CURVES_FIGURE, Condition, FIGURES, PAPER_SWEEP, SWEEP4_FIGURE,
-    TABLE, TABLE_MEAN, policy_dir,
+    COMPARISON_MD, CURVES_FIGURE, Condition, FIGURES, PAPER_SWEEP, SWEEP4_FIGURE, TABLE,
+    TABLE_MEAN, conditions, policy_dir,
 };
 use crate::runs::sweep::csv;
 use crate::runs::table::{Table, markdown};
@@ -77,7 +77,7 @@ pub fn trainings(a: &Pipeline) -> Vec<Planned> {
     a.seeds
         .iter()
         .flat_map(|&seed| {
-            CONDITIONS.iter().map(move |c| Planned {
+            conditions(a.task).iter().map(move |c| Planned {
                 condition: *c,
                 seed,
                 dir: policy_dir(&a.out, c, seed, a.seed),
@@ -114,8 +114,8 @@ pub fn tables(a: &Pipeline, spend: &ComparisonSpend) -> [TableSpec; 2] {
     };
     let spec = |sampling: Sampling, dir: &str| TableSpec {
         task: a.task,
-        mee_policies: policies(&CONDITIONS[0]),
-        no_mee_policies: policies(&CONDITIONS[1]),
+        mee_policies: policies(&conditions(a.task)[0]),
+        no_mee_policies: policies(&conditions(a.task)[1]),
         methods: vec![Method::Mtbo, Method::Bo, Method::Ga],
         iterations: spend.iterations,
         episodes: spend.query_episodes,
@@ -335,8 +335,8 @@ fn summary_markdown(
     let seeds: Vec<String> = a.seeds.iter().map(u64::to_string).collect();
     format!(
         "# The paper's comparison: {task}\n\n\
-         Policies of seeds {seeds}, each trained in the paper's four conditions (w/ and w/o MEE, \
-         w/ and w/o disturbance), one `train` folder each (`policies/`, and the pipeline's own \
+         Policies of seeds {seeds}, each trained in the paper's conditions for this task \
+         (w/ and w/o MEE; w/ and w/o disturbance where the paper sweeps it), one `train` folder each (`policies/`, and the pipeline's own \
          `train*/` for seed {own}).\n\n\
          ## The table, actions sampled as the authors' rollouts sample them\n\n{t1}\n\
          ## The same with the mean action (as the runtime runs the blob)\n\n{t2}\n\
@@ -471,6 +471,30 @@ mod tests {
         pipeline::run(&b, &mut std::io::sink()).unwrap();
         assert_eq!(comparison_files(&whole, &a), comparison_files(&cut, &b));
         let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn panda_upush_trains_only_the_conditions_of_its_table() {
+        let mut a = tiny(Path::new("unused"), Path::new("unused.json"));
+        a.task = TaskId::PandaUPush;
+        let plan = trainings(&a);
+        let names: Vec<_> = plan.iter().map(|p| (p.condition.name, p.seed)).collect();
+        assert_eq!(
+            names,
+            [("mee", 1), ("nomee", 1), ("mee", 2), ("nomee", 2)],
+            "{names:?}"
+        );
+        let [t, _] = tables(&a, &ComparisonSpend::PAPER);
+        assert!(
+            t.mee_policies
+                .iter()
+                .all(|p| !p.starts_with("unused/policies/nomee"))
+        );
+        assert!(
+            t.no_mee_policies
+                .iter()
+                .all(|p| p.display().to_string().contains("nomee"))
+        );
     }
 
     #[test]

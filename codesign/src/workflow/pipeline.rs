@@ -3,7 +3,8 @@
 //! random policy on the same design) and sweeps the disturbance, then writes `summary.json`,
 //! `report.md` and the plotted `report.html` (`workflow::report`). With `--ablations` (the default
 //! of `--budget paper`) it also trains the paper's ablations (w/o MEE, w/o disturbance, both) and
-//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure.
+//! sweeps each at the chosen design, so the report draws all four curves of the paper's figure
+//! (Panda-UPush, which the paper does not sweep: w/o MEE only, for its table).
 //!
 //! Every stage lives in its own file or folder under `--out`; a rerun resumes an unfinished
 //! stage, skips a finished one after checking it, and recomputes the (deterministic)
@@ -24,7 +25,7 @@ use crate::eval::Sampling;
 use crate::eval::{RandomPolicy, evaluate as evaluate_policy};
 use crate::io::{read_bounded, write_atomically};
 use crate::runs::optimize::STATE;
-use crate::runs::pipeline::{self, ABLATIONS, Summary, markdown};
+use crate::runs::pipeline::{self, Summary, markdown};
 use crate::runs::sweep::{SweepPoint, csv};
 use crate::runs::train::CHECKPOINT;
 use crate::workflow::comparison::{self, ComparisonSpend};
@@ -45,7 +46,7 @@ pub enum Budget {
     /// The task's training defaults, 30 MTBO iterations, 100 episodes per sweep point.
     Quick,
     /// The task's search length (50, Scoop 30), 250 episodes per sweep point, the ablations,
-    /// and the paper's comparison: every `--seeds` policy in the four conditions, the table of
+    /// and the paper's comparison: every `--seeds` policy in the task's conditions, the table of
     /// MTBO, BO and GA with sampled and with mean actions, every policy's sweep at the paper's
     /// sigmas, the pooled sweep figure and the training curves over seeds.
     Paper,
@@ -337,7 +338,7 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     )?;
 
     if a.ablations || comparison.is_some() {
-        for ab in ABLATIONS {
+        for ab in pipeline::ablations(task) {
             let dir = a.out.join(ab.dir);
             let ckpt = dir.join(CHECKPOINT);
             stage(log, a.quiet, &format!("ablation: train {}", dir.display()));
