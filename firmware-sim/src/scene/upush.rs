@@ -22,10 +22,15 @@ const MIN_GOAL_DISTANCE: f64 = 0.1;
 pub struct UPush {
     pub bodies: Bodies,
     goal: [f64; 2],
-    /// The arm (arm fidelity only).
-    pub arm: Option<Panda>,
-    /// Without the arm: the tool's planar pose (x, y, yaw) and its last commanded twist.
-    free: Option<FreeTool>,
+    drive: Drive,
+}
+
+/// What moves the tool: the arm (arm fidelity), or nothing but the command (the training
+/// fidelities).
+#[derive(Debug)]
+enum Drive {
+    Arm(Panda),
+    Free(FreeTool),
 }
 
 /// The training world's tool: its origin (the flange axis) follows the commanded planar twist,
@@ -125,9 +130,12 @@ impl UPush {
         };
 
         let u = UTool::from_values(config.morphology.values());
-        let (arm, tool_builder) = match config.fidelity {
+        let (drive, tool_builder) = match config.fidelity {
             Fidelity::Kinematic | Fidelity::KinematicFine => (
-                None,
+                Drive::Free(FreeTool {
+                    pose: [ee[0], ee[1], START_YAW],
+                    twist: [0.0; 3],
+                }),
                 RigidBodyBuilder::kinematic_position_based()
                     .pose(free_pose([ee[0], ee[1], START_YAW])),
             ),
@@ -139,7 +147,7 @@ impl UPush {
                 }
                 let pose = tool_pose_from_flange(&arm.flange());
                 (
-                    Some(arm),
+                    Drive::Arm(arm),
                     RigidBodyBuilder::kinematic_position_based().pose(pose),
                 )
             }
@@ -168,11 +176,7 @@ impl UPush {
                 object_collider,
             },
             goal,
-            free: arm.is_none().then_some(FreeTool {
-                pose: [ee[0], ee[1], START_YAW],
-                twist: [0.0; 3],
-            }),
-            arm,
+            drive,
         })
     }
 
@@ -187,19 +191,18 @@ impl UPush {
         let dt = world.integration_parameters.dt as f64;
         let mut flags = 0;
         let tool = &mut world.bodies[self.bodies.tool];
-        match (&mut self.arm, &mut self.free) {
-            (Some(arm), _) => {
+        match &mut self.drive {
+            Drive::Arm(arm) => {
                 flags |= arm.step(dt, [command[0], command[1], command[2]]);
                 follow(tool, tool_pose_from_flange(&arm.flange()));
             }
-            (None, Some(free)) => {
+            Drive::Free(free) => {
                 free.twist = [command[0], command[1], command[2]];
                 for (p, v) in free.pose.iter_mut().zip(free.twist) {
                     *p += v * dt;
                 }
                 follow(tool, free_pose(free.pose));
             }
-            (None, None) => unreachable!("a scene has the arm or the free tool"),
         }
         let object = &mut world.bodies[self.bodies.object];
         object.reset_forces(false);
@@ -211,29 +214,31 @@ impl UPush {
 
     /// Brakes the arm at once (the communication reflex).
     pub fn halt(&mut self, world: &mut PhysicsWorld) {
-        if let Some(arm) = &mut self.arm {
-            arm.halt();
-        }
-        if let Some(free) = &mut self.free {
-            free.twist = [0.0; 3];
-            follow(&mut world.bodies[self.bodies.tool], free_pose(free.pose));
+        match &mut self.drive {
+            Drive::Arm(arm) => arm.halt(),
+            Drive::Free(free) => {
+                free.twist = [0.0; 3];
+                follow(&mut world.bodies[self.bodies.tool], free_pose(free.pose));
+            }
         }
     }
 
     pub fn fill_state(&self, s: &mut RobotState) {
         s.goal = [self.goal[0], self.goal[1], 0.0];
-        if let Some(arm) = &self.arm {
-            s.joints = arm.q;
-            s.joint_velocities = arm.dq();
-            // A position-based kinematic body reports the velocity rapier derived from its
-            // motion; the arm's own twist is the exact one.
-            let t = arm.twist();
-            s.tool_twist = [t[0], t[1], t[2], t[3], t[4], t[5]];
-        }
-        if let Some(free) = &self.free {
-            // The origin's twist (rapier's would be the centre of mass's).
-            let [vx, vy, wz] = free.twist;
-            s.tool_twist = [vx, vy, 0.0, 0.0, 0.0, wz];
+        match &self.drive {
+            Drive::Arm(arm) => {
+                s.joints = arm.q;
+                s.joint_velocities = arm.dq();
+                // A position-based kinematic body reports the velocity rapier derived from its
+                // motion; the arm's own twist is the exact one.
+                let t = arm.twist();
+                s.tool_twist = [t[0], t[1], t[2], t[3], t[4], t[5]];
+            }
+            Drive::Free(free) => {
+                // The origin's twist (rapier's would be the centre of mass's).
+                let [vx, vy, wz] = free.twist;
+                s.tool_twist = [vx, vy, 0.0, 0.0, 0.0, wz];
+            }
         }
     }
 }
