@@ -39,6 +39,9 @@ struct Tracking {
     /// (the planar tasks' commands leave all three alone).
     height_max: f64,
     tilt_max: f64,
+    /// Where the largest tilt was: the episode's seed, the action's index in it, whether that
+    /// action ended clipped, and the tool's pose then.
+    tilt_at: (u64, u32, bool, [f64; 6]),
 }
 
 impl Tracking {
@@ -100,9 +103,14 @@ fn episode(
         tracking.position_max = tracking.position_max.max(e);
         tracking.yaw_sq += wrap(after[5] - before[5] - command[2]).powi(2);
         tracking.height_max = tracking.height_max.max((after[2] - before[2]).abs());
-        tracking.tilt_max = tracking.tilt_max.max(after[3].abs().max(after[4].abs()));
         let limits = state_flags::JOINT_LIMIT_CLIPPED | state_flags::CARTESIAN_LIMIT_CLIPPED;
-        tracking.clipped += (state.flags & limits != 0) as u64;
+        let clipped = state.flags & limits != 0;
+        let tilt = after[3].abs().max(after[4].abs());
+        if tilt > tracking.tilt_max {
+            tracking.tilt_max = tilt;
+            tracking.tilt_at = (seed, actions, clipped, after);
+        }
+        tracking.clipped += clipped as u64;
         before = after;
         if s.terminated || s.truncated {
             let out = |p| !in_workspace(config.task, p);
@@ -160,6 +168,11 @@ fn gap(
             1e3 * tracking.tilt_max,
             tracking.clipped,
             tracking.actions
+        );
+        let (seed, action, clipped, pose) = tracking.tilt_at;
+        eprintln!(
+            "{task} {fidelity:>14}: largest tilt in the episode of seed {seed}, action {action} \
+             (clipped: {clipped}), tool pose {pose:.4?}"
         );
         ends.push(e);
         trackings.push(tracking);
