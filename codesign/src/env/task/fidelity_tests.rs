@@ -40,8 +40,8 @@ struct Tracking {
     height_max: f64,
     tilt_max: f64,
     /// Where the largest tilt was: the episode's seed, the action's index in it, whether that
-    /// action ended clipped, and the tool's pose then.
-    tilt_at: (u64, u32, bool, [f64; 6]),
+    /// action ended clipped, the tool's pose and the joints then.
+    tilt_at: (u64, u32, bool, [f64; 6], [f64; 7]),
 }
 
 impl Tracking {
@@ -108,7 +108,7 @@ fn episode(
         let tilt = after[3].abs().max(after[4].abs());
         if tilt > tracking.tilt_max {
             tracking.tilt_max = tilt;
-            tracking.tilt_at = (seed, actions, clipped, after);
+            tracking.tilt_at = (seed, actions, clipped, after, state.joints);
         }
         tracking.clipped += clipped as u64;
         before = after;
@@ -169,10 +169,10 @@ fn gap(
             tracking.clipped,
             tracking.actions
         );
-        let (seed, action, clipped, pose) = tracking.tilt_at;
+        let (seed, action, clipped, pose, joints) = tracking.tilt_at;
         eprintln!(
             "{task} {fidelity:>14}: largest tilt in the episode of seed {seed}, action {action} \
-             (clipped: {clipped}), tool pose {pose:.4?}"
+             (clipped: {clipped}), tool pose {pose:.4?}, joints {joints:.4?}"
         );
         ends.push(e);
         trackings.push(tracking);
