@@ -591,8 +591,8 @@ pub(crate) mod tests {
         }
         let indices: Vec<u64> = (0..12).collect();
         let outcomes = episodes(&Ahead, &cfg, &indices, 3, &Progress::hidden());
+        let horizon = cfg.horizon;
         for o in &outcomes {
-            let horizon = cfg.horizon;
             assert!(o.actions >= 1 && o.actions <= horizon, "{o:?}");
             if !o.ended_early && !o.success {
                 assert_eq!(o.actions, horizon, "{o:?}");

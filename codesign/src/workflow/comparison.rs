@@ -1,6 +1,6 @@
 //! The paper's comparison for one task, from nothing: the part of `codesign pipeline --budget
-//! paper` that trains every policy seed in the paper's conditions (`runs::pipeline::conditions`), runs the paper's table
-//! of MTBO, BO and GA over them (with sampled actions, as the authors' rollouts, and with the
+//! paper` that trains every policy seed in the task's conditions of the paper
+//! (`runs::pipeline::conditions`), runs the paper's table of MTBO, BO and GA over them (with sampled actions, as the authors' rollouts, and with the
 //! mean action beside), sweeps every policy at the paper's sigmas, and draws the pooled sweep
 //! figure and the training curves over seeds.
 //!
@@ -336,8 +336,8 @@ fn summary_markdown(
     format!(
         "# The paper's comparison: {task}\n\n\
          Policies of seeds {seeds}, each trained in the paper's conditions for this task \
-         (w/ and w/o MEE; w/ and w/o disturbance where the paper sweeps it), one `train` folder each (`policies/`, and the pipeline's own \
-         `train*/` for seed {own}).\n\n\
+         (w/ and w/o MEE; w/ and w/o disturbance where the paper sweeps it), one `train` \
+         folder each (`policies/`, and the pipeline's own `train*/` for seed {own}).\n\n\
          ## The table, actions sampled as the authors' rollouts sample them\n\n{t1}\n\
          ## The same with the mean action (as the runtime runs the blob)\n\n{t2}\n\
          ## Figures\n\n\
@@ -485,15 +485,16 @@ mod tests {
             "{names:?}"
         );
         let [t, _] = tables(&a, &ComparisonSpend::PAPER);
-        assert!(
-            t.mee_policies
-                .iter()
-                .all(|p| !p.starts_with("unused/policies/nomee"))
+        let ckpt = |d: &str| Path::new("unused").join(d).join(CHECKPOINT);
+        assert_eq!(
+            t.mee_policies,
+            [ckpt("train"), ckpt("policies/mee-s2")],
+            "{t:?}"
         );
-        assert!(
-            t.no_mee_policies
-                .iter()
-                .all(|p| p.display().to_string().contains("nomee"))
+        assert_eq!(
+            t.no_mee_policies,
+            [ckpt("train-nomee"), ckpt("policies/nomee-s2")],
+            "{t:?}"
         );
     }
 
