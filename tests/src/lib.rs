@@ -23,7 +23,7 @@ use shared::wire::RobotState;
 /// The workspace's binary `name`, built (or brought up to date) by `cargo build` once per test
 /// process: a binary left from an older build would test old code.
 pub fn binary(name: &str) -> PathBuf {
-    static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    static BUILT: Mutex<bool> = Mutex::new(false);
     // The test executable is target/<profile>/deps/<test>: the binaries are in target/<profile>.
     let exe = std::env::current_exe().expect("test executable path");
     let dir = exe
@@ -31,17 +31,24 @@ pub fn binary(name: &str) -> PathBuf {
         .and_then(Path::parent)
         .expect("target/<profile>");
     let path = dir.join(name);
+    // Every workspace binary with the features `cargo test --workspace` unifies (its tests'
+    // dev-dependencies included): after that command has compiled the suite this is a check,
+    // where `cargo build -p NAME` would compile the dependencies again with a feature set of
+    // their own (about ten minutes on a 2-core CI machine).
     let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
-    if !built.iter().any(|b| b == name) {
+    if !*built {
         let release = dir.file_name().is_some_and(|d| d == "release");
         let mut cmd = Command::new(env!("CARGO"));
-        cmd.args(["build", "-p", name, "--bin", name]);
+        cmd.args(["build", "--workspace", "--bins", "--tests"]);
         if release {
             cmd.arg("--release");
         }
         let status = cmd.status().expect("run cargo build");
-        assert!(status.success(), "cargo build -p {name} failed");
-        built.push(name.to_string());
+        assert!(
+            status.success(),
+            "cargo build --workspace --bins --tests failed"
+        );
+        *built = true;
     }
     path
 }
@@ -194,15 +201,38 @@ pub fn spawn_runtime(blob: &Path, service: &str, extra: &[&str]) -> Child {
         .expect("spawn runtime")
 }
 
-/// Waits for a child and returns (success, stderr).
+/// How long [`finish`] waits for a child: far beyond any HIL test's run (the longest take a few
+/// seconds), so that only a hang reaches it.
+pub const FINISH_WITHIN: std::time::Duration = std::time::Duration::from_secs(120);
+
+/// Waits for a child and returns (success, stderr). A child still running after
+/// [`FINISH_WITHIN`] is killed and counts as failed, its stderr saying so: a hung peer fails
+/// the test instead of stalling the suite.
 pub fn finish(mut child: Child) -> (bool, String) {
     use std::io::Read;
-    let status = child.wait().expect("wait");
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break Some(status);
+        }
+        if start.elapsed() >= FINISH_WITHIN {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
     let mut err = String::new();
     if let Some(mut e) = child.stderr.take() {
         let _ = e.read_to_string(&mut err);
     }
-    (status.success(), err)
+    match status {
+        Some(status) => (status.success(), err),
+        None => (
+            false,
+            format!("still running after {FINISH_WITHIN:?}, killed; its stderr:\n{err}"),
+        ),
+    }
 }
 
 /// The HIL control path in one process: the robot of `firmware-sim serve` and the runtime's

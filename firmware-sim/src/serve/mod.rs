@@ -363,7 +363,7 @@ pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
                 next_deadline += period;
                 let last = robot.last_applied_seq();
                 ports.drain_commands(|c| {
-                    if c.seq > last && newest.is_none_or(|n| c.seq >= n.seq) {
+                    if free_run_takes(c, last) && newest.is_none_or(|n| c.seq >= n.seq) {
                         newest = Some(*c);
                     }
                 })?;
@@ -372,12 +372,31 @@ pub fn serve(config: &ServeConfig) -> Result<ServeSummary, ServeError> {
         };
         robot.finish_cycle(command.as_ref());
         robot.summary.last_state = Some(state);
-        if command.is_some_and(|c| c.flags & command_flags::EPISODE_DONE != 0) {
+        if command.as_ref().is_some_and(ends_episode) {
             robot.summary.end = SessionEnd::EpisodeDone;
             break;
         }
     }
     Ok(robot.summary)
+}
+
+/// Free-run: whether the robot acts on `c`, the last state it acted on having been `last`. A
+/// command is new if it answers a newer state, or if it ends the episode: the runtime's loop
+/// turns on its own clock, so its last command may answer a state an earlier command answered
+/// (a turn without a new state), and taking that for a repeat would leave the robot serving a
+/// runtime that has gone.
+fn free_run_takes(c: &Command, last: u64) -> bool {
+    c.seq > last || ends_episode(c)
+}
+
+/// Lock-step: whether `c` is the answer to the state numbered `seq`, or ends the episode
+/// (whichever state it answers: the runtime has stopped either way).
+fn lockstep_takes(c: &Command, seq: u64) -> bool {
+    c.seq == seq || ends_episode(c)
+}
+
+fn ends_episode(c: &Command) -> bool {
+    c.flags & command_flags::EPISODE_DONE != 0
 }
 
 /// The longest the robot waits for the runtime's answer to its `SESSION_END` state.
@@ -429,7 +448,7 @@ fn wait_for(
     let mut found = None;
     loop {
         ports.drain_commands(|c| {
-            if c.seq == seq {
+            if lockstep_takes(c, seq) {
                 found = Some(*c);
             }
         })?;
@@ -464,6 +483,32 @@ fn sleep_until(deadline: Instant) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_episode_end_is_taken_whatever_state_it_answers_and_other_repeats_are_not() {
+        let command = |seq, flags| Command {
+            seq,
+            flags,
+            ..Command::ZERO
+        };
+        let done = command_flags::EPISODE_DONE;
+        // Free-run, the robot having acted on the answer to state 7.
+        assert!(free_run_takes(&command(8, 0), 7));
+        assert!(
+            !free_run_takes(&command(7, 0), 7),
+            "a repeat is not acted on twice"
+        );
+        assert!(!free_run_takes(&command(6, 0), 7));
+        assert!(
+            free_run_takes(&command(7, done), 7),
+            "the last command repeats its seq"
+        );
+        assert!(free_run_takes(&command(8, done), 7));
+        // Lock-step, the robot waiting for the answer to state 9.
+        assert!(lockstep_takes(&command(9, 0), 9));
+        assert!(!lockstep_takes(&command(8, 0), 9));
+        assert!(lockstep_takes(&command(8, done), 9));
+    }
 
     #[test]
     fn a_hidden_object_is_flagged_lost_exactly_while_it_is_hidden() {
