@@ -10,7 +10,8 @@ use crate::task::geometry::Basket;
 use crate::task::{Morphology, ShapeId, TaskId};
 use crate::wire::RobotState;
 
-/// Catch: actions the object must stay in the basket *(ref)*.
+/// Catch: actions the object must spend in the basket *(ref)*, counted over the episode as the
+/// authors' `num_end_steps` is (not a run of them).
 pub const CATCH_HOLD_STEPS: u32 = 250;
 /// Catch: slack around the basket polygon for "inside" *(ref)*, world units.
 pub const CATCH_SLACK: f64 = 2.0;
@@ -58,7 +59,7 @@ pub struct JudgeState {
     pub t: u32,
     /// The horizon was reached with the last action.
     pub at_horizon: bool,
-    /// Catch: consecutive actions with the object in the basket.
+    /// Catch: actions so far with the object in the basket.
     pub held: u32,
     /// Scoop: the cube's height at the start.
     pub start_z: f64,
@@ -139,8 +140,8 @@ pub fn in_workspace(task: TaskId, p: [f64; 2]) -> bool {
     }
 }
 
-/// Held in the basket for [`CATCH_HOLD_STEPS`] actions in a row; ends on the table or out of
-/// the world.
+/// In the basket for [`CATCH_HOLD_STEPS`] actions of the episode (the authors count them and
+/// never reset the count, `envs/ucatch_env.py`); ends on the table or out of the world.
 fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotState) -> Verdict {
     let (o, t) = (s.object_xy(), s.tool_xy());
     let b = Basket::from_values(morphology.values());
@@ -148,7 +149,7 @@ fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotS
     let poly = b.polygon();
     let inside = point_in_polygon(rel, &poly)
         || (0..4).any(|i| distance_to_segment(rel, poly[i], poly[(i + 1) % 4]) <= CATCH_SLACK);
-    j.held = if inside { j.held + 1 } else { 0 };
+    j.held += u32::from(inside);
     j.succeeded |= j.held >= CATCH_HOLD_STEPS;
     let shape = TaskId::Catch.spec().shapes[shape.0 as usize];
     let bottom = o[1] - shape.kind.support(s.object_yaw(), -PI / 2.0);

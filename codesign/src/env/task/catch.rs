@@ -1,6 +1,7 @@
 //! Catch's rules *(ref)*: the intrinsic reward rewards the basket closing on the object's
 //! predicted landing point and the action approaching the velocity that gets it there; success
-//! is the object held in the basket for 250 consecutive actions, and lasts to the episode's end.
+//! is the object in the basket for 250 of the episode's actions (counted, not in a row, as the
+//! authors count them), and lasts to the episode's end.
 
 use shared::wire::RobotState;
 

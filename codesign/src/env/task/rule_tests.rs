@@ -78,7 +78,7 @@ fn the_pushing_tasks_end_just_outside_their_workspace() {
 }
 
 #[test]
-fn catch_succeeds_after_exactly_its_hold_count_in_the_basket_and_the_count_restarts() {
+fn catch_succeeds_after_exactly_its_hold_count_in_the_basket_counted_over_the_episode() {
     let m = Morphology::midpoint(TaskId::Catch);
     let d0 = m.values()[0];
     let basket = [25.0, 5.0];
@@ -99,13 +99,17 @@ fn catch_succeeds_after_exactly_its_hold_count_in_the_basket_and_the_count_resta
     assert!(v.success && !v.terminated, "{v:?}");
     // Success lasts to the episode's end, even once the object leaves.
     assert!(j.judge(&away).success);
-    // A fresh episode's count restarts whenever the object leaves the basket.
+    // The count runs over the episode, as the authors': actions out of the basket pause it and
+    // do not reset it.
     let mut j = judge(TaskId::Catch, 10_000, &inside);
-    for _ in 1..CATCH_HOLD_STEPS {
+    for _ in 1..CATCH_HOLD_STEPS - 1 {
         j.judge(&inside);
     }
-    j.judge(&away);
-    assert!(!j.judge(&inside).success);
+    for _ in 0..5 {
+        assert!(!j.judge(&away).success);
+    }
+    assert!(!j.judge(&inside).success, "one short");
+    assert!(j.judge(&inside).success);
 }
 
 #[test]
