@@ -22,11 +22,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "catch",
         [
-            "e2b83f5e5c5e89adea08e51c0c29d2add9bb9e81a09ef3c620d491321d44eea7",
+            "3715a1018201a8140e7ecf908c499a509a383d5ee887ef9dbeaa01a6ed3cdb1a",
             "fb0516c67283ca9ef1a141a05be4a31be4ee3a2c89a18ef8afe00dc246c68e2b",
-            "2b4646919f243760d6a5a1dec9e1f7211f43af0b82152d0313eb41df1e9f9b53",
+            "dc2bdd0f4ac79ba528f3b7dfec704c4d8ea243a182ec9851d815a2d5ce16e5ee",
             "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-            "7c60fb7b4fc5fae8a0002e7322a6c66b907dfef3bb3f36188ab967248bc7c45b",
+            "96fcc0f31cd883b7ed3bda5ab2ef295fa8bd5f0998ae30e2e764b8aec4e48881",
         ],
     ),
     (

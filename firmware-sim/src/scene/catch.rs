@@ -1,6 +1,6 @@
 //! Catch: a basket on a table catches an object falling in the vertical (x, y) plane.
 //! Numbers *(ref)* from docs/tasks.md: gravity -y, table 80 wide and 0.5 thick with its top at 4.5,
-//! basket frame starting at (25, 5), object from (-30, 50) with vx ~ N(10, 3).
+//! basket frame starting at (25, 5), object from (-30, 50) with vx ~ N(10, 3) + N(0, 3).
 
 use rapier3d::prelude::*;
 use shared::task::ShapeKind;
@@ -18,8 +18,12 @@ const DEPTH_HALF: f32 = 2.0;
 pub const TABLE_TOP: f32 = shared::task::success::CATCH_TABLE_TOP;
 /// Object start *(ref)*.
 pub const OBJECT_START: [f64; 2] = [-30.0, 50.0];
-/// Object initial vx: mean and sigma *(ref)*.
+/// Object initial vx: mean and sigma of the authors' "true" draw *(ref)*.
 pub const OBJECT_VX: (f64, f64) = (10.0, 3.0);
+/// Sigma of the noise the authors add to that draw *(ref)*: `sim/ucatch_sim.py` gives the body
+/// `object_velocity`, the true draw plus N(0, 3) (meant as an estimate's error, it is the
+/// velocity the object flies with), so the body's vx is N(10, 3) + N(0, 3), a spread of 4.24.
+pub const OBJECT_VX_NOISE: f64 = 3.0;
 
 #[derive(Debug)]
 pub struct Catch {
@@ -95,7 +99,7 @@ impl Catch {
         let spec = config.task().spec();
         let shape = spec.shapes[config.shape.0 as usize];
         let collider = ColliderBuilder::new(object_shape(shape.kind));
-        let vx = rng.normal(OBJECT_VX.0, OBJECT_VX.1);
+        let vx = rng.normal(OBJECT_VX.0, OBJECT_VX.1) + rng.normal(0.0, OBJECT_VX_NOISE);
         let (object, object_collider) = world.insert(
             RigidBodyBuilder::dynamic()
                 .translation(Vector::new(

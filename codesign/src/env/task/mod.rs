@@ -337,7 +337,7 @@ mod tests {
 
     #[test]
     fn a_basket_left_under_the_falling_object_catches_it() {
-        // The object starts at x = -30 with vx ~ N(10, 3) and lands near x = 0 after ~3 s: a
+        // The object starts at x = -30 with vx ~ N(10, 4.24) and lands near x = 0 after ~3 s: a
         // basket driven under it and then stopped catches it, so the success rule can fire.
         let mut cfg = TaskEnvConfig::new(TaskId::Catch);
         cfg.sigma = 0.0;
