@@ -207,9 +207,17 @@ pub const FINISH_WITHIN: std::time::Duration = std::time::Duration::from_secs(12
 
 /// Waits for a child and returns (success, stderr). A child still running after
 /// [`FINISH_WITHIN`] is killed and counts as failed, its stderr saying so: a hung peer fails
-/// the test instead of stalling the suite.
+/// the test instead of stalling the suite. The stderr pipe is read while the child runs, so a
+/// child that writes more than a pipe holds never blocks on it.
 pub fn finish(mut child: Child) -> (bool, String) {
     use std::io::Read;
+    let reader = child.stderr.take().map(|mut e| {
+        std::thread::spawn(move || {
+            let mut err = String::new();
+            let _ = e.read_to_string(&mut err);
+            err
+        })
+    });
     let start = std::time::Instant::now();
     let status = loop {
         if let Some(status) = child.try_wait().expect("wait") {
@@ -222,10 +230,7 @@ pub fn finish(mut child: Child) -> (bool, String) {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        let _ = e.read_to_string(&mut err);
-    }
+    let err = reader.and_then(|r| r.join().ok()).unwrap_or_default();
     match status {
         Some(status) => (status.success(), err),
         None => (
