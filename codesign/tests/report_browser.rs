@@ -5,7 +5,7 @@
 //! of contents must be there; a screenshot of the whole page is written beside it.
 //!
 //! Needs Debian's `chromium` and `chromium-driver` (`.ci/run` installs them and runs this test
-//! after the suite): `cargo test -p codesign --test report_browser -- --ignored`.
+//! after the suite): `cargo test --workspace --test report_browser -- --ignored`.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;

@@ -5,7 +5,7 @@
 //!
 //! Ignored by default: they need franka-sim, which `.ci/run` installs into a virtual environment
 //! and names in `CCO_FRANKA_SIM_PYTHON` (that environment's `python`). Run them with
-//! `CCO_FRANKA_SIM_PYTHON=/path/to/venv/bin/python cargo test -p hil-tests --test fci -- --ignored`.
+//! `CCO_FRANKA_SIM_PYTHON=/path/to/venv/bin/python cargo test --workspace --test fci -- --ignored`.
 //! One at a time (a lock): each is a 1 kHz simulator and a 1 kHz runtime on two cores.
 
 use std::io::Read;
