@@ -31,15 +31,17 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// The task's defaults. Chosen for 2 cores: 8 environments, rollouts of 256 steps (2,048 per
     /// update), 32 minibatches of 64, 10 epochs (CleanRL's batch shape), a 2 x 64 tanh network;
-    /// the step budget and learning rate are each task's (`env::task::Rules::training`, with the
-    /// measurements behind them).
+    /// the step budget, learning rate and normalisation are each task's
+    /// (`env::task::Rules::training`, with the measurements behind them).
     pub fn defaults(task: TaskId) -> TrainConfig {
         let spec = task.spec();
-        let (steps, learning_rate) = crate::env::task::rules(task).training();
+        let own = crate::env::task::rules(task).training();
         TrainConfig {
             ppo: PpoConfig {
-                total_steps: steps,
-                learning_rate,
+                total_steps: own.steps,
+                learning_rate: own.learning_rate,
+                normalize_obs: own.normalize,
+                normalize_reward: own.normalize,
                 ..PpoConfig::default()
             },
             sigma: spec.disturbance.train_sigma,

@@ -5,7 +5,7 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules};
+use super::{Episode, Progress, Rules, TrainingDefaults};
 
 /// Weight of the landing-gap progress (term a), per world unit *(ref)*.
 pub const LANDING_WEIGHT: f64 = 1.0;
@@ -28,6 +28,9 @@ pub const TRAINING_STEPS: u64 = 10_000_000;
 /// Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
 /// of the annealed rate (BENCHMARKS.md).
 pub const LEARNING_RATE: f64 = 5e-5;
+/// Observation and reward normalisation on (CleanRL's), where the authors have none
+/// (Stable-Baselines3 without `VecNormalize`).
+pub const NORMALIZE: bool = true;
 
 /// Catch.
 pub struct Catch;
@@ -57,7 +60,11 @@ impl Rules for Catch {
         mee / (shape.mass * shared::task::GRAVITY)
     }
 
-    fn training(&self) -> (u64, f64) {
-        (TRAINING_STEPS, LEARNING_RATE)
+    fn training(&self) -> TrainingDefaults {
+        TrainingDefaults {
+            steps: TRAINING_STEPS,
+            learning_rate: LEARNING_RATE,
+            normalize: NORMALIZE,
+        }
     }
 }

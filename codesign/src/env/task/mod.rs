@@ -99,8 +99,21 @@ pub trait Rules: Sync {
     /// authors' caging term, so that `w_E` is their weight (`docs/tasks.md` shows each
     /// conversion).
     fn mee_term(&self, ep: &Episode, mee: f64) -> f64;
-    /// The default training budget: (environment steps, PPO learning rate).
-    fn training(&self) -> (u64, f64);
+    /// The task's training defaults that are not common to all tasks.
+    fn training(&self) -> TrainingDefaults;
+}
+
+/// A task's own training defaults (`docs/tasks.md`, "Lower level: the learner", says where each
+/// comes from); everything else is [`crate::ppo::train::PpoConfig`]'s default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrainingDefaults {
+    /// Environment steps.
+    pub steps: u64,
+    /// PPO's learning rate (annealed to 0).
+    pub learning_rate: f64,
+    /// Normalise the observations and scale the rewards by running statistics (CleanRL's);
+    /// `false` is the authors' (Stable-Baselines3 without `VecNormalize`).
+    pub normalize: bool,
 }
 
 /// The rules of `task`: the one place a task is registered with the environments.

@@ -5,7 +5,7 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules};
+use super::{Episode, Progress, Rules, TrainingDefaults};
 
 /// Weight of the lift progress (term a), per m (ours): the 0.06 m of a success are worth 60,
 /// the size of the caging term over an episode (w_E MEE, about 100 x 0.01-0.03 J per step);
@@ -16,6 +16,9 @@ pub const LIFT_WEIGHT: f64 = 1000.0;
 pub const TRAINING_STEPS: u64 = 1_000_000;
 /// Default learning rate (CleanRL's).
 pub const LEARNING_RATE: f64 = 3e-4;
+/// Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
+/// measured it; not measured on Scoop.
+pub const NORMALIZE: bool = true;
 
 /// Scoop.
 pub struct Scoop;
@@ -41,7 +44,11 @@ impl Rules for Scoop {
         mee
     }
 
-    fn training(&self) -> (u64, f64) {
-        (TRAINING_STEPS, LEARNING_RATE)
+    fn training(&self) -> TrainingDefaults {
+        TrainingDefaults {
+            steps: TRAINING_STEPS,
+            learning_rate: LEARNING_RATE,
+            normalize: NORMALIZE,
+        }
     }
 }

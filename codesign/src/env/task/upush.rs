@@ -8,7 +8,7 @@ use shared::wire::RobotState;
 
 use shared::task::geometry::UTool;
 
-use super::{Episode, Progress, Rules, dist, wrap};
+use super::{Episode, Progress, Rules, TrainingDefaults, dist, wrap};
 
 /// The reference's weight of the push depth inside its caging term, per m *(ref)*.
 const DEPTH_WEIGHT: f64 = 10.0;
@@ -27,6 +27,9 @@ pub const PUSH_WEIGHT: f64 = 10.0;
 pub const TRAINING_STEPS: u64 = 2_000_000;
 /// Default learning rate (CleanRL's; 5e-5 was worse, BENCHMARKS.md).
 pub const LEARNING_RATE: f64 = 3e-4;
+/// Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
+/// measured it; not measured on Panda-UPush.
+pub const NORMALIZE: bool = true;
 
 /// Panda-UPush.
 pub struct UPush;
@@ -69,7 +72,11 @@ impl Rules for UPush {
         DEPTH_WEIGHT * depth + MOUTH_NUMERATOR / gap.max(MIN_GAP)
     }
 
-    fn training(&self) -> (u64, f64) {
-        (TRAINING_STEPS, LEARNING_RATE)
+    fn training(&self) -> TrainingDefaults {
+        TrainingDefaults {
+            steps: TRAINING_STEPS,
+            learning_rate: LEARNING_RATE,
+            normalize: NORMALIZE,
+        }
     }
 }

@@ -6,7 +6,7 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules, dist, wrap};
+use super::{Episode, Progress, Rules, TrainingDefaults, dist, wrap};
 
 /// Weight of the heading progress (term a), per rad *(ref)*.
 pub const HEADING_WEIGHT: f64 = 5.0;
@@ -18,6 +18,10 @@ pub const PUSH_WEIGHT: f64 = 1.0;
 pub const TRAINING_STEPS: u64 = 4_000_000;
 /// Default learning rate (CleanRL's).
 pub const LEARNING_RATE: f64 = 3e-4;
+/// Observation and reward normalisation on, where the authors have none: at 100 k steps in
+/// Stable-Baselines3's batch shape VPush learnt 0.66 with it and 0.20 without (four seeds,
+/// BENCHMARKS.md, "SB3's PPO against ours"); not measured at the full budget.
+pub const NORMALIZE: bool = true;
 
 /// VPush.
 pub struct VPush;
@@ -51,7 +55,11 @@ impl Rules for VPush {
         mee / shared::mee::sliding_weight(task, &task.spec().shapes[ep.shape.0 as usize])
     }
 
-    fn training(&self) -> (u64, f64) {
-        (TRAINING_STEPS, LEARNING_RATE)
+    fn training(&self) -> TrainingDefaults {
+        TrainingDefaults {
+            steps: TRAINING_STEPS,
+            learning_rate: LEARNING_RATE,
+            normalize: NORMALIZE,
+        }
     }
 }
