@@ -22,11 +22,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "catch",
         [
-            "3715a1018201a8140e7ecf908c499a509a383d5ee887ef9dbeaa01a6ed3cdb1a",
-            "fb0516c67283ca9ef1a141a05be4a31be4ee3a2c89a18ef8afe00dc246c68e2b",
-            "dc2bdd0f4ac79ba528f3b7dfec704c4d8ea243a182ec9851d815a2d5ce16e5ee",
-            "0ca31a2cbb4debed1d41018d3ec92b20d8c14e3af29f05478e74f44c145ce5d8",
-            "96fcc0f31cd883b7ed3bda5ab2ef295fa8bd5f0998ae30e2e764b8aec4e48881",
+            "9b0fe303085505a7cc3d53cd91d6d3910d640487c7d20589abc96abde29890df",
+            "ebd5a690355eda8da365de5c1a8ebc5fe7ab2b24a00a1eacc4631e1d07764ed1",
+            "fa2e0a5fcb8647bdd28fcd982bf4a88b2d56929b70be42ba11285b5a4377448a",
+            "8de458cfa0106cfece9b31fa805e9463128e980136d058b541f0eb16affe661a",
+            "d4d0f2d70140df1712d843b6b87c4ab069d81d2dfbf4f35aac33ee46482f724d",
         ],
     ),
     (

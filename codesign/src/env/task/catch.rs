@@ -28,9 +28,11 @@ pub const TRAINING_STEPS: u64 = 10_000_000;
 /// Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
 /// of the annealed rate (BENCHMARKS.md).
 pub const LEARNING_RATE: f64 = 5e-5;
-/// Observation and reward normalisation on (CleanRL's), where the authors have none
-/// (Stable-Baselines3 without `VecNormalize`).
-pub const NORMALIZE: bool = true;
+/// No observation or reward normalisation: the authors' (Stable-Baselines3 without
+/// `VecNormalize`). With CleanRL's normalisation, the three seeds' universal policies scored
+/// 0.328, 0.452 and 0.548; without it 0.740, 0.332 and 0.824 (250 episodes each, BENCHMARKS.md,
+/// "Catch on the authors' raw observations and rewards").
+pub const NORMALIZE: bool = false;
 
 /// Catch.
 pub struct Catch;
