@@ -19,8 +19,8 @@ pub const TRAINING_STEPS: u64 = 4_000_000;
 /// Default learning rate (CleanRL's).
 pub const LEARNING_RATE: f64 = 3e-4;
 /// Observation and reward normalisation on, where the authors have none: at 100 k steps in
-/// Stable-Baselines3's batch shape VPush learnt 0.66 with it and 0.20 without (four seeds,
-/// BENCHMARKS.md, "SB3's PPO against ours"); not measured at the full budget.
+/// Stable-Baselines3's batch shape at sigma 0, VPush learnt 0.66 with it and 0.20 without (four
+/// seeds, BENCHMARKS.md, "SB3's PPO against ours"); not measured at the full budget.
 pub const NORMALIZE: bool = true;
 
 /// VPush.
