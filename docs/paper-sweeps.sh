@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The paper's disturbance-sweep figure for one task from the retrained policies (docs/retrain.sh,
 # all four conditions: w/ and w/o MEE, trained w/ and w/o disturbance): every finished run swept
+# (its folder: its task's policy of record, Panda-UPush's best.bin, the others' checkpoint.bin)
 # at the paper's sigmas, 50 episodes per point with sampled actions (as the authors' rollouts),
 # into RUN/sweep-paper.csv (skipped when present), then one pooled curve per condition beside
 # the paper's curves in docs/figures/sweep4-<task>.svg.
@@ -14,7 +15,7 @@ for run in runs/retrain/$task-*-s*; do
   csv=$run/sweep-paper.csv
   if [ ! -e "$csv" ]; then
     start=$(date +%s)
-    "$bin" sweep --policy "$run/checkpoint.bin" --task "$task" --episodes 50 --stochastic \
+    "$bin" sweep --policy "$run" --task "$task" --episodes 50 --stochastic \
       --csv "$csv.tmp" > /dev/null
     mv "$csv.tmp" "$csv"
     echo "$run: $(( $(date +%s) - start )) s"

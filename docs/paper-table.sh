@@ -2,7 +2,8 @@
 # The paper's upper-level table for one task from the retrained policies (docs/retrain.sh):
 # MTBO, BO and GA, each with the policies trained w/ and w/o MEE of every finished seed, actions
 # sampled as the authors' rollouts sample them (--stochastic), episodes per query and per test as
-# the authors run them (codesign table's defaults). Resumable: every search is an `optimize`
+# the authors run them (codesign table's defaults). Each run is given as its folder, which
+# stands for its task's policy of record (Panda-UPush's best.bin, the others' checkpoint.bin). Resumable: every search is an `optimize`
 # folder under runs/table/<task>[-mean], continued where it stopped.
 # Usage: docs/paper-table.sh <task> [stochastic|mean] [more `codesign table` flags]
 #   (mean: the mean action instead, for the figures beside; e.g. `docs/paper-table.sh panda-upush
@@ -13,7 +14,7 @@ bin=${CODESIGN:-target/release/codesign}
 list() {
   local cond=$1 out=()
   for run in runs/retrain/$task-$cond-s*; do
-    [ -e "$run/.done" ] && out+=("$run/checkpoint.bin")
+    [ -e "$run/.done" ] && out+=("$run")
   done
   (IFS=,; echo "${out[*]}")
 }

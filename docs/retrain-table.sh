@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The lower-level table of the retrained policies (docs/retrain.sh): each finished run's
 # deterministic success on 250 episodes of random designs and shapes at the task's training
-# disturbance, then per task and condition the mean and the sample standard deviation over
-# seeds, as a Markdown table. Usage: docs/retrain-table.sh [episodes] > runs/retrain/table.md
+# disturbance (each run's folder: its task's policy of record, Panda-UPush's best.bin, the
+# others' checkpoint.bin), then per task and condition the mean and the sample standard
+# deviation over seeds, as a Markdown table. Usage: docs/retrain-table.sh [episodes] > runs/retrain/table.md
 set -euo pipefail
 episodes=${1:-250}
 bin=${CODESIGN:-target/release/codesign}
@@ -13,7 +14,7 @@ for task in catch vpush panda-upush scoop; do
     rates=()
     for run in runs/retrain/$task-$cond-s*; do
       [ -e "$run/.done" ] || continue
-      out=$("$bin" evaluate --policy "$run/checkpoint.bin" --task "$task" --episodes "$episodes" --json --quiet)
+      out=$("$bin" evaluate --policy "$run" --task "$task" --episodes "$episodes" --json --quiet)
       rates+=("$(printf '%s' "$out" | sed -E 's/.*"success_rate":([0-9.eE+-]+).*/\1/')")
     done
     [ ${#rates[@]} -gt 0 ] || continue

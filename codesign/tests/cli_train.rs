@@ -1,5 +1,6 @@
 //! `codesign train` killed with SIGKILL at several points and continued with `--resume` ends
-//! with the checkpoint and the metrics of a run never stopped: no row lost, none doubled.
+//! with the checkpoint, the best policy and the metrics of a run never stopped: no row lost,
+//! none doubled.
 
 mod common;
 
@@ -9,7 +10,12 @@ use std::time::Duration;
 
 use common::*;
 
+/// A training of 20 updates, one segment each; its episodes last at most 100 actions, so that
+/// enough of them end for the run to keep a best policy (`best.bin`) from its first update.
 fn train_args(out: &Path, resume: bool) -> Vec<String> {
+    let config = out.with_extension("json");
+    std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+    std::fs::write(&config, r#"{"horizon": 100}"#).unwrap();
     let mut a: Vec<String> = [
         "train",
         "--task",
@@ -20,6 +26,8 @@ fn train_args(out: &Path, resume: bool) -> Vec<String> {
         "3",
         "--checkpoint-every",
         "2048",
+        "--config",
+        s(&config),
         "--out",
         s(out),
         "--quiet",
@@ -80,6 +88,11 @@ fn a_training_killed_anywhere_and_resumed_ends_as_one_never_stopped() {
         std::fs::read(killed.join("checkpoint.bin")).unwrap(),
         "the checkpoints differ"
     );
+    assert_eq!(
+        std::fs::read(whole.join("best.bin")).expect("the run keeps its best policy"),
+        std::fs::read(killed.join("best.bin")).unwrap(),
+        "the best policies differ"
+    );
     let (a, b) = (metrics_without_fps(&whole), metrics_without_fps(&killed));
     assert_eq!(a.len(), 21, "a header and one row per update");
     assert_eq!(a, b, "the metrics differ");
@@ -91,5 +104,67 @@ fn a_training_killed_anywhere_and_resumed_ends_as_one_never_stopped() {
             .collect::<Vec<_>>(),
     );
     assert!(e.contains("already holds a run"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run's folder given as `--policy` is the policy that stands for the run as its task's
+/// comparison names it: Panda-UPush's best policy, VPush's final one.
+#[test]
+fn a_run_folder_as_policy_is_the_policy_that_stands_for_the_run() {
+    let dir = fresh_dir("run-folder-policy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("short.json");
+    std::fs::write(&config, r#"{"horizon": 50}"#).unwrap();
+    for (task, stands, other) in [
+        ("panda-upush", "best.bin", "checkpoint.bin"),
+        ("vpush", "checkpoint.bin", "best.bin"),
+    ] {
+        let run = dir.join(task);
+        ok(&[
+            "train",
+            "--task",
+            task,
+            "--steps",
+            "6144",
+            "--seed",
+            "2",
+            "--config",
+            s(&config),
+            "--out",
+            s(&run),
+            "--quiet",
+        ]);
+        assert_ne!(
+            std::fs::read(run.join(stands)).unwrap(),
+            std::fs::read(run.join(other)).unwrap(),
+            "{task}: the run's best policy is not its end, so the test tells them apart"
+        );
+        let evaluate = |policy: &Path| {
+            let out = ok(&[
+                "evaluate",
+                "--task",
+                task,
+                "--policy",
+                s(policy),
+                "--episodes",
+                "4",
+                "--json",
+                "--quiet",
+            ]);
+            serde_json::from_str::<serde_json::Value>(&out).unwrap()
+        };
+        let by_folder = evaluate(&run);
+        assert_eq!(by_folder, evaluate(&run.join(stands)), "{task}");
+        assert_eq!(
+            by_folder["policy"],
+            s(&run.join(stands)),
+            "named by its file"
+        );
+        assert_ne!(
+            by_folder["result"],
+            evaluate(&run.join(other))["result"],
+            "{task}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

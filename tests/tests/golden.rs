@@ -42,11 +42,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "66e71893f36521b892a647120e69277d38cbb843b377af4f02d194455e991929",
-            "3614abacd0841e10eedb4413f9685eacb561f757e4b61f1d664c3aac62dcd9bd",
-            "dd2bc9be767ea81003b4a2076a8e929ded74db2e421da1ea0948a460e2ecdae1",
-            "6b689d7672bd2b58538d7fe76d1ad011ac96c1dfe0340e30c64f6545de55c1bc",
-            "031279dc8f411c9ae0106430e8d667c52bca2c9f36529eef1cf123b5590c6d7e",
+            "b04a260b23b8f7fe5ae428b8373b7dcc50d45638e064da7b1ea37c79509208a2",
+            "e37431d2a699a70a1a484ab2a1b6753b10f8204599fd5789964f7c02287ff924",
+            "2fc894f1751c0754d04443322ab0f9a32945d18a9aae7cbe42b1bfef5eec033e",
+            "7b3554595046985bd209b7eadb870d61202b662d8f59671cfc75af7dc5c32816",
+            "34b96f18c3609174c45047b1b8853c2b54ec9cd806cf1c50fe9bfa3b73a1af4c",
         ],
     ),
     (

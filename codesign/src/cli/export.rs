@@ -10,7 +10,8 @@ use crate::workflow::export::{ERROR_BOUND, Export};
 /// What `export` was asked.
 #[derive(Clone, Debug, clap::Args)]
 pub struct ExportArgs {
-    /// Checkpoint of a `train` run.
+    /// Checkpoint of a `train` run, or the run's folder for the policy that stands for it
+    /// (Panda-UPush's `best.bin`, the other tasks' `checkpoint.bin`).
     #[arg(long)]
     pub policy: PathBuf,
     /// The design the blob runs with (values in schema order, comma-separated).

@@ -21,7 +21,8 @@ pub struct ValidateArgs {
     /// Seed of the rollouts.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Roll out this trained policy (a `train` checkpoint); uniform random actions otherwise.
+    /// Roll out this trained policy (a `train` checkpoint, or a run's folder as `evaluate
+    /// --policy`); uniform random actions otherwise.
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// Take a state every this many policy actions.

@@ -21,7 +21,8 @@ pub struct OptimizeArgs {
     /// The task (catch, vpush, panda-upush, scoop).
     #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
-    /// Checkpoint of a `train` run.
+    /// Checkpoint of a `train` run, or the run's folder for the policy that stands for it
+    /// (Panda-UPush's `best.bin`, the other tasks' `checkpoint.bin`).
     #[arg(long)]
     pub policy: PathBuf,
     /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),

@@ -18,10 +18,12 @@ pub struct TableArgs {
     /// The task.
     #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
-    /// Checkpoints of policies trained with MEE, one per seed (comma-separated).
+    /// Checkpoints of policies trained with MEE, one per seed (comma-separated); a run's folder
+    /// stands for the policy that stands for the run (as `evaluate --policy`).
     #[arg(long, value_delimiter = ',')]
     pub mee_policies: Vec<PathBuf>,
-    /// Checkpoints of policies trained with --no-mee, one per seed (comma-separated).
+    /// Checkpoints of policies trained with --no-mee, one per seed (comma-separated), or their
+    /// runs' folders.
     #[arg(long, value_delimiter = ',')]
     pub no_mee_policies: Vec<PathBuf>,
     /// Methods to compare.

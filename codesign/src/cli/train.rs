@@ -39,7 +39,8 @@ pub struct TrainArgs {
     /// `<out>/config.json` for every run).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Run folder: config.json, metrics.csv, checkpoint.bin.
+    /// Run folder: config.json, metrics.csv, checkpoint.bin (the final policy) and best.bin (the
+    /// policy at the best success over 100 training episodes).
     #[arg(long)]
     pub out: PathBuf,
     /// Continue the run in `--out` from its last checkpoint (bit-identical to never stopping).

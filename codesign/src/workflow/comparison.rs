@@ -24,7 +24,7 @@ use crate::runs::pipeline::{
 };
 use crate::runs::sweep::csv;
 use crate::runs::table::{Table, markdown};
-use crate::runs::train::{CHECKPOINT, finished};
+use crate::runs::train::{CHECKPOINT, evaluated_policy, finished, policy_file};
 use crate::workflow::curves::{self, Curves};
 use crate::workflow::pipeline::Pipeline;
 use crate::workflow::sweep::{self, Sweep};
@@ -109,7 +109,10 @@ pub fn tables(a: &Pipeline, spend: &ComparisonSpend) -> [TableSpec; 2] {
     let policies = |c: &Condition| -> Vec<PathBuf> {
         plan.iter()
             .filter(|p| p.condition == *c)
-            .map(|p| p.dir.join(CHECKPOINT))
+            .map(|p| {
+                // Before the run has trained, the file it will have.
+                evaluated_policy(&p.dir, a.task).unwrap_or_else(|_| policy_file(&p.dir, a.task))
+            })
             .collect()
     };
     let spec = |sampling: Sampling, dir: &str| TableSpec {
@@ -139,7 +142,7 @@ fn sweep_one(a: &Pipeline, spend: &ComparisonSpend, p: &Planned) -> Result<()> {
         return Ok(());
     }
     let points = sweep::points(&sweep::run(&Sweep {
-        policy: Some(p.dir.join(CHECKPOINT)),
+        policy: Some(evaluated_policy(&p.dir, a.task)?),
         blob: None,
         task: a.task,
         morphology: None,
@@ -474,7 +477,7 @@ mod tests {
     }
 
     #[test]
-    fn panda_upush_trains_only_the_conditions_of_its_table() {
+    fn panda_upush_trains_only_the_conditions_of_its_table_and_tables_their_best_policies() {
         let mut a = tiny(Path::new("unused"), Path::new("unused.json"));
         a.task = TaskId::PandaUPush;
         let plan = trainings(&a);
@@ -485,15 +488,15 @@ mod tests {
             "{names:?}"
         );
         let [t, _] = tables(&a, &ComparisonSpend::PAPER);
-        let ckpt = |d: &str| Path::new("unused").join(d).join(CHECKPOINT);
+        let best = |d: &str| Path::new("unused").join(d).join(crate::runs::train::BEST);
         assert_eq!(
             t.mee_policies,
-            [ckpt("train"), ckpt("policies/mee-s2")],
+            [best("train"), best("policies/mee-s2")],
             "{t:?}"
         );
         assert_eq!(
             t.no_mee_policies,
-            [ckpt("train-nomee"), ckpt("policies/nomee-s2")],
+            [best("train-nomee"), best("policies/nomee-s2")],
             "{t:?}"
         );
     }

@@ -17,7 +17,7 @@ use crate::eval::{
 use crate::export::Int8Policy;
 use crate::io::read_bounded;
 use crate::progress::Progress;
-use crate::runs::train::load_checkpoint;
+use crate::runs::train::{load_checkpoint, resolve_policy};
 use crate::shard::{Shard, ShardOutcome, shard_indices, with_result};
 
 /// One evaluation: the policy (a checkpoint or a blob), the world, and which episodes.
@@ -121,6 +121,8 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
                     " runs a blob through the runtime's controller: give --blob FILE",
                 ));
             }
+            // A run's folder is named by the file that stands for it.
+            let path = &resolve_policy(path)?;
             let c = load_checkpoint(path)?;
             let task = c.task().map_err(|e| Error::file(path, e))?;
             if task != a.task {
@@ -137,7 +139,10 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
             };
             cfg.morphology = crate::inputs::morphology(task, a.morphology.as_deref())?;
             let policy = FloatPolicy::of(&c, a.sampling);
-            (episodes(&policy, &cfg, &indices, a.seed, progress), path)
+            (
+                episodes(&policy, &cfg, &indices, a.seed, progress),
+                path.clone(),
+            )
         }
         (None, Some(path)) => {
             if a.sampling == Sampling::Stochastic {
@@ -175,7 +180,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
             } else {
                 episodes(&Int8Policy(&blob.network), &cfg, &indices, a.seed, progress)
             };
-            (r, path)
+            (r, path.clone())
         }
         _ => {
             return Err(Error::Request(

@@ -27,7 +27,7 @@ use crate::io::{read_bounded, write_atomically};
 use crate::runs::optimize::STATE;
 use crate::runs::pipeline::{self, Summary, markdown};
 use crate::runs::sweep::{SweepPoint, csv};
-use crate::runs::train::CHECKPOINT;
+use crate::runs::train::{CHECKPOINT, evaluated_policy};
 use crate::workflow::comparison::{self, ComparisonSpend};
 use crate::workflow::evaluate::{self, Evaluation};
 use crate::workflow::export::{self, Export};
@@ -236,6 +236,8 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         quiet: a.quiet,
     })?;
 
+    // The policy that stands for the run: its end, or for Panda-UPush its best, as the authors'.
+    let policy = evaluated_policy(&train_dir, task)?;
     let search_dir = a.out.join(pipeline::SEARCH);
     stage(
         log,
@@ -247,7 +249,7 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     );
     let best = optimize::run(&Search {
         task,
-        policy: checkpoint.clone(),
+        policy: policy.clone(),
         method: Method::Mtbo,
         iterations: Some(iterations),
         episodes: query_episodes,
@@ -267,7 +269,7 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
     stage(log, a.quiet, &format!("export: {}", blob_path.display()));
     if !blob_is(&blob_path, task, &best.morphology) {
         export::run(&Export {
-            policy: checkpoint.clone(),
+            policy: policy.clone(),
             morphology: None,
             from_optimize: Some(search_dir.clone()),
             out: blob_path.clone(),
@@ -358,7 +360,7 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
             stage(log, a.quiet, &format!("ablation: sweep {}", ab.sweep_csv()));
             sweep_to_csv(
                 &Sweep {
-                    policy: Some(ckpt),
+                    policy: Some(evaluated_policy(&dir, task)?),
                     blob: None,
                     task,
                     morphology: Some(best.morphology.clone()),

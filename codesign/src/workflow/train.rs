@@ -1,7 +1,7 @@
 //! Training as a workflow over its run folder: the task's configuration resolved (defaults,
-//! `--config`, overrides) and written, PPO run update by update with `metrics.csv` and an
-//! atomic checkpoint at every segment boundary, and a resume that continues bit for bit. The
-//! files are [`crate::runs::train`]'s.
+//! `--config`, overrides) and written, PPO run update by update with `metrics.csv`, an atomic
+//! checkpoint at every segment boundary and the best policy so far whenever the training success
+//! rises, and a resume that continues bit for bit. The files are [`crate::runs::train`]'s.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -18,7 +18,7 @@ use crate::ppo::checkpoint::{Checkpoint, EnvSettings};
 use crate::ppo::train::Trainer;
 use crate::progress::Progress;
 use crate::runs::train::{
-    CHECKPOINT, CONFIG, METRICS, METRICS_HEADER, load_checkpoint, metrics_row,
+    BEST, CHECKPOINT, CONFIG, METRICS, METRICS_HEADER, WindowSuccess, load_checkpoint, metrics_row,
 };
 
 /// One training run: the task, what overrides its defaults, and its folder.
@@ -67,6 +67,7 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
     create_dir(&a.out)?;
     let ckpt_path = a.out.join(CHECKPOINT);
     let metrics_path = a.out.join(METRICS);
+    let best_path = a.out.join(BEST);
     let (mut trainer, mut metrics) = if a.resume {
         let c = load_checkpoint(&ckpt_path)?;
         let found = c.task().map_err(|e| Error::file(&ckpt_path, e))?;
@@ -136,14 +137,18 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
         )
     };
     let (ref mut csv, env) = metrics;
+    // The best so far, from the rows up to the checkpoint: the updates after it are redone, and
+    // write `best.bin` again where the run never stopped would have.
+    let mut best = WindowSuccess::best_of_rows(csv.lines().skip(1));
     let total = trainer.state.config.num_updates() * trainer.state.config.batch_size() as u64;
     let bar = Progress::new("train", total, "steps", a.quiet);
     bar.resume_at(trainer.state.global_step);
+    let snapshot = |trainer: &Trainer| Checkpoint {
+        env: env.clone(),
+        state: trainer.state.clone(),
+    };
     let save = |trainer: &Trainer, csv: &str| -> Result<Checkpoint> {
-        let c = Checkpoint {
-            env: env.clone(),
-            state: trainer.state.clone(),
-        };
+        let c = snapshot(trainer);
         // Metrics first: a kill between the two writes leaves rows past the checkpoint, which a
         // resume drops and redoes; the other order would lose the rows up to it for good.
         write_atomically(&metrics_path, csv.as_bytes())?;
@@ -164,6 +169,15 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
             m.success_rate, m.mean_return, m.mean_mee
         );
         bar.set_message(msg);
+        let recent = &trainer.state.recent;
+        let window = WindowSuccess {
+            successes: recent.iter().filter(|r| r.success).count(),
+            episodes: recent.len(),
+        };
+        if window.beats(best) {
+            best = Some(window);
+            write_atomically(&best_path, &snapshot(&trainer).encode())?;
+        }
         if trainer.at_boundary() || trainer.done() {
             last = save(&trainer, csv)?;
         }

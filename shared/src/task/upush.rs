@@ -57,7 +57,10 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
         horizon_actions: 500,
         period_cycles: 100,
     },
-    mee_reward_weight: 100.0,
+    // The reference's Panda PPO training script (`experiments/run_rl_algo_panda.sh`, which
+    // `experiments/train.py` always passes on): caging weight 5, success 100 *(ref)*. The
+    // environment's own default caging weight, 100, is never used in training.
+    mee_reward_weight: 5.0,
     success_reward: 100.0,
     score_mee_weight: 0.15,
     design_iterations: 50,

@@ -5,7 +5,7 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules, TrainingDefaults};
+use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults};
 
 /// Weight of the landing-gap progress (term a), per world unit *(ref)*.
 pub const LANDING_WEIGHT: f64 = 1.0;
@@ -22,17 +22,22 @@ pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
     (x + vx * t, t)
 }
 
-/// Default training steps. BENCHMARKS.md: at 6 M steps the mean of three seeds went from
-/// 0.607 (learning rate 3e-4) to 0.777 (1e-4) and 0.832 (5e-5); 10 M steps at 5e-5 gave 0.853.
-pub const TRAINING_STEPS: u64 = 10_000_000;
-/// Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
-/// of the annealed rate (BENCHMARKS.md).
-pub const LEARNING_RATE: f64 = 5e-5;
-/// No observation or reward normalisation: the authors' (Stable-Baselines3 without
-/// `VecNormalize`). With CleanRL's normalisation, the three seeds' universal policies scored
-/// 0.328, 0.452 and 0.548; without it 0.740, 0.332 and 0.824 (250 episodes each, BENCHMARKS.md,
-/// "Catch on the authors' raw observations and rewards").
-pub const NORMALIZE: bool = false;
+/// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
+pub const TRAINING: TrainingDefaults = TrainingDefaults {
+    // Default training steps. BENCHMARKS.md: at 6 M steps the mean of three seeds went from
+    // 0.607 (learning rate 3e-4) to 0.777 (1e-4) and 0.832 (5e-5); 10 M steps at 5e-5 gave 0.853.
+    steps: 10_000_000,
+    // Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
+    // of the annealed rate (BENCHMARKS.md).
+    learning_rate: 5e-5,
+    // No observation or reward normalisation: the authors' (Stable-Baselines3 without
+    // `VecNormalize`). With CleanRL's normalisation, the three seeds' universal policies scored
+    // 0.328, 0.452 and 0.548; without it 0.740, 0.332 and 0.824 (250 episodes each, BENCHMARKS.md,
+    // "Catch on the authors' raw observations and rewards").
+    normalize: false,
+    // The final checkpoint stands for a run, as the authors' Catch sweep loads their final model.
+    evaluated: Evaluated::Final,
+};
 
 /// Catch.
 pub struct Catch;
@@ -63,10 +68,6 @@ impl Rules for Catch {
     }
 
     fn training(&self) -> TrainingDefaults {
-        TrainingDefaults {
-            steps: TRAINING_STEPS,
-            learning_rate: LEARNING_RATE,
-            normalize: NORMALIZE,
-        }
+        TRAINING
     }
 }

@@ -114,6 +114,18 @@ pub struct TrainingDefaults {
     /// Normalise the observations and scale the rewards by running statistics (CleanRL's);
     /// `false` is the authors' (Stable-Baselines3 without `VecNormalize`).
     pub normalize: bool,
+    /// Which of a run's policies the paper comparison evaluates and searches with.
+    pub evaluated: Evaluated,
+}
+
+/// A training run's policy that stands for it: its end, or its best training success.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Evaluated {
+    /// The final checkpoint (`checkpoint.bin`).
+    Final,
+    /// The checkpoint at the best success over the last 100 training episodes (`best.bin`), the
+    /// authors' `SaveBestModelCallback`.
+    Best,
 }
 
 /// The rules of `task`: the one place a task is registered with the environments.

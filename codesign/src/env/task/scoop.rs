@@ -5,20 +5,26 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules, TrainingDefaults};
+use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults};
 
 /// Weight of the lift progress (term a), per m (ours): the 0.06 m of a success are worth 60,
 /// the size of the caging term over an episode (w_E MEE, about 100 x 0.01-0.03 J per step);
 /// at 10 per m a 1 M-step run learnt to cage and never to lift.
 pub const LIFT_WEIGHT: f64 = 1000.0;
 
-/// Default training steps.
-pub const TRAINING_STEPS: u64 = 1_000_000;
-/// Default learning rate (CleanRL's).
-pub const LEARNING_RATE: f64 = 3e-4;
-/// Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
-/// measured it; not measured on Scoop.
-pub const NORMALIZE: bool = true;
+/// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
+pub const TRAINING: TrainingDefaults = TrainingDefaults {
+    // Default training steps.
+    steps: 1_000_000,
+    // Default learning rate (CleanRL's).
+    learning_rate: 3e-4,
+    // Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
+    // measured it; not measured on Scoop.
+    normalize: true,
+    // The final checkpoint stands for a run (ours: the authors' Scoop model files do not say which
+    // of a run's models they are).
+    evaluated: Evaluated::Final,
+};
 
 /// Scoop.
 pub struct Scoop;
@@ -45,10 +51,6 @@ impl Rules for Scoop {
     }
 
     fn training(&self) -> TrainingDefaults {
-        TrainingDefaults {
-            steps: TRAINING_STEPS,
-            learning_rate: LEARNING_RATE,
-            normalize: NORMALIZE,
-        }
+        TRAINING
     }
 }

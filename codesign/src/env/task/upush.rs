@@ -8,7 +8,7 @@ use shared::wire::RobotState;
 
 use shared::task::geometry::UTool;
 
-use super::{Episode, Progress, Rules, TrainingDefaults, dist, wrap};
+use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults, dist, wrap};
 
 /// The reference's weight of the push depth inside its caging term, per m *(ref)*.
 const DEPTH_WEIGHT: f64 = 10.0;
@@ -23,13 +23,23 @@ pub const HEADING_WEIGHT: f64 = 1.0;
 /// a metre, the headings radians).
 pub const PUSH_WEIGHT: f64 = 10.0;
 
-/// Default training steps (6 M steps did no better, BENCHMARKS.md).
-pub const TRAINING_STEPS: u64 = 2_000_000;
-/// Default learning rate (CleanRL's; 5e-5 was worse, BENCHMARKS.md).
-pub const LEARNING_RATE: f64 = 3e-4;
-/// Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
-/// measured it; not measured on Panda-UPush.
-pub const NORMALIZE: bool = true;
+/// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
+pub const TRAINING: TrainingDefaults = TrainingDefaults {
+    // Default training steps: the authors' Panda PPO script's 1 M
+    // (`experiments/run_rl_algo_panda.sh`). Ours was 2 M until 2026-12-22 (6 M did no better in
+    // an earlier world, BENCHMARKS.md); at w_E 5 two seeds' best policies came at 47 k and 117 k.
+    steps: 1_000_000,
+    // Default learning rate (CleanRL's; 5e-5 was worse, BENCHMARKS.md).
+    learning_rate: 3e-4,
+    // Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
+    // measured it. Without it three seeds w/ and w/o MEE scored the same within their spread
+    // (BENCHMARKS.md, "Panda-UPush on the raw observations and rewards"); on, because the
+    // task's table was measured with it.
+    normalize: true,
+    // The best training success stands for a run, as the authors' Panda-UPush searches load the
+    // model their `SaveBestModelCallback` kept.
+    evaluated: Evaluated::Best,
+};
 
 /// Panda-UPush.
 pub struct UPush;
@@ -73,10 +83,6 @@ impl Rules for UPush {
     }
 
     fn training(&self) -> TrainingDefaults {
-        TrainingDefaults {
-            steps: TRAINING_STEPS,
-            learning_rate: LEARNING_RATE,
-            normalize: NORMALIZE,
-        }
+        TRAINING
     }
 }

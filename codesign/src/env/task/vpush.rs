@@ -6,22 +6,28 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Progress, Rules, TrainingDefaults, dist, wrap};
+use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults, dist, wrap};
 
 /// Weight of the heading progress (term a), per rad *(ref)*.
 pub const HEADING_WEIGHT: f64 = 5.0;
 /// Weight of the approach or push progress (term b), per m *(ref)*.
 pub const PUSH_WEIGHT: f64 = 1.0;
 
-/// Default training steps: the mean of three seeds was 0.769 at 1 M, 0.788 at 2 M and 0.829 at
-/// 4 M steps (BENCHMARKS.md).
-pub const TRAINING_STEPS: u64 = 4_000_000;
-/// Default learning rate (CleanRL's).
-pub const LEARNING_RATE: f64 = 3e-4;
-/// Observation and reward normalisation on, where the authors have none: at 100 k steps in
-/// Stable-Baselines3's batch shape at sigma 0, VPush learnt 0.66 with it and 0.20 without (four
-/// seeds, BENCHMARKS.md, "SB3's PPO against ours"); not measured at the full budget.
-pub const NORMALIZE: bool = true;
+/// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
+pub const TRAINING: TrainingDefaults = TrainingDefaults {
+    // Default training steps: the mean of three seeds was 0.769 at 1 M, 0.788 at 2 M and 0.829 at
+    // 4 M steps (BENCHMARKS.md).
+    steps: 4_000_000,
+    // Default learning rate (CleanRL's).
+    learning_rate: 3e-4,
+    // Observation and reward normalisation on, where the authors have none: at 100 k steps in
+    // Stable-Baselines3's batch shape at sigma 0, VPush learnt 0.66 with it and 0.20 without (four
+    // seeds, BENCHMARKS.md, "SB3's PPO against ours"); not measured at the full budget.
+    normalize: true,
+    // The final checkpoint stands for a run (ours: the authors' test script loads a periodic
+    // checkpoint at 1.833 M steps; which one the paper evaluated, their code does not say).
+    evaluated: Evaluated::Final,
+};
 
 /// VPush.
 pub struct VPush;
@@ -56,10 +62,6 @@ impl Rules for VPush {
     }
 
     fn training(&self) -> TrainingDefaults {
-        TrainingDefaults {
-            steps: TRAINING_STEPS,
-            learning_rate: LEARNING_RATE,
-            normalize: NORMALIZE,
-        }
+        TRAINING
     }
 }
