@@ -397,7 +397,7 @@ pub fn controller_episode(
         }
         let e = min_escape_energy(&morphology, shape, &state);
         mee += e;
-        caging.add(rules.mee_term(&episode, &state, e));
+        caging.add(rules.mee_term(&episode, e));
         periods += 1;
         let crate::env::task::Verdict {
             success,

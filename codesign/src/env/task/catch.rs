@@ -62,7 +62,7 @@ impl Rules for Catch {
     }
 
     /// The height to the rim *(ref)*: our `m g h` over the object's `m g`.
-    fn mee_term(&self, ep: &Episode, _s: &RobotState, mee: f64) -> f64 {
+    fn mee_term(&self, ep: &Episode, mee: f64) -> f64 {
         let shape = shared::task::TaskId::Catch.spec().shapes[ep.shape.0 as usize];
         mee / (shape.mass * shared::task::GRAVITY)
     }

@@ -98,7 +98,7 @@ pub trait Rules: Sync {
     /// What the reward's weight `w_E` multiplies: the fast MEE `mee` (J) in the unit of the
     /// authors' caging term, so that `w_E` is their weight (`docs/tasks.md` shows each
     /// conversion).
-    fn mee_term(&self, ep: &Episode, s: &RobotState, mee: f64) -> f64;
+    fn mee_term(&self, ep: &Episode, mee: f64) -> f64;
     /// The task's training defaults that are not common to all tasks.
     fn training(&self) -> TrainingDefaults;
 }
@@ -303,7 +303,7 @@ impl Env for TaskEnv {
         } else {
             0.0
         };
-        let mee_term = rules.mee_term(&self.episode(), &state, mee);
+        let mee_term = rules.mee_term(&self.episode(), mee);
         let reward = r_int + bonus + self.config.mee_weight * mee_term;
         Step {
             reward,

@@ -46,7 +46,7 @@ impl Rules for Scoop {
     /// Our MEE in joules: the reference's caging term is a different quantity (steps the cube
     /// survives random accelerations, sampled on one step in a thousand), with no conversion
     /// to an energy (`docs/tasks.md`).
-    fn mee_term(&self, _ep: &Episode, _s: &RobotState, mee: f64) -> f64 {
+    fn mee_term(&self, _ep: &Episode, mee: f64) -> f64 {
         mee
     }
 

@@ -6,10 +6,7 @@
 
 use shared::wire::RobotState;
 
-use std::f64::consts::PI;
-
 use shared::task::geometry::UTool;
-use shared::task::observation::to_frame;
 
 use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults, dist, wrap};
 
@@ -19,26 +16,6 @@ const DEPTH_WEIGHT: f64 = 10.0;
 const MOUTH_NUMERATOR: f64 = 0.03;
 /// The narrowest mouth a valid design has, m *(ref)*: the mouth term's bound.
 const MIN_GAP: f64 = 0.02;
-
-/// The reference's "inside the gripper": the object's centre within this of the tool's, m
-/// *(ref)*.
-const NEAR_DISTANCE: f64 = 0.15;
-/// ... and its bearing within this of the tool's heading, rad *(ref)*.
-const NEAR_HEADING: f64 = PI / 6.0;
-
-/// The bearing from the tool to the object, rad.
-fn bearing(s: &RobotState) -> f64 {
-    let (o, t) = (s.object_xy(), s.tool_xy());
-    (o[1] - t[1]).atan2(o[0] - t[0])
-}
-
-/// The reference's test of the object "inside the gripper", which gates its caging reward and
-/// switches its shaping from approaching the object to pushing it *(ref)*: near the tool and
-/// ahead of it, whether or not between the fingers.
-fn near(s: &RobotState) -> bool {
-    dist(s.tool_xy(), s.object_xy()) < NEAR_DISTANCE
-        && wrap(s.tool_yaw() - bearing(s)).abs() < NEAR_HEADING
-}
 
 /// Weight of the heading progress (term a), per rad (ours).
 pub const HEADING_WEIGHT: f64 = 1.0;
@@ -69,14 +46,14 @@ pub struct UPush;
 
 impl Rules for UPush {
     /// a: |tool yaw - bearing to the object (free) or of the object to the goal (caged)|;
-    /// b: tool-object distance (free) or object-goal distance (caged); c: 1 while caged, caged
-    /// meaning the reference's "inside the gripper" ([`near`]).
-    fn progress(&self, _ep: &Episode, s: &RobotState, _mee: f64, _last: f64) -> Progress {
+    /// b: tool-object distance (free) or object-goal distance (caged); c: 1 while caged.
+    fn progress(&self, _ep: &Episode, s: &RobotState, mee: f64, _last: f64) -> Progress {
         let (o, t, g) = (s.object_xy(), s.tool_xy(), s.goal_xy());
+        let to_obj = (o[1] - t[1]).atan2(o[0] - t[0]);
         let to_goal = (g[1] - o[1]).atan2(g[0] - o[0]);
-        let caged = near(s);
+        let caged = mee > 0.0;
         Progress {
-            a: wrap(s.tool_yaw() - if caged { to_goal } else { bearing(s) }).abs(),
+            a: wrap(s.tool_yaw() - if caged { to_goal } else { to_obj }).abs(),
             b: if caged { dist(o, g) } else { dist(t, o) },
             c: if caged { 1.0 } else { 0.0 },
         }
@@ -90,25 +67,18 @@ impl Rules for UPush {
         }
     }
 
-    /// The reference's caging term *(ref)*, while the object is "inside the gripper" ([`near`]):
-    /// ten times the push depth `max(0, D - x + r)` in metres (`D` the U's depth, `x` the
-    /// object's centre along the tool's axis, `r` its extent toward the apex: the MEE's depth,
-    /// `shared::mee::upush`, without its test that the object is between the fingers) plus the
-    /// mouth term `0.03 / gap`, `gap` the mouth's width. Neither the loose gate nor the mouth
-    /// term is escape work, so this is the reference's reward, not the MEE.
-    fn mee_term(&self, ep: &Episode, s: &RobotState, _mee: f64) -> f64 {
-        if !near(s) {
+    /// The reference's caging term *(ref)*: ten times the push depth in metres (our `mu m g d`
+    /// over the sliding object's `mu m g`) plus, while caged, the mouth term `0.03 / gap`, `gap`
+    /// the mouth's width: not escape work, so it is not in the MEE, but it is the reference's
+    /// reward, under the same weight.
+    fn mee_term(&self, ep: &Episode, mee: f64) -> f64 {
+        if mee <= 0.0 {
             return 0.0;
         }
         let task = shared::task::TaskId::PandaUPush;
-        let u = UTool::from_values(ep.morphology.values());
-        let (o, t) = (s.object_xy(), s.tool_xy());
-        let rel = to_frame(o, t, s.tool_yaw());
-        let r = task.spec().shapes[ep.shape.0 as usize]
-            .kind
-            .support(s.object_yaw() - s.tool_yaw(), PI);
-        let depth = (u.depth() - rel[0] + r).max(0.0);
-        let gap = 2.0 * u.mouth_half_width();
+        let depth =
+            mee / shared::mee::sliding_weight(task, &task.spec().shapes[ep.shape.0 as usize]);
+        let gap = 2.0 * UTool::from_values(ep.morphology.values()).mouth_half_width();
         DEPTH_WEIGHT * depth + MOUTH_NUMERATOR / gap.max(MIN_GAP)
     }
 

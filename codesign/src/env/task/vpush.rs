@@ -56,7 +56,7 @@ impl Rules for VPush {
 
     /// The push depth past the mouth, m *(ref)*: our `mu m g d` over the sliding object's
     /// `mu m g`.
-    fn mee_term(&self, ep: &Episode, _s: &RobotState, mee: f64) -> f64 {
+    fn mee_term(&self, ep: &Episode, mee: f64) -> f64 {
         let task = shared::task::TaskId::VPush;
         mee / shared::mee::sliding_weight(task, &task.spec().shapes[ep.shape.0 as usize])
     }
