@@ -18,8 +18,9 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     steps: 1_000_000,
     // Default learning rate (CleanRL's).
     learning_rate: 3e-4,
-    // Observation and reward normalisation on, where the authors have none: CleanRL's, as VPush
-    // measured it; not measured on Scoop.
+    // Observation and reward normalisation on, where the authors have none: CleanRL's. Without
+    // it three seeds learnt less on every seed that learnt (w/ MEE 0.201 against 0.557 with it,
+    // BENCHMARKS.md, "Scoop on the authors' raw observations and rewards").
     normalize: true,
     // The final checkpoint stands for a run (ours: the authors' Scoop model files do not say which
     // of a run's models they are).
