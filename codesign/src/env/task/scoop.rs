@@ -1,16 +1,31 @@
-//! Scoop's rules: the intrinsic reward rewards lifting the cube; success is the cube lifted at
-//! least 0.06 m within 1.0 s *(paper)* and still that high at the episode's end, 1.0 s later
-//! (the reference's 100 steps held up). The episode does not end at the lift: holding the cube
-//! caged keeps earning the MEE term, and the hold is part of the rule.
+//! Scoop's rules: the intrinsic reward is the authors' dense one *(ref)* in our units (approach
+//! the cube with the tips, get them below it, close them once below and open them while above,
+//! lift it); success is the cube lifted at least 0.06 m within 1.0 s *(paper)* and still that
+//! high at the episode's end, 1.0 s later (the reference's 100 steps held up). The episode does
+//! not end at the lift: holding the cube caged keeps earning the MEE term, and the hold is part
+//! of the rule.
 
+use shared::mee::{distance_to_segment, point_in_polygon};
+use shared::task::geometry::{SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip};
+use shared::task::observation::scoop_relative;
 use shared::wire::RobotState;
 
 use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults};
 
-/// Weight of the lift progress (term a), per m (ours): the 0.06 m of a success are worth 60,
-/// the size of the caging term over an episode (w_E MEE, about 100 x 0.01-0.03 J per step);
-/// at 10 per m a 1 M-step run learnt to cage and never to lift.
-pub const LIFT_WEIGHT: f64 = 1000.0;
+/// The reference's Scoop world is ours scaled by 10 (its gripper is loaded at `globalScaling`
+/// 10, its cube's half side is 0.1-0.2 and its lift goal 0.6, the paper's 0.01-0.02 m and
+/// 0.06 m), so a weight per its length unit is ten times that weight per m.
+const REFERENCE_LENGTHS_PER_M: f64 = 10.0;
+
+/// Weight of the lift progress (term a), per m: the reference's 50 per its unit *(ref)*.
+pub const LIFT_WEIGHT: f64 = 50.0 * REFERENCE_LENGTHS_PER_M;
+/// Weight of the tips' approach to the cube (term b), per m: the reference's 0.1 *(ref)*.
+pub const APPROACH_WEIGHT: f64 = 0.1 * REFERENCE_LENGTHS_PER_M;
+/// Weight of the cube's height above the tips (term c), per m: the reference's 1.0 *(ref)*.
+pub const UNDER_WEIGHT: f64 = 1.0 * REFERENCE_LENGTHS_PER_M;
+/// Weight of the gap between the tips (term d), per m: the reference's 50 *(ref)*, paid for
+/// closing while the tips are below the cube's centre and for opening while they are above.
+pub const CLOSE_WEIGHT: f64 = 50.0 * REFERENCE_LENGTHS_PER_M;
 
 /// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
 pub const TRAINING: TrainingDefaults = TrainingDefaults {
@@ -31,17 +46,34 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
 pub struct Scoop;
 
 impl Rules for Scoop {
-    /// a: minus the cube's height.
-    fn progress(&self, _ep: &Episode, s: &RobotState, _mee: f64, _last: f64) -> Progress {
+    /// a: minus the cube's height; b: the tips' mean distance to the cube; c: the cube's centre
+    /// above the tips' mean lowest point; d: the gap between the tips (all m, the tips' surfaces,
+    /// as the reference's closest points between its bodies).
+    fn progress(&self, ep: &Episode, s: &RobotState, _mee: f64, _last: f64) -> Progress {
+        let tips = Tips::of(ep, s);
         Progress {
             a: -s.object_z(),
-            b: 0.0,
-            c: 0.0,
+            b: 0.5 * (tips.to_cube(&tips.right) + tips.to_cube(&tips.left)),
+            c: s.object_z() - 0.5 * (tips.lowest(&tips.right) + tips.lowest(&tips.left)),
+            d: tips.gap(),
         }
     }
 
+    /// The reference's terms *(ref)*: lift, approach, the tips going under the cube, and the
+    /// tips closing while under it (opening while over it). Not taken: its base-approach term
+    /// (0.001 per its unit, 0.01 per m: under 0.001 an episode) and its penalties for bodies
+    /// sunk 1-2 mm into each other, an allowance of Bullet's soft contacts that ours has no
+    /// counterpart of (`docs/tasks.md`, Scoop, reward).
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+        let gap = if now.c > 0.0 {
+            prev.d - now.d
+        } else {
+            now.d - prev.d
+        };
         LIFT_WEIGHT * (prev.a - now.a)
+            + APPROACH_WEIGHT * (prev.b - now.b)
+            + UNDER_WEIGHT * (now.c - prev.c)
+            + CLOSE_WEIGHT * gap
     }
 
     /// Our MEE in joules: the reference's caging term is a different quantity (steps the cube
@@ -53,5 +85,188 @@ impl Rules for Scoop {
 
     fn training(&self) -> TrainingDefaults {
         TRAINING
+    }
+}
+
+/// The tips and the cube in the gripper frame (x across, z up) of one state.
+struct Tips {
+    /// The right tip's centre line, base first.
+    right: [[f64; 2]; SCOOP_TIP_SEGMENTS + 1],
+    /// The left tip's, the right's mirror image.
+    left: [[f64; 2]; SCOOP_TIP_SEGMENTS + 1],
+    /// The cube's outline.
+    cube: [[f64; 2]; 4],
+    /// The wrist pitch, rad.
+    pitch: f64,
+    /// The gripper's height, m.
+    z: f64,
+}
+
+impl Tips {
+    fn of(ep: &Episode, s: &RobotState) -> Tips {
+        let tip = ScoopTip::from_values(ep.morphology.values());
+        let right = tip.polyline(s.joints[2], s.joints[3]);
+        let left = right.map(|[x, z]| [-x, z]);
+        let half = shared::task::TaskId::Scoop
+            .spec()
+            .shape(ep.shape)
+            .map_or(0.0, |sh| sh.kind.min_support());
+        let c = scoop_relative(s);
+        // The cube turned by its pitch relative to the gripper's, in the frame's sense.
+        let turn = s.tool_pitch() - s.object_pitch();
+        let (cos, sin) = (turn.cos(), turn.sin());
+        let cube = [[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]].map(|[u, v]| {
+            let (u, v) = (u * half, v * half);
+            [c[0] + cos * u - sin * v, c[1] + sin * u + cos * v]
+        });
+        Tips {
+            right,
+            left,
+            cube,
+            pitch: s.tool_pitch(),
+            z: s.tool_z(),
+        }
+    }
+
+    /// The distance from the tip's surface to the cube's, 0 in contact.
+    fn to_cube(&self, tip: &[[f64; 2]]) -> f64 {
+        let mut d = f64::INFINITY;
+        for seg in tip.windows(2) {
+            for &p in seg {
+                if point_in_polygon(p, &self.cube) {
+                    return 0.0;
+                }
+                for k in 0..4 {
+                    d = d.min(distance_to_segment(p, self.cube[k], self.cube[(k + 1) % 4]));
+                }
+            }
+            for &corner in &self.cube {
+                d = d.min(distance_to_segment(corner, seg[0], seg[1]));
+            }
+        }
+        (d - 0.5 * SCOOP_PLATE_THICKNESS).max(0.0)
+    }
+
+    /// The world height of the tip's lowest point, m.
+    fn lowest(&self, tip: &[[f64; 2]]) -> f64 {
+        // Gripper frame to world: the pitch turns x toward -z.
+        let (c, s) = (self.pitch.cos(), self.pitch.sin());
+        let low = tip
+            .iter()
+            .map(|p| -s * p[0] + c * p[1])
+            .fold(f64::INFINITY, f64::min);
+        self.z + low - 0.5 * SCOOP_PLATE_THICKNESS
+    }
+
+    /// The least distance between the two tips' surfaces, m.
+    fn gap(&self) -> f64 {
+        let mut d = f64::INFINITY;
+        for r in self.right.windows(2) {
+            for l in self.left.windows(2) {
+                for (p, a, b) in [
+                    (r[0], l[0], l[1]),
+                    (r[1], l[0], l[1]),
+                    (l[0], r[0], r[1]),
+                    (l[1], r[0], r[1]),
+                ] {
+                    d = d.min(distance_to_segment(p, a, b));
+                }
+            }
+        }
+        (d - SCOOP_PLATE_THICKNESS).max(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::task::{Morphology, ShapeId, TaskId};
+
+    const OPENING: f64 = 0.09;
+    const LENGTH: f64 = 0.03;
+    const CURVATURE: f64 = 10.0;
+
+    fn episode() -> Episode {
+        Episode {
+            morphology: Morphology::new(TaskId::Scoop, &[LENGTH, CURVATURE]).unwrap(),
+            // The smallest cube, half side 0.010 m.
+            shape: ShapeId(0),
+        }
+    }
+
+    /// The gripper at height `z`, level, its fingers `OPENING` apart and unflexed, the cube's
+    /// centre at `cube` (x, z).
+    fn state(z: f64, cube: [f64; 2]) -> RobotState {
+        let mut s = RobotState::ZERO;
+        s.tool_pose[2] = z;
+        s.object_pose[0] = cube[0];
+        s.object_pose[2] = cube[1];
+        s.joints[2] = OPENING;
+        s
+    }
+
+    /// How far each unflexed tip bends inward over its length, and how far down it reaches.
+    fn bend() -> (f64, f64) {
+        let psi = CURVATURE * LENGTH;
+        ((1.0 - psi.cos()) / CURVATURE, psi.sin() / CURVATURE)
+    }
+
+    #[test]
+    fn the_tips_gap_and_lowest_point_follow_their_arcs() {
+        let (inward, down) = bend();
+        let t = Tips::of(&episode(), &state(0.2, [0.0, 0.0]));
+        let gap = OPENING - 2.0 * inward - SCOOP_PLATE_THICKNESS;
+        assert!((t.gap() - gap).abs() < 1e-12, "{} {gap}", t.gap());
+        let low = 0.2 - down - 0.5 * SCOOP_PLATE_THICKNESS;
+        assert!((t.lowest(&t.right) - low).abs() < 1e-12);
+        assert!((t.lowest(&t.left) - low).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_tip_is_as_far_from_the_cube_as_its_inner_end_from_the_cube_side() {
+        let (inward, down) = bend();
+        let end_z = 0.2 - down;
+        let t = Tips::of(&episode(), &state(0.2, [0.0, end_z]));
+        let far = 0.5 * OPENING - inward - 0.010 - 0.5 * SCOOP_PLATE_THICKNESS;
+        assert!((t.to_cube(&t.right) - far).abs() < 1e-12);
+        assert!((t.to_cube(&t.left) - far).abs() < 1e-12);
+        // The cube against the right tip: no distance left on that side.
+        let t = Tips::of(
+            &episode(),
+            &state(0.2, [0.5 * OPENING - inward - 0.010, end_z]),
+        );
+        assert_eq!(t.to_cube(&t.right), 0.0);
+        assert!(t.to_cube(&t.left) > 2.0 * far);
+    }
+
+    #[test]
+    fn closing_the_tips_pays_below_the_cube_centre_and_costs_above_it() {
+        let p = |c: f64, d: f64| Progress {
+            a: 0.0,
+            b: 0.0,
+            c,
+            d,
+        };
+        let closing = |c: f64| Scoop.intrinsic(p(c, 0.05), p(c, 0.04));
+        assert!((closing(0.01) - CLOSE_WEIGHT * 0.01).abs() < 1e-12);
+        assert!((closing(-0.01) + CLOSE_WEIGHT * 0.01).abs() < 1e-12);
+        // Lifting the cube, approaching it and getting the tips under it all pay.
+        let lift = Scoop.intrinsic(
+            p(0.0, 0.0),
+            Progress {
+                a: -0.01,
+                ..p(0.0, 0.0)
+            },
+        );
+        assert!((lift - LIFT_WEIGHT * 0.01).abs() < 1e-12);
+        let approach = Scoop.intrinsic(
+            Progress {
+                b: 0.02,
+                ..p(0.0, 0.0)
+            },
+            p(0.0, 0.0),
+        );
+        assert!((approach - APPROACH_WEIGHT * 0.02).abs() < 1e-12);
+        assert!(Scoop.intrinsic(p(-0.01, 0.0), p(0.0, 0.0)) > 0.0);
     }
 }
