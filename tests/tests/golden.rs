@@ -52,11 +52,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "scoop",
         [
-            "e58dcf85e9a92d130a512e82923e37a7ae1f670c03cc94c118862b886bca48ea",
+            "8105a78dc5ea3b12405ab649b898e6fe45eb63a21cc6f1f5cc465a397f0a12a5",
             "61c46207bab99eb5190dde3d4146fcdae6e4d9d9427c88ed191b7e50c361d29e",
-            "e27f1590b96ac81c066251d1f1ddc9680267ba350f417d30ff9a273a26e4796b",
+            "a79f583495d2e5da1fc707aa11cd34460f4e225d7ec31649ac12145e1fc36566",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",
-            "ee2045ccd2c3146c382c1ccc3d26834c68c2f352dcfe0d56bb8a441088ee9f93",
+            "b6567345ca406053c73e103f4f7f36bff23e235f441a8c7c356ca485052f938a",
         ],
     ),
 ];

@@ -54,7 +54,6 @@ impl Rules for Catch {
             a: (x_land - centre).abs(),
             b: (v_des - last_action).abs(),
             c: 0.0,
-            d: 0.0,
         }
     }
 

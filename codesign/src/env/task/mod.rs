@@ -75,8 +75,6 @@ pub struct Progress {
     pub b: f64,
     /// The third term (a phase flag where a task has phases).
     pub c: f64,
-    /// The fourth term (Scoop's only).
-    pub d: f64,
 }
 
 /// What the design and shape of an episode are, for a task's rules.

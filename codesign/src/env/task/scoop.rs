@@ -1,6 +1,6 @@
-//! Scoop's rules: the intrinsic reward is the authors' dense one *(ref)* in our units (approach
-//! the cube with the tips, get them below it, close them once below and open them while above,
-//! lift it); success is the cube lifted at least 0.06 m within 1.0 s *(paper)* and still that
+//! Scoop's rules: the intrinsic reward is the authors' dense one *(ref)* in our units, less its
+//! one term that is not a potential difference (approach the cube with the tips, get them below
+//! it, lift it); success is the cube lifted at least 0.06 m within 1.0 s *(paper)* and still that
 //! high at the episode's end, 1.0 s later (the reference's 100 steps held up). The episode does
 //! not end at the lift: holding the cube caged keeps earning the MEE term, and the hold is part
 //! of the rule.
@@ -23,9 +23,6 @@ pub const LIFT_WEIGHT: f64 = 50.0 * REFERENCE_LENGTHS_PER_M;
 pub const APPROACH_WEIGHT: f64 = 0.1 * REFERENCE_LENGTHS_PER_M;
 /// Weight of the cube's height above the tips (term c), per m: the reference's 1.0 *(ref)*.
 pub const UNDER_WEIGHT: f64 = 1.0 * REFERENCE_LENGTHS_PER_M;
-/// Weight of the gap between the tips (term d), per m: the reference's 50 *(ref)*, paid for
-/// closing while the tips are below the cube's centre and for opening while they are above.
-pub const CLOSE_WEIGHT: f64 = 50.0 * REFERENCE_LENGTHS_PER_M;
 
 /// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
 pub const TRAINING: TrainingDefaults = TrainingDefaults {
@@ -47,33 +44,28 @@ pub struct Scoop;
 
 impl Rules for Scoop {
     /// a: minus the cube's height; b: the tips' mean distance to the cube; c: the cube's centre
-    /// above the tips' mean lowest point; d: the gap between the tips (all m, the tips' surfaces,
-    /// as the reference's closest points between its bodies).
+    /// above the tips' mean lowest point (all m, the tips' surfaces, as the reference's closest
+    /// points between its bodies).
     fn progress(&self, ep: &Episode, s: &RobotState, _mee: f64, _last: f64) -> Progress {
         let tips = Tips::of(ep, s);
         Progress {
             a: -s.object_z(),
             b: 0.5 * (tips.to_cube(&tips.right) + tips.to_cube(&tips.left)),
             c: s.object_z() - 0.5 * (tips.lowest(&tips.right) + tips.lowest(&tips.left)),
-            d: tips.gap(),
         }
     }
 
-    /// The reference's terms *(ref)*: lift, approach, the tips going under the cube, and the
-    /// tips closing while under it (opening while over it). Not taken: its base-approach term
-    /// (0.001 per its unit, 0.01 per m: under 0.001 an episode) and its penalties for bodies
-    /// sunk 1-2 mm into each other, an allowance of Bullet's soft contacts that ours has no
-    /// counterpart of (`docs/tasks.md`, Scoop, reward).
+    /// The reference's terms *(ref)*: lift, approach, and the tips going under the cube. Not
+    /// taken: its tip-gap term (50 per its unit for closing the tips while they are below the
+    /// cube's centre and for opening them while above), which is no potential difference: every
+    /// open-close cycle pays, and two 1 M-step seeds learnt that and never lifted; its
+    /// base-approach term (0.001 per its unit, 0.01 per m: under 0.001 an episode); and its
+    /// penalties for bodies sunk 1-2 mm into each other, an allowance of Bullet's soft contacts
+    /// that ours has no counterpart of (`docs/tasks.md`, Scoop, reward).
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
-        let gap = if now.c > 0.0 {
-            prev.d - now.d
-        } else {
-            now.d - prev.d
-        };
         LIFT_WEIGHT * (prev.a - now.a)
             + APPROACH_WEIGHT * (prev.b - now.b)
             + UNDER_WEIGHT * (now.c - prev.c)
-            + CLOSE_WEIGHT * gap
     }
 
     /// Our MEE in joules: the reference's caging term is a different quantity (steps the cube
@@ -157,24 +149,6 @@ impl Tips {
             .fold(f64::INFINITY, f64::min);
         self.z + low - 0.5 * SCOOP_PLATE_THICKNESS
     }
-
-    /// The least distance between the two tips' surfaces, m.
-    fn gap(&self) -> f64 {
-        let mut d = f64::INFINITY;
-        for r in self.right.windows(2) {
-            for l in self.left.windows(2) {
-                for (p, a, b) in [
-                    (r[0], l[0], l[1]),
-                    (r[1], l[0], l[1]),
-                    (l[0], r[0], r[1]),
-                    (l[1], r[0], r[1]),
-                ] {
-                    d = d.min(distance_to_segment(p, a, b));
-                }
-            }
-        }
-        (d - SCOOP_PLATE_THICKNESS).max(0.0)
-    }
 }
 
 #[cfg(test)]
@@ -212,11 +186,9 @@ mod tests {
     }
 
     #[test]
-    fn the_tips_gap_and_lowest_point_follow_their_arcs() {
-        let (inward, down) = bend();
+    fn the_tips_lowest_point_follows_their_arcs() {
+        let (_, down) = bend();
         let t = Tips::of(&episode(), &state(0.2, [0.0, 0.0]));
-        let gap = OPENING - 2.0 * inward - SCOOP_PLATE_THICKNESS;
-        assert!((t.gap() - gap).abs() < 1e-12, "{} {gap}", t.gap());
         let low = 0.2 - down - 0.5 * SCOOP_PLATE_THICKNESS;
         assert!((t.lowest(&t.right) - low).abs() < 1e-12);
         assert!((t.lowest(&t.left) - low).abs() < 1e-12);
@@ -240,33 +212,21 @@ mod tests {
     }
 
     #[test]
-    fn closing_the_tips_pays_below_the_cube_centre_and_costs_above_it() {
-        let p = |c: f64, d: f64| Progress {
-            a: 0.0,
-            b: 0.0,
-            c,
-            d,
-        };
-        let closing = |c: f64| Scoop.intrinsic(p(c, 0.05), p(c, 0.04));
-        assert!((closing(0.01) - CLOSE_WEIGHT * 0.01).abs() < 1e-12);
-        assert!((closing(-0.01) + CLOSE_WEIGHT * 0.01).abs() < 1e-12);
-        // Lifting the cube, approaching it and getting the tips under it all pay.
-        let lift = Scoop.intrinsic(
-            p(0.0, 0.0),
-            Progress {
-                a: -0.01,
-                ..p(0.0, 0.0)
-            },
-        );
+    fn lifting_approaching_and_getting_under_the_cube_pay_and_are_potential_differences() {
+        let p = |a: f64, b: f64, c: f64| Progress { a, b, c };
+        let lift = Scoop.intrinsic(p(0.0, 0.0, 0.0), p(-0.01, 0.0, 0.0));
         assert!((lift - LIFT_WEIGHT * 0.01).abs() < 1e-12);
-        let approach = Scoop.intrinsic(
-            Progress {
-                b: 0.02,
-                ..p(0.0, 0.0)
-            },
-            p(0.0, 0.0),
-        );
+        let approach = Scoop.intrinsic(p(0.0, 0.02, 0.0), p(0.0, 0.0, 0.0));
         assert!((approach - APPROACH_WEIGHT * 0.02).abs() < 1e-12);
-        assert!(Scoop.intrinsic(p(-0.01, 0.0), p(0.0, 0.0)) > 0.0);
+        let under = Scoop.intrinsic(p(0.0, 0.0, -0.01), p(0.0, 0.0, 0.01));
+        assert!((under - UNDER_WEIGHT * 0.02).abs() < 1e-12);
+        // Any path back to where it started earns nothing: no cycle pays.
+        let (x, y, z) = (
+            p(0.0, 0.03, -0.02),
+            p(-0.02, 0.0, 0.01),
+            p(-0.05, 0.01, 0.0),
+        );
+        let cycle = Scoop.intrinsic(x, y) + Scoop.intrinsic(y, z) + Scoop.intrinsic(z, x);
+        assert!(cycle.abs() < 1e-12, "{cycle}");
     }
 }

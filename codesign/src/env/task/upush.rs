@@ -56,7 +56,6 @@ impl Rules for UPush {
             a: wrap(s.tool_yaw() - if caged { to_goal } else { to_obj }).abs(),
             b: if caged { dist(o, g) } else { dist(t, o) },
             c: if caged { 1.0 } else { 0.0 },
-            d: 0.0,
         }
     }
 

@@ -42,7 +42,6 @@ impl Rules for VPush {
             a: wrap(s.tool_yaw() - bearing).abs(),
             b: if mee > 0.0 { dist(o, g) } else { dist(t, o) },
             c: if mee > 0.0 { 1.0 } else { 0.0 },
-            d: 0.0,
         }
     }
 
