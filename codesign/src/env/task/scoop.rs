@@ -31,8 +31,9 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     // Default learning rate (CleanRL's).
     learning_rate: 3e-4,
     // Observation and reward normalisation on, where the authors have none: CleanRL's. Without
-    // it three seeds learnt less on every seed that learnt (w/ MEE 0.201 against 0.557 with it,
-    // BENCHMARKS.md, "Scoop on the authors' raw observations and rewards").
+    // it, on the lift-alone reward before the authors' dense one, three seeds learnt less on
+    // every seed that learnt (w/ MEE 0.201 against 0.557 with it, BENCHMARKS.md, "Scoop on the
+    // authors' raw observations and rewards"); not measured on the dense reward.
     normalize: true,
     // The final checkpoint stands for a run (ours: the authors' Scoop model files do not say which
     // of a run's models they are).
