@@ -1,6 +1,6 @@
-//! Scoop's rules: the intrinsic reward is the authors' dense one *(ref)* in our units, less its
-//! one term that is not a potential difference (approach the cube with the tips, get them below
-//! it, lift it); success is the cube lifted at least 0.06 m within 1.0 s *(paper)* and still that
+//! Scoop's rules: the intrinsic reward is the authors' dense one *(ref)* in our units, less the
+//! terms [`Scoop::intrinsic`] names (approach the cube with the tips, get them below it, lift
+//! it); success is the cube lifted at least 0.06 m within 1.0 s *(paper)* and still that
 //! high at the episode's end, 1.0 s later (the reference's 100 steps held up). The episode does
 //! not end at the lift: holding the cube caged keeps earning the MEE term, and the hold is part
 //! of the rule.
