@@ -15,8 +15,8 @@ use crate::workflow::evaluate::Evaluation;
 #[derive(Clone, Debug, clap::Args)]
 pub struct EvaluateArgs {
     /// Checkpoint of a `train` run (`<out>/checkpoint.bin`, `<out>/best.bin`), or the run's folder
-    /// for the policy that stands for it (Panda-UPush's `best.bin`, the other tasks'
-    /// `checkpoint.bin`): the float policy.
+    /// for the policy that stands for it (its task's choice of `best.bin`
+    /// or `checkpoint.bin`, `docs/tasks.md`): the float policy.
     #[arg(long, conflicts_with = "blob", required_unless_present = "blob")]
     pub policy: Option<PathBuf>,
     /// A policy blob from `codesign export`: the int8 policy with its design. With `--fidelity

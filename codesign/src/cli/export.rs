@@ -11,7 +11,7 @@ use crate::workflow::export::{ERROR_BOUND, Export};
 #[derive(Clone, Debug, clap::Args)]
 pub struct ExportArgs {
     /// Checkpoint of a `train` run, or the run's folder for the policy that stands for it
-    /// (Panda-UPush's `best.bin`, the other tasks' `checkpoint.bin`).
+    /// (its task's choice of `best.bin` or `checkpoint.bin`, `docs/tasks.md`).
     #[arg(long)]
     pub policy: PathBuf,
     /// The design the blob runs with (values in schema order, comma-separated).

@@ -22,7 +22,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_parser = str::parse::<TaskId>)]
     pub task: TaskId,
     /// Checkpoint of a `train` run, or the run's folder for the policy that stands for it
-    /// (Panda-UPush's `best.bin`, the other tasks' `checkpoint.bin`).
+    /// (its task's choice of `best.bin` or `checkpoint.bin`, `docs/tasks.md`).
     #[arg(long)]
     pub policy: PathBuf,
     /// mtbo (one (design, shape) pair per iteration), bo or random (one design, every shape),

@@ -15,7 +15,7 @@ use firmware_sim::Fidelity;
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepArgs {
     /// Checkpoint of a `train` run, or the run's folder for the policy that stands for it
-    /// (Panda-UPush's `best.bin`, the other tasks' `checkpoint.bin`): the float policy.
+    /// (its task's choice of `best.bin` or `checkpoint.bin`, `docs/tasks.md`): the float policy.
     #[arg(long, conflicts_with = "blob", required_unless_present = "blob")]
     pub policy: Option<PathBuf>,
     /// A policy blob: the int8 policy with its design.

@@ -123,16 +123,18 @@ impl Tips {
 
     /// The distance from the tip's surface to the cube's, 0 in contact.
     fn to_cube(&self, tip: &[[f64; 2]]) -> f64 {
+        if tip.iter().any(|&p| point_in_polygon(p, &self.cube)) {
+            return 0.0;
+        }
+        // Between a polyline and a convex polygon apart: the least of every vertex's distance to
+        // the other's edges.
         let mut d = f64::INFINITY;
-        for seg in tip.windows(2) {
-            for &p in seg {
-                if point_in_polygon(p, &self.cube) {
-                    return 0.0;
-                }
-                for k in 0..4 {
-                    d = d.min(distance_to_segment(p, self.cube[k], self.cube[(k + 1) % 4]));
-                }
+        for &p in tip {
+            for k in 0..4 {
+                d = d.min(distance_to_segment(p, self.cube[k], self.cube[(k + 1) % 4]));
             }
+        }
+        for seg in tip.windows(2) {
             for &corner in &self.cube {
                 d = d.min(distance_to_segment(corner, seg[0], seg[1]));
             }
