@@ -107,7 +107,95 @@ pub fn tick(v: f64) -> String {
     if t == "-0" { "0".into() } else { t.into() }
 }
 
-/// Draws `p` on `root`.
+/// A corner of a plot's area, where its legend goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Corner {
+    /// Lower right: where rising curves (training success) leave room.
+    LowerRight,
+    /// Upper right: where falling curves (success against disturbance) leave room.
+    UpperRight,
+    /// Lower left.
+    LowerLeft,
+    /// Upper left.
+    UpperLeft,
+}
+
+impl Corner {
+    /// In the order of preference when two corners are equally empty.
+    const ALL: [Corner; 4] = [
+        Corner::LowerRight,
+        Corner::UpperRight,
+        Corner::LowerLeft,
+        Corner::UpperLeft,
+    ];
+
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+        }
+    }
+}
+
+/// The corner whose box (the outer 45 % of the x range by the outer 40 % of the y range) the
+/// fewest stretches of `p`'s curves and bands pass through, so that the legend hides the least
+/// data: each segment between two points is sampled at 16 places, and every sample counts.
+pub fn legend_corner(p: &LinePlot) -> Corner {
+    const SAMPLES: usize = 16;
+    let (w, h) = (p.x.1 - p.x.0, p.y.1 - p.y.0);
+    let inside = |c: Corner, x: f64, y: f64| {
+        let right = matches!(c, Corner::LowerRight | Corner::UpperRight);
+        let upper = matches!(c, Corner::UpperRight | Corner::UpperLeft);
+        let in_x = if right {
+            x >= p.x.1 - 0.45 * w
+        } else {
+            x <= p.x.0 + 0.45 * w
+        };
+        let in_y = if upper {
+            y >= p.y.1 - 0.4 * h
+        } else {
+            y <= p.y.0 + 0.4 * h
+        };
+        in_x && in_y
+    };
+    let mut polylines: Vec<Vec<(f64, f64)>> = p.series.iter().map(|s| s.points.clone()).collect();
+    for b in &p.bands {
+        polylines.push(b.points.iter().map(|&(x, lo, _)| (x, lo)).collect());
+        polylines.push(b.points.iter().map(|&(x, _, hi)| (x, hi)).collect());
+    }
+    let count = |c: Corner| {
+        let mut n = 0usize;
+        for line in &polylines {
+            if let [only] = line.as_slice() {
+                n += usize::from(inside(c, only.0, only.1));
+            }
+            for pair in line.windows(2) {
+                let ((x0, y0), (x1, y1)) = (pair[0], pair[1]);
+                for k in 0..SAMPLES {
+                    let t = k as f64 / SAMPLES as f64;
+                    n += usize::from(inside(c, x0 + t * (x1 - x0), y0 + t * (y1 - y0)));
+                }
+            }
+            if let Some(&(x, y)) = line.last().filter(|_| line.len() > 1) {
+                n += usize::from(inside(c, x, y));
+            }
+        }
+        n
+    };
+    // The first of the emptiest, in the order of preference.
+    let mut best = (Corner::ALL[0], count(Corner::ALL[0]));
+    for c in &Corner::ALL[1..] {
+        let n = count(*c);
+        if n < best.1 {
+            best = (*c, n);
+        }
+    }
+    best.0
+}
+
+/// Draws `p` on `root`, its legend in the corner that hides the least of it ([`legend_corner`]).
 pub fn draw_lines<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     p: &LinePlot,
@@ -184,7 +272,7 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_corner(p).position())
         .draw()
         .map_err(e)?;
     root.present().map_err(e)
@@ -462,6 +550,56 @@ pub fn draw_escape(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn plot(points: Vec<(f64, f64)>) -> LinePlot {
+        LinePlot {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+            series: vec![Series {
+                label: String::new(),
+                points,
+                color: BLACK,
+                line: true,
+                markers: false,
+            }],
+            bands: vec![],
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        // A training curve rises from the lower left to the upper right.
+        assert_eq!(
+            legend_corner(&plot(vec![(0.0, 0.0), (0.3, 0.9), (1.0, 0.95)])),
+            Corner::LowerRight
+        );
+        // A disturbance sweep holds, then falls to the lower right: the upper right and the
+        // lower left are both empty, and the upper right comes first.
+        assert_eq!(
+            legend_corner(&plot(vec![
+                (0.0, 0.95),
+                (0.4, 0.85),
+                (0.6, 0.3),
+                (1.0, 0.02)
+            ])),
+            Corner::UpperRight
+        );
+        // One that falls early leaves the lower left empty too, but not the upper right.
+        assert_eq!(
+            legend_corner(&plot(vec![(0.0, 0.95), (0.5, 0.8), (1.0, 0.02)])),
+            Corner::LowerLeft
+        );
+        // Neither point is in the lower right's box, the segment between them crosses it.
+        assert_eq!(
+            legend_corner(&plot(vec![(0.5, 0.0), (1.0, 0.5)])),
+            Corner::UpperRight
+        );
+        // Nothing drawn: the default corner.
+        assert_eq!(legend_corner(&plot(vec![])), Corner::LowerRight);
+    }
 
     #[test]
     fn ticks_are_short() {
