@@ -140,12 +140,13 @@ impl Corner {
 }
 
 /// The corner whose box (the outer 45 % of the x range by the outer 40 % of the y range) the
-/// fewest stretches of `p`'s curves and bands pass through, so that the legend hides the least
-/// data: each segment between two points is sampled at 16 places, and every sample counts.
+/// fewest of `p`'s points and drawn lines pass through, so that the legend hides the least data:
+/// every point counts, and a line (a curve drawn as one, a band's edges) also at 15 places
+/// between each two of its points.
 pub fn legend_corner(p: &LinePlot) -> Corner {
     const SAMPLES: usize = 16;
     let (w, h) = (p.x.1 - p.x.0, p.y.1 - p.y.0);
-    let inside = |c: Corner, x: f64, y: f64| {
+    let inside = |c: Corner, (x, y): (f64, f64)| {
         let right = matches!(c, Corner::LowerRight | Corner::UpperRight);
         let upper = matches!(c, Corner::UpperRight | Corner::UpperLeft);
         let in_x = if right {
@@ -160,39 +161,38 @@ pub fn legend_corner(p: &LinePlot) -> Corner {
         };
         in_x && in_y
     };
-    let mut polylines: Vec<Vec<(f64, f64)>> = p.series.iter().map(|s| s.points.clone()).collect();
+    // (points, joined by a line)
+    let mut drawn: Vec<(Vec<(f64, f64)>, bool)> = p
+        .series
+        .iter()
+        .map(|s| (s.points.clone(), s.line))
+        .collect();
     for b in &p.bands {
-        polylines.push(b.points.iter().map(|&(x, lo, _)| (x, lo)).collect());
-        polylines.push(b.points.iter().map(|&(x, _, hi)| (x, hi)).collect());
+        drawn.push((b.points.iter().map(|&(x, lo, _)| (x, lo)).collect(), true));
+        drawn.push((b.points.iter().map(|&(x, _, hi)| (x, hi)).collect(), true));
     }
     let count = |c: Corner| {
         let mut n = 0usize;
-        for line in &polylines {
-            if let [only] = line.as_slice() {
-                n += usize::from(inside(c, only.0, only.1));
+        for (points, line) in &drawn {
+            n += points.iter().filter(|&&q| inside(c, q)).count();
+            if !line {
+                continue;
             }
-            for pair in line.windows(2) {
+            for pair in points.windows(2) {
                 let ((x0, y0), (x1, y1)) = (pair[0], pair[1]);
-                for k in 0..SAMPLES {
-                    let t = k as f64 / SAMPLES as f64;
-                    n += usize::from(inside(c, x0 + t * (x1 - x0), y0 + t * (y1 - y0)));
-                }
-            }
-            if let Some(&(x, y)) = line.last().filter(|_| line.len() > 1) {
-                n += usize::from(inside(c, x, y));
+                n += (1..SAMPLES)
+                    .map(|k| k as f64 / SAMPLES as f64)
+                    .filter(|t| inside(c, (x0 + t * (x1 - x0), y0 + t * (y1 - y0))))
+                    .count();
             }
         }
         n
     };
     // The first of the emptiest, in the order of preference.
-    let mut best = (Corner::ALL[0], count(Corner::ALL[0]));
-    for c in &Corner::ALL[1..] {
-        let n = count(*c);
-        if n < best.1 {
-            best = (*c, n);
-        }
-    }
-    best.0
+    Corner::ALL
+        .into_iter()
+        .min_by_key(|&c| count(c))
+        .unwrap_or(Corner::LowerRight)
 }
 
 /// Draws `p` on `root`, its legend in the corner that hides the least of it ([`legend_corner`]).
