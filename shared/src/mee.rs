@@ -127,8 +127,9 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
 ///
 /// `rel` is the cube's centre in the gripper frame, `opening` the distance between the fingers
 /// and `flex` the tips' flex angle. Against the lattice reference on trained policies' states
-/// it misses a cube wedged tilted against the tips' slope (the reference rises without turning)
-/// and a cube behind a hooked tip's upturned end (`docs/tasks.md`, Scoop, MEE).
+/// it misses a cube wedged tilted against the tips' slope (the reference rises without turning),
+/// a cube behind a hooked tip's upturned end, and a cube whose way to the lower finger the tips
+/// bar (the exit above assumes that way open; `docs/tasks.md`, Scoop, MEE).
 pub fn scoop(
     tip: &ScoopTip,
     shape: &ShapeSpec,
