@@ -168,6 +168,18 @@ fn mee_validate_writes_its_statistics_and_is_repeatable() {
             }
         }),
     );
+    let caged = |p: &dyn Fn(f64, f64) -> bool| pairs.iter().filter(|(f, r)| p(*f, *r)).count();
+    assert_eq!(
+        v["reference_caged"].as_u64().unwrap() as usize,
+        caged(&|_, r| r > 0.0)
+    );
+    let both = caged(&|f, r| f > 0.0 && r > 0.0);
+    assert_eq!(v["both_caged"].as_u64().unwrap() as usize, both);
+    assert_eq!(
+        v["both_caged_median_ratio"].is_null(),
+        both == 0,
+        "{summary}"
+    );
     let spearman = v["spearman"].as_f64().unwrap();
     assert!((-1.0..=1.0).contains(&spearman), "{summary}");
     assert!(dir.join("a/scatter.svg").exists());

@@ -64,7 +64,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
     })?;
     writeln!(
         out,
-        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} %, false free {:.1} %; off by > 10 %: {:.1} % of states; {:.1} ms per reference query; wrote {}",
+        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} %, false free {:.1} %; off by > 10 %: {:.1} % of states; caged by the reference {}, by both {} (median fast / reference {}); {:.1} ms per reference query; wrote {}",
         a.task,
         v.states,
         v.skipped,
@@ -78,6 +78,10 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         100.0 * v.false_caged,
         100.0 * v.false_free,
         100.0 * v.off_by_10_percent,
+        v.reference_caged,
+        v.both_caged,
+        v.both_caged_median_ratio
+            .map_or_else(|| "-".to_string(), |r| format!("{r:.3}")),
         v.ms_per_query,
         a.out.display()
     )

@@ -95,6 +95,14 @@ pub struct Validation {
     /// Share of states where the two differ by more than 10 % of the reference (or the fast
     /// formula is positive on a free state).
     pub off_by_10_percent: f64,
+    /// States the reference calls caged (> 0).
+    pub reference_caged: usize,
+    /// States both call caged.
+    pub both_caged: usize,
+    /// Median of fast / reference over the states both call caged (nearest rank; None when
+    /// there are none): how far the formula's depth is from the reference's where both see a
+    /// cage.
+    pub both_caged_median_ratio: Option<f64>,
     /// Time per reference query, ms: wall time x worker threads / queries.
     pub ms_per_query: f64,
 }
@@ -113,6 +121,12 @@ pub fn compare(pairs: &[(f64, f64)], skipped: usize, ms_per_query: f64) -> Valid
     let share =
         |pred: &dyn Fn(&(f64, f64)) -> bool| pairs.iter().filter(|p| pred(p)).count() as f64 / n;
     let (fast, reference): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+    let mut ratios: Vec<f64> = pairs
+        .iter()
+        .filter(|(f, r)| *f > 0.0 && *r > 0.0)
+        .map(|(f, r)| f / r)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
     Validation {
         states: pairs.len(),
         skipped,
@@ -132,6 +146,9 @@ pub fn compare(pairs: &[(f64, f64)], skipped: usize, ms_per_query: f64) -> Valid
                 *f > 0.0
             }
         }),
+        reference_caged: reference.iter().filter(|r| **r > 0.0).count(),
+        both_caged: ratios.len(),
+        both_caged_median_ratio: (!ratios.is_empty()).then(|| quantile(&ratios, 0.5)),
         ms_per_query,
     }
 }
@@ -283,6 +300,11 @@ mod tests {
         // Off by more than 10 %: the overestimate, the false cage and the false escape.
         assert!((v.off_by_10_percent - 0.6).abs() < 1e-12);
         assert_eq!(v.ms_per_query, 1.5);
+        // Caged by the reference: the match, the overestimate and the false escape; by both:
+        // the first two, ratios 1.0 and 1.2, whose nearest-rank median is the upper one.
+        assert_eq!((v.reference_caged, v.both_caged), (3, 2));
+        assert_eq!(v.both_caged_median_ratio, Some(1.2));
+        assert_eq!(compare(&[(0.0, 1.0)], 0, 0.0).both_caged_median_ratio, None);
         // The same order on both sides: rank correlation 1; reversed: -1.
         let same = compare(&[(1.0, 2.0), (2.0, 3.0), (3.0, 5.0)], 0, 0.0);
         assert!((same.spearman - 1.0).abs() < 1e-12);
