@@ -175,11 +175,16 @@ fn mee_validate_writes_its_statistics_and_is_repeatable() {
     );
     let both = caged(&|f, r| f > 0.0 && r > 0.0);
     assert_eq!(v["both_caged"].as_u64().unwrap() as usize, both);
-    assert_eq!(
-        v["both_caged_median_ratio"].is_null(),
-        both == 0,
-        "{summary}"
-    );
+    let mut ratios: Vec<f64> = pairs
+        .iter()
+        .filter(|(f, r)| *f > 0.0 && *r > 0.0)
+        .map(|(f, r)| f / r)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    match ratios.get(((ratios.len().max(1) - 1) as f64 * 0.5).round() as usize) {
+        Some(median) => close("both_caged_median_ratio", *median),
+        None => assert!(v["both_caged_median_ratio"].is_null(), "{summary}"),
+    }
     let spearman = v["spearman"].as_f64().unwrap();
     assert!((-1.0..=1.0).contains(&spearman), "{summary}");
     assert!(dir.join("a/scatter.svg").exists());
