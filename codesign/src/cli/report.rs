@@ -71,9 +71,85 @@ fn parse_sweep(s: &str) -> Result<(PathBuf, PathBuf), String> {
     }
 }
 
-/// Runs `sweep-figure` and prints where the figure is.
+/// Runs `sweep-figure`, prints its curves as a table (one row per curve, one column per sigma)
+/// and where the figure is.
 pub fn sweep_figure(a: SweepFigureArgs, out: &mut impl Write) -> Result<(), String> {
-    crate::workflow::report::sweep_figure(a.task, &a.sweeps, a.pool, a.paper.as_deref(), &a.out)?;
-    let _ = writeln!(out, "wrote {}.svg", a.out.display());
+    let curves = crate::workflow::report::sweep_figure(
+        a.task,
+        &a.sweeps,
+        a.pool,
+        a.paper.as_deref(),
+        &a.out,
+    )?;
+    let _ = write!(out, "{}", curves_table(&curves));
+    let _ = writeln!(
+        out,
+        "wrote {}.svg and {}.csv",
+        a.out.display(),
+        a.out.display()
+    );
     Ok(())
+}
+
+/// The curves as a text table: the sigmas of all curves as columns, "-" where a curve has no
+/// point.
+fn curves_table(curves: &[crate::plot::Series]) -> String {
+    let mut sigmas: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.0))
+        .collect();
+    sigmas.sort_by(f64::total_cmp);
+    sigmas.dedup();
+    let width = curves
+        .iter()
+        .map(|c| c.label.len())
+        .max()
+        .unwrap_or(0)
+        .max(5);
+    let mut t = format!("{:<width$}", "sigma");
+    for s in &sigmas {
+        t.push_str(&format!(" {s:>6}"));
+    }
+    t.push('\n');
+    for c in curves {
+        t.push_str(&format!("{:<width$}", c.label));
+        for s in &sigmas {
+            match c.points.iter().find(|p| p.0 == *s) {
+                Some(p) => t.push_str(&format!(" {:>6.3}", p.1)),
+                None => t.push_str(&format!(" {:>6}", "-")),
+            }
+        }
+        t.push('\n');
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::Series;
+    use plotters::style::RGBColor;
+
+    #[test]
+    fn the_curves_table_has_a_column_per_sigma_and_a_dash_where_a_curve_has_none() {
+        let curve = |label: &str, points: Vec<(f64, f64)>| Series {
+            label: label.into(),
+            points,
+            color: RGBColor(0, 0, 0),
+            line: true,
+            markers: false,
+        };
+        let t = curves_table(&[
+            curve("ours", vec![(0.0, 0.9), (0.5, 0.25)]),
+            curve("paper: w/ MEE", vec![(0.0, 0.84), (0.2, 0.8), (0.5, 0.816)]),
+        ]);
+        let rows: Vec<&str> = t.lines().collect();
+        assert_eq!(rows.len(), 3);
+        fn cells(r: &str) -> Vec<&str> {
+            r.split_whitespace().rev().take(3).collect()
+        }
+        assert_eq!(cells(rows[0]), ["0.5", "0.2", "0"]);
+        assert_eq!(cells(rows[1]), ["0.250", "-", "0.900"]);
+        assert_eq!(cells(rows[2]), ["0.816", "0.800", "0.840"]);
+    }
 }

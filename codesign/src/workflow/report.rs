@@ -112,14 +112,15 @@ pub(crate) fn sweep_plot(
 
 /// The sweep figure of trained runs: each `(run folder, sweep.csv)` as one curve, labelled and
 /// coloured by what the run was trained with, beside the paper's curves; writes `<out>.svg`
-/// (and `.png` with a font).
+/// (and `.png` with a font) and the curves' points as `<out>.csv` (`curve,sigma,success_rate`),
+/// and returns the curves, ours first, then the paper's.
 pub fn sweep_figure(
     task: TaskId,
     sweeps: &[(PathBuf, PathBuf)],
     pool: bool,
     paper: Option<&Path>,
     out: &Path,
-) -> Result<()> {
+) -> Result<Vec<Series>> {
     if sweeps.is_empty() {
         return Err(Error::Request("no sweeps given".into()));
     }
@@ -140,7 +141,24 @@ pub fn sweep_figure(
             .collect::<Result<Vec<_>>>()?
     };
     let plot = sweep_plot(task, series, paper)?;
-    write_lines(out, register_font().is_ok(), &plot)
+    write_lines(out, register_font().is_ok(), &plot)?;
+    write_atomically(
+        &out.with_extension("csv"),
+        curves_csv(&plot.series).as_bytes(),
+    )?;
+    Ok(plot.series)
+}
+
+/// The curves' points, one row per point: `curve,sigma,success_rate` (the label quoted).
+fn curves_csv(series: &[Series]) -> String {
+    let mut csv = String::from("curve,sigma,success_rate\n");
+    for s in series {
+        let label = s.label.replace('"', "\"\"");
+        for (x, y) in &s.points {
+            csv.push_str(&format!("\"{label}\",{x},{y:.4}\n"));
+        }
+    }
+    csv
 }
 
 /// One curve per training condition: the sweeps of its runs (seeds) pooled, each point the
@@ -190,7 +208,8 @@ fn pooled_series(sweeps: &[(PathBuf, PathBuf)]) -> Result<Vec<Series>> {
                 let per_point = episodes.first().copied().unwrap_or(0.0);
                 Series {
                     label: format!(
-                        "ours: {label} ({runs} seeds pooled, {per_point:.0} episodes per point)"
+                        "ours: {label} ({runs} seed{} pooled, {per_point:.0} episodes per point)",
+                        if runs == 1 { "" } else { "s" }
                     ),
                     points: sigmas
                         .iter()
@@ -744,7 +763,17 @@ mod tests {
         let csv = d.join("sweep.csv");
         std::fs::write(&csv, "sigma,success_rate\n0,0.9\n1.2,0.4\n2.4,0.1\n").unwrap();
         let out = d.join("figure");
-        sweep_figure(TaskId::Scoop, &[(run.clone(), csv)], false, None, &out).unwrap();
+        let curves = sweep_figure(TaskId::Scoop, &[(run.clone(), csv)], false, None, &out).unwrap();
+        assert_eq!(curves[0].points, vec![(0.0, 0.9), (1.2, 0.4), (2.4, 0.1)]);
+        assert!(curves[1..].iter().all(|c| c.label.starts_with("paper: ")));
+        let table = std::fs::read_to_string(out.with_extension("csv")).unwrap();
+        let mut rows = table.lines();
+        assert_eq!(rows.next(), Some("curve,sigma,success_rate"));
+        assert!(rows.next().unwrap().ends_with("\",0,0.9000"), "{table}");
+        assert_eq!(
+            table.lines().count(),
+            1 + curves.iter().map(|c| c.points.len()).sum::<usize>()
+        );
         let svg = std::fs::read_to_string(out.with_extension("svg")).unwrap();
         assert!(
             svg.contains("w/ MEE, disturbance 0.1"),
