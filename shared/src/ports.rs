@@ -7,7 +7,8 @@
 //! Setup (`open`, `update_connections`) may allocate inside iceoryx2; sending and receiving do
 //! not (iceoryx2 0.9.3, checked by `runtime/tests/ipc_allocations.rs`). Errors are values that
 //! hold no heap memory: the step that failed and iceoryx2's own words, truncated to a fixed
-//! length.
+//! length. Opening a service tries again, for at most 2 s, while another process is creating or
+//! cleaning up the same one (`OPEN_RETRIES`).
 
 use core::fmt::{self, Write};
 
@@ -16,6 +17,9 @@ use heapless::String;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 
 use crate::wire::{Command, Perception, RobotState, Telemetry, service};
 
@@ -115,12 +119,58 @@ fn open_service<T: core::fmt::Debug + ZeroCopySend + 'static>(
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
     PortError,
 > {
-    node.service_builder(&service_name(prefix, suffix)?)
-        .publish_subscribe::<T>()
-        .history_size(service::HISTORY)
-        .subscriber_max_buffer_size(service::SUBSCRIBER_BUFFER)
-        .open_or_create()
-        .map_err(failed(step))
+    let name = service_name(prefix, suffix)?;
+    let mut tries = 0;
+    loop {
+        let opened = node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .history_size(service::HISTORY)
+            .subscriber_max_buffer_size(service::SUBSCRIBER_BUFFER)
+            .open_or_create();
+        match opened {
+            Err(e) if in_flux(&e) && tries < OPEN_RETRIES => {
+                tries += 1;
+                // A signal while waiting ends the retries with the error at hand.
+                if node.wait(OPEN_RETRY_WAIT).is_err() {
+                    return Err(failed(step)(e));
+                }
+            }
+            other => return other.map_err(failed(step)),
+        }
+    }
+}
+
+/// How often [`open_service`] tries again when another process is creating, cleaning up or
+/// removing the same service, and how long it waits between tries: iceoryx2 retries such races
+/// itself without waiting, which a process descheduled in the middle of creating the service
+/// (tens of milliseconds on a loaded two-core VM) outlasts. 100 x 20 ms bounds it at 2 s.
+const OPEN_RETRIES: u32 = 100;
+/// See [`OPEN_RETRIES`].
+const OPEN_RETRY_WAIT: Duration = Duration::from_millis(20);
+
+/// Whether an open-or-create failure is another process's creation or clean-up of the same
+/// service in progress (worth a retry), not a wrong configuration or a missing permission.
+fn in_flux(e: &PublishSubscribeOpenOrCreateError) -> bool {
+    use PublishSubscribeCreateError as C;
+    use PublishSubscribeOpenError as O;
+    use PublishSubscribeOpenOrCreateError as E;
+    matches!(
+        e,
+        E::SystemInFlux
+            | E::PublishSubscribeOpenError(
+                O::DoesNotExist
+                    | O::ServiceInCorruptedState
+                    | O::IsMarkedForDestruction
+                    | O::HangsInCreation
+            )
+            | E::PublishSubscribeCreateError(
+                C::AlreadyExists
+                    | C::ServiceInCorruptedState
+                    | C::IsBeingCreatedByAnotherInstance
+                    | C::HangsInCreation
+            )
+    )
 }
 
 fn publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(

@@ -111,7 +111,7 @@ impl Bench {
                 .args(["perceive", "--task", "panda-upush", "--seed", "3"])
                 .args(["--service", &service])
                 .stdout(Stdio::null())
-                .stderr(Stdio::null())
+                .stderr(std::fs::File::create(dir.join("perceive.log")).expect("log file"))
                 .spawn()
                 .expect("spawn firmware-sim perceive")
         });
@@ -122,6 +122,13 @@ impl Bench {
             eyes,
             _one: one,
         }
+    }
+}
+
+impl Bench {
+    /// What `firmware-sim perceive` has said on stderr.
+    fn perceive_log(&self) -> String {
+        std::fs::read_to_string(self.dir.join("perceive.log")).unwrap_or_default()
     }
 }
 
@@ -199,10 +206,13 @@ fn a_policy_drives_the_fr3_for_10_s_with_motion_limits_enforced_and_finishes_at_
         .expect("spawn runtime monitor");
     let (ok, err, json) = runtime(sim, dir, service, &["--cycles", "10000"]);
     let out = monitor.wait_with_output().expect("monitor output");
+    // A silent monitor is most often a runtime that ended early: both sides' words, then.
     assert!(
         out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        "monitor: {}\nruntime (ok {ok}):\n{err}\nperception:\n{}\nfranka-sim:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        bench.perceive_log(),
+        sim.log_text()
     );
     let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
         .lines()
