@@ -37,6 +37,8 @@ for task in $tasks; do
     case $cond in
       mee) label="w/ MEE" ;; nomee) label="w/o MEE" ;;
       mee-nodist) label="w/ MEE, w/o dist." ;; nomee-nodist) label="w/o MEE, w/o dist." ;;
+      mee-authors-lr) label="w/ MEE, authors' learning rate" ;;
+      nomee-authors-lr) label="w/o MEE, authors' learning rate" ;;
       *) label=$cond ;;
     esac
     printf '%s\n' "${rates[@]}" | awk -v task="$task" -v label="$label" '

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Retrains the lower level: one universal policy per task, w/ and w/o MEE, per seed, each into
 # runs/retrain/<task>-<condition>-s<seed>. Conditions: mee, nomee, and mee-nodist, nomee-nodist
-# (trained without disturbance, sigma 0: the paper's sweep's other two curves). Resumable: a finished run has a `.done` file and is
+# (trained without disturbance, sigma 0: the paper's sweep's other two curves), and
+# mee-authors-lr, nomee-authors-lr (the authors' learning rate, docs/authors-lr.json: 3e-4,
+# constant, Stable-Baselines3's default, in place of the task's own). Resumable: a finished run has a `.done` file and is
 # skipped; an unfinished one continues from its last checkpoint (bit-identical to never
 # stopping). Usage: docs/retrain.sh "<tasks>" "<mee|nomee ...>" "<seeds>", e.g.
 #   docs/retrain.sh "panda-upush vpush catch scoop" "mee" "1 2 3" > runs/retrain-mee.log 2>&1 &
 # Two such lanes share a 2-core machine well.
 set -euo pipefail
-tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist}; seeds=${3:?seeds}
+tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist mee-authors-lr nomee-authors-lr}; seeds=${3:?seeds}
 bin=${CODESIGN:-target/release/codesign}
 for seed in $seeds; do
   for task in $tasks; do
@@ -20,6 +22,8 @@ for seed in $seeds; do
         nomee) flags+=(--no-mee) ;;
         mee-nodist) flags+=(--sigma 0) ;;
         nomee-nodist) flags+=(--no-mee --sigma 0) ;;
+        mee-authors-lr) flags+=(--config docs/authors-lr.json) ;;
+        nomee-authors-lr) flags+=(--no-mee --config docs/authors-lr.json) ;;
         *) echo "unknown condition $cond" >&2; exit 2 ;;
       esac
       [ -e "$out/checkpoint.bin" ] && flags+=(--resume)
