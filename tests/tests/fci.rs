@@ -123,9 +123,7 @@ impl Bench {
             _one: one,
         }
     }
-}
 
-impl Bench {
     /// What `firmware-sim perceive` has said on stderr.
     fn perceive_log(&self) -> String {
         std::fs::read_to_string(self.dir.join("perceive.log")).unwrap_or_default()
@@ -206,7 +204,7 @@ fn a_policy_drives_the_fr3_for_10_s_with_motion_limits_enforced_and_finishes_at_
         .expect("spawn runtime monitor");
     let (ok, err, json) = runtime(sim, dir, service, &["--cycles", "10000"]);
     let out = monitor.wait_with_output().expect("monitor output");
-    // A silent monitor is most often a runtime that ended early: both sides' words, then.
+    // A monitor that heard nothing: the runtime's, perception's and franka-sim's words say why.
     assert!(
         out.status.success(),
         "monitor: {}\nruntime (ok {ok}):\n{err}\nperception:\n{}\nfranka-sim:\n{}",
