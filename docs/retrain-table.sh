@@ -39,6 +39,8 @@ for task in $tasks; do
       mee-nodist) label="w/ MEE, w/o dist." ;; nomee-nodist) label="w/o MEE, w/o dist." ;;
       mee-authors-lr) label="w/ MEE, authors' learning rate" ;;
       nomee-authors-lr) label="w/o MEE, authors' learning rate" ;;
+      mee-sb3-loss) label="w/ MEE, SB3's value loss" ;;
+      nomee-sb3-loss) label="w/o MEE, SB3's value loss" ;;
       *) label=$cond ;;
     esac
     printf '%s\n' "${rates[@]}" | awk -v task="$task" -v label="$label" '
