@@ -41,6 +41,7 @@ for task in $tasks; do
       nomee-authors-lr) label="w/o MEE, authors' learning rate" ;;
       mee-sb3-loss) label="w/ MEE, SB3's value loss" ;;
       nomee-sb3-loss) label="w/o MEE, SB3's value loss" ;;
+      mee-5m) label="w/ MEE, 5 M steps" ;; nomee-5m) label="w/o MEE, 5 M steps" ;;
       *) label=$cond ;;
     esac
     printf '%s\n' "${rates[@]}" | awk -v task="$task" -v label="$label" '

@@ -5,13 +5,15 @@
 # mee-authors-lr, nomee-authors-lr (the authors' learning rate, docs/authors-lr.json: 3e-4,
 # constant, Stable-Baselines3's default, in place of the task's own), and mee-sb3-loss,
 # nomee-sb3-loss (Stable-Baselines3's value loss, docs/sb3-loss.json: no value clipping and
-# 0.5 x MSE, in place of CleanRL's clipped 0.25 x MSE; the rate stays the task's own). Resumable: a finished run has a `.done` file and is
+# 0.5 x MSE, in place of CleanRL's clipped 0.25 x MSE; the rate stays the task's own), and
+# mee-5m, nomee-5m (5 M training steps, the authors' default budget, the rate annealed over
+# them). Resumable: a finished run has a `.done` file and is
 # skipped; an unfinished one continues from its last checkpoint (bit-identical to never
 # stopping). Usage: docs/retrain.sh "<tasks>" "<mee|nomee ...>" "<seeds>", e.g.
 #   docs/retrain.sh "panda-upush vpush catch scoop" "mee" "1 2 3" > runs/retrain-mee.log 2>&1 &
 # Two such lanes share a 2-core machine well.
 set -euo pipefail
-tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist mee-authors-lr nomee-authors-lr mee-sb3-loss nomee-sb3-loss}; seeds=${3:?seeds}
+tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist mee-authors-lr nomee-authors-lr mee-sb3-loss nomee-sb3-loss mee-5m nomee-5m}; seeds=${3:?seeds}
 bin=${CODESIGN:-target/release/codesign}
 for seed in $seeds; do
   for task in $tasks; do
@@ -28,6 +30,8 @@ for seed in $seeds; do
         nomee-authors-lr) flags+=(--no-mee --config docs/authors-lr.json) ;;
         mee-sb3-loss) flags+=(--config docs/sb3-loss.json) ;;
         nomee-sb3-loss) flags+=(--no-mee --config docs/sb3-loss.json) ;;
+        mee-5m) flags+=(--steps 5000000) ;;
+        nomee-5m) flags+=(--no-mee --steps 5000000) ;;
         *) echo "unknown condition $cond" >&2; exit 2 ;;
       esac
       [ -e "$out/checkpoint.bin" ] && flags+=(--resume)
