@@ -724,7 +724,11 @@ pub(crate) mod tests {
 
     /// How a trained Catch policy's evaluation episodes end: caught and held (success), caught
     /// and then lost, never caught, or at the horizon; with the longest run of caged steps
-    /// (MEE > 0) of each failure. The policy comes from `CCO_POLICY` (a `train` checkpoint; tests
+    /// (MEE > 0) of each failure; then the approach: the episodes caught, the mean action index
+    /// of their first caged step, the mean |action| (clipped to the action range, as the world
+    /// clips it) over every episode's actions before its first caged step (all of them if it has
+    /// none), and the success per shape. The policy comes from `CCO_POLICY` (a
+    /// `train` checkpoint; tests
     /// run in `codesign/`, so give an absolute path):
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
     /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
@@ -738,15 +742,30 @@ pub(crate) mod tests {
         let policy = FloatPolicy::of(&c, Sampling::Mean);
         let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
         let mut kinds = std::collections::BTreeMap::new();
+        // Caught episodes, the sum of their first caged steps' indices, and the sum and count of
+        // |action| before each episode's first caged step.
+        let (mut caught, mut first_sum, mut speed, mut approach) = (0u32, 0u64, 0.0, 0u64);
+        // Successes and episodes per shape.
+        let mut per_shape = std::collections::BTreeMap::new();
         for i in 0..250u64 {
             let mut env = TaskEnv::new(cfg.clone());
             let mut obs = vec![0.0; env.obs_dim()];
             let mut action = Vec::new();
             env.reset(derive_seed(12345, 0, i), &mut obs);
+            let shape = env.shape().0;
             let (mut run, mut longest) = (0u32, 0u32);
+            let (mut first, mut t) = (None, 0u64);
             let kind = loop {
                 policy.act(&obs, &mut action);
+                if first.is_none() {
+                    speed += action[0].clamp(-1.0, 1.0).abs();
+                    approach += 1;
+                }
                 let s = env.step(&action, &mut obs);
+                if s.mee > 0.0 && first.is_none() {
+                    first = Some(t);
+                }
+                t += 1;
                 run = if s.mee > 0.0 { run + 1 } else { 0 };
                 longest = longest.max(run);
                 if s.terminated || s.truncated {
@@ -762,8 +781,21 @@ pub(crate) mod tests {
                 eprintln!("episode {i}: {kind}, longest caged run {longest} steps");
             }
             *kinds.entry(kind).or_insert(0) += 1;
+            let tally = per_shape.entry(shape).or_insert((0u32, 0u32));
+            tally.0 += u32::from(kind == "success");
+            tally.1 += 1;
+            if let Some(t) = first {
+                caught += 1;
+                first_sum += t;
+            }
         }
         eprintln!("{path}: {kinds:?}");
+        eprintln!(
+            "caught {caught} of 250, first caged at action {:.0} on average; mean |action| before \
+             it {:.3}; success per shape (successes, episodes) {per_shape:?}",
+            first_sum as f64 / f64::from(caught.max(1)),
+            speed / approach as f64,
+        );
         // The breakdown is of the evaluation's own episodes: as many successes as it counts.
         let evaluated = evaluate(&policy, &cfg, 250, 12345);
         assert_eq!(
