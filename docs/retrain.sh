@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
-# Retrains the lower level: one universal policy per task, w/ and w/o MEE, per seed, each into
-# runs/retrain/<task>-<condition>-s<seed>. Conditions: mee, nomee, and mee-nodist, nomee-nodist
-# (trained without disturbance, sigma 0: the paper's sweep's other two curves), and
-# mee-authors-lr, nomee-authors-lr (the authors' learning rate, docs/authors-lr.json: 3e-4,
-# constant, Stable-Baselines3's default, in place of the task's own), and mee-sb3-loss,
-# nomee-sb3-loss (Stable-Baselines3's value loss, docs/sb3-loss.json: no value clipping and
-# 0.5 x MSE, in place of CleanRL's clipped 0.25 x MSE; the rate stays the task's own), and
-# mee-5m, nomee-5m (5 M training steps, the authors' default budget, the rate annealed over
-# them). Resumable: a finished run has a `.done` file and is
-# skipped; an unfinished one continues from its last checkpoint (bit-identical to never
-# stopping). Usage: docs/retrain.sh "<tasks>" "<mee|nomee ...>" "<seeds>", e.g.
+# Retrains the lower level: one universal policy per task and condition, per seed, each into
+# runs/retrain/<task>-<condition>-s<seed>. Conditions (each w/ MEE, or w/o with the `no` prefix):
+#   mee, nomee                    the task's defaults
+#   mee-nodist, nomee-nodist      trained without disturbance, sigma 0 (the paper's sweep's
+#                                 other two curves)
+#   mee-authors-lr, ...           the authors' learning rate, docs/authors-lr.json: 3e-4
+#                                 constant, Stable-Baselines3's default, in place of the task's
+#   mee-sb3-loss, ...             Stable-Baselines3's value loss, docs/sb3-loss.json: no value
+#                                 clipping and 0.5 x MSE, in place of CleanRL's clipped
+#                                 0.25 x MSE; the task's own rate
+#   mee-5m, ...                   5 M training steps, the authors' default budget, the rate
+#                                 annealed over them
+# Resumable: a finished run has a `.done` file and is skipped; an unfinished one continues from
+# its last checkpoint (bit-identical to never stopping). Usage:
+#   docs/retrain.sh "<tasks>" "<conditions>" "<seeds>", e.g.
 #   docs/retrain.sh "panda-upush vpush catch scoop" "mee" "1 2 3" > runs/retrain-mee.log 2>&1 &
 # Two such lanes share a 2-core machine well.
 set -euo pipefail
-tasks=${1:?tasks}; conditions=${2:?conditions: mee nomee mee-nodist nomee-nodist mee-authors-lr nomee-authors-lr mee-sb3-loss nomee-sb3-loss mee-5m nomee-5m}; seeds=${3:?seeds}
+tasks=${1:?tasks}; conditions=${2:?conditions (listed at the top of docs/retrain.sh)}; seeds=${3:?seeds}
 bin=${CODESIGN:-target/release/codesign}
 for seed in $seeds; do
   for task in $tasks; do

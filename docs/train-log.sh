@@ -20,8 +20,8 @@ awk -F, -v from="$from" -v width="$bin" '
   }
   {
     steps = $c["steps"]; kl = $c["approx_kl"]; n++
-    if (kl > 0.1) k1++
-    if (kl > 1) k10++
+    if (kl > 0.1) over_tenth++
+    if (kl > 1) over_one++
     if (kl > mx) mx = kl
     if (steps > from && kl > mxl) mxl = kl
     if ($c["success_rate"] > bw) { bw = $c["success_rate"]; bs = steps }
@@ -33,7 +33,7 @@ awk -F, -v from="$from" -v width="$bin" '
     }
   }
   END {
-    printf "%d updates; approx_kl > 0.1 on %d, > 1 on %d; largest %.4g, after %d steps %.4g; best window %.2f at %d steps; last entropy %.2f\n", n, k1, k10, mx, from, mxl, bw, bs, ent
+    printf "%d updates; approx_kl > 0.1 on %d, > 1 on %d; largest %.4g, after %d steps %.4g; best window %.2f at %d steps; last entropy %.2f\n", n, over_tenth, over_one, mx, from, mxl, bw, bs, ent
     print "from steps | success | value loss | MEE J | return | entropy | learning rate"
     for (i = 1; i <= nb; i++) { b = order[i]
       printf "%d | %.2f | %.1f | %.2f | %.0f | %.2f | %s\n", b * width, su[b] / m[b], vl[b] / m[b], me[b] / m[b], re[b] / m[b], en[b], lr[b] }

@@ -727,9 +727,8 @@ pub(crate) mod tests {
     /// (MEE > 0) of each failure; then the approach: the episodes caught, the mean action index
     /// of their first caged step, the mean |action| (clipped to the action range, as the world
     /// clips it) over every episode's actions before its first caged step (all of them if it has
-    /// none), and the success per shape. The policy comes from `CCO_POLICY` (a
-    /// `train` checkpoint; tests
-    /// run in `codesign/`, so give an absolute path):
+    /// none), and the success per shape. The policy comes from `CCO_POLICY` (a `train` checkpoint;
+    /// tests run in `codesign/`, so give an absolute path):
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
     /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
     /// episode's end"). Its successes must be the evaluation's of the same episodes.
