@@ -10,7 +10,7 @@ set -euo pipefail
 task=${1:?task}
 bin=${CODESIGN:-target/release/codesign}
 curves=()
-for run in runs/retrain/$task-*-s*; do
+for run in runs/retrain/$task-{mee,nomee,mee-nodist,nomee-nodist}-s[0-9]*; do
   [ -e "$run/.done" ] || continue
   csv=$run/sweep-paper.csv
   if [ ! -e "$csv" ]; then

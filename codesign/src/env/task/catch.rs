@@ -24,9 +24,12 @@ pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
 
 /// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
 pub const TRAINING: TrainingDefaults = TrainingDefaults {
-    // Default training steps. BENCHMARKS.md: at 6 M steps the mean of three seeds went from
-    // 0.607 (learning rate 3e-4) to 0.777 (1e-4) and 0.832 (5e-5); 10 M steps at 5e-5 gave 0.853.
-    steps: 10_000_000,
+    // Default training steps: the authors' 5 M. Until 2026-12-23 ours were 10 M, which scored
+    // higher in the world before (BENCHMARKS.md: 0.853 over three seeds, against 0.832 at 6 M);
+    // on the authors' raw observations and rewards, seeds fell late in that budget, and at 5 M
+    // none did (BENCHMARKS.md, "Catch with Stable-Baselines3's value loss, and what the late
+    // fall loses").
+    steps: 5_000_000,
     // Default learning rate, below CleanRL's 3e-4: Catch's success rose only in the last stretch
     // of the annealed rate (BENCHMARKS.md).
     learning_rate: 5e-5,
