@@ -13,7 +13,7 @@ task=${1:?task}; mode=${2:-stochastic}; shift $(( $# < 2 ? $# : 2 ))
 bin=${CODESIGN:-target/release/codesign}
 list() {
   local cond=$1 out=()
-  for run in runs/retrain/$task-$cond-s*; do
+  for run in runs/retrain/$task-$cond-s[0-9]*; do
     [ -e "$run/.done" ] && out+=("$run")
   done
   (IFS=,; echo "${out[*]}")
