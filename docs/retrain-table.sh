@@ -31,6 +31,7 @@ label_of() {
       -nodist*) label+=", w/o dist."; rest=${rest#-nodist} ;;
       -authors-lr*) label+=", authors' learning rate"; rest=${rest#-authors-lr} ;;
       -sb3-loss*) label+=", SB3's value loss"; rest=${rest#-sb3-loss} ;;
+      -authors-batch*) label+=", authors' batch"; rest=${rest#-authors-batch} ;;
       *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
            label+=", ${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}
          else

@@ -7,6 +7,8 @@
 #                  Stable-Baselines3's default, in place of the task's
 #   -sb3-loss      Stable-Baselines3's value loss, docs/sb3-loss.json: no value clipping and
 #                  0.5 x MSE, in place of CleanRL's clipped 0.25 x MSE; the task's own rate
+#   -authors-batch the authors' batch, docs/authors-batch.json: one environment x 2,048 steps
+#                  per update, in place of 8 x 256 (the same samples per update)
 #   -<N>m          N million training steps in place of the task's default, the rate annealed
 #                  over them (e.g. -10m: Catch's default before 2026-12-23)
 # e.g. mee, nomee-nodist, mee-sb3-loss-10m.
@@ -18,29 +20,36 @@
 set -euo pipefail
 tasks=${1:?tasks}; conditions=${2:?conditions (described at the top of docs/retrain.sh)}; seeds=${3:?seeds}
 bin=${CODESIGN:-target/release/codesign}
+# A condition's `codesign train` flags, from its parts; exits on an unknown part.
+flags_of() {
+  local cond=$1 rest
+  case $cond in
+    nomee*) echo --no-mee; rest=${cond#nomee} ;;
+    mee*) rest=${cond#mee} ;;
+    *) echo "condition $cond: must start with mee or nomee" >&2; return 2 ;;
+  esac
+  while [ -n "$rest" ]; do
+    case $rest in
+      -nodist*) echo --sigma 0; rest=${rest#-nodist} ;;
+      -authors-lr*) echo --config docs/authors-lr.json; rest=${rest#-authors-lr} ;;
+      -sb3-loss*) echo --config docs/sb3-loss.json; rest=${rest#-sb3-loss} ;;
+      -authors-batch*) echo --config docs/authors-batch.json; rest=${rest#-authors-batch} ;;
+      *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
+           echo --steps "${BASH_REMATCH[1]}000000"; rest=${BASH_REMATCH[2]}
+         else
+           echo "condition $cond: unknown part $rest (see the top of docs/retrain.sh)" >&2; return 2
+         fi ;;
+    esac
+  done
+}
+for cond in $conditions; do flags_of "$cond" > /dev/null || exit 2; done
 for seed in $seeds; do
   for task in $tasks; do
     for cond in $conditions; do
       out=runs/retrain/$task-$cond-s$seed
       [ -e "$out/.done" ] && continue
-      flags=(--task "$task" --seed "$seed" --out "$out" --quiet)
-      rest=$cond
-      case $rest in
-        nomee*) flags+=(--no-mee); rest=${rest#nomee} ;;
-        mee*) rest=${rest#mee} ;;
-        *) echo "condition $cond: must start with mee or nomee" >&2; exit 2 ;;
-      esac
-      while [ -n "$rest" ]; do
-        case $rest in
-          -nodist*) flags+=(--sigma 0); rest=${rest#-nodist} ;;
-          -authors-lr*) flags+=(--config docs/authors-lr.json); rest=${rest#-authors-lr} ;;
-          -sb3-loss*) flags+=(--config docs/sb3-loss.json); rest=${rest#-sb3-loss} ;;
-          -[0-9]*m*)
-            [[ $rest =~ ^-([0-9]+)m(.*)$ ]] || { echo "condition $cond: bad step count" >&2; exit 2; }
-            flags+=(--steps "${BASH_REMATCH[1]}000000"); rest=${BASH_REMATCH[2]} ;;
-          *) echo "condition $cond: unknown part ${rest} (see the top of docs/retrain.sh)" >&2; exit 2 ;;
-        esac
-      done
+      # shellcheck disable=SC2207 # the flags hold no spaces
+      flags=(--task "$task" --seed "$seed" --out "$out" --quiet $(flags_of "$cond"))
       [ -e "$out/checkpoint.bin" ] && flags+=(--resume)
       start=$(date +%s)
       echo "$(date -Is) start $out"
