@@ -28,7 +28,7 @@ for run in runs/retrain/$task-mee-s[0-9]*; do
   design=$(tr -d ' \n' < "$search/best.json" | sed -E 's/.*"morphology":\[([^]]*)\].*/\1/')
   blob=$dir/hil/$(basename "$run" | sed "s/^$task-//").blob
   error=$("$bin" export --policy "$run" --from-optimize "$search" --out "$blob" --quiet |
-    sed -nE 's/.*max ([0-9.]+) %, p99 ([0-9.]+) %.*/\2 \/ \1 %/p')
+    sed -nE '/max [0-9.]+ %, p99 [0-9.]+ %/{s/.*max ([0-9.]+) %, p99 ([0-9.]+) %.*/\2 \/ \1 %/p;q}')
   float=$(rate --policy "$run" --morphology "$design")
   int8=$(rate --blob "$blob")
   arm=$(rate --blob "$blob" --fidelity arm)
