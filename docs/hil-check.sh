@@ -21,8 +21,8 @@ rate() { # evaluate's --json summary as "rate (low-high)"
 echo "| run | MTBO's design | float, training world | int8, training world | int8, HIL control path | int8 error p99 / max |"
 echo "|---|---|---|---|---|---|"
 i=0
-for run in runs/retrain/$task-mee-s[0-9]*; do
-  [ -e "$run/.done" ] || continue
+source "$(dirname "$0")/conditions.sh"
+for run in $(finished_runs "$task" mee); do
   search=$dir/mtbo-mee-p$i; i=$((i + 1))
   [ -e "$search/best.json" ] || { echo "$search: no best.json (run docs/paper-table.sh $task first)" >&2; exit 1; }
   design=$(tr -d ' \n' < "$search/best.json" | sed -E 's/.*"morphology":\[([^]]*)\].*/\1/')

@@ -10,8 +10,8 @@ set -euo pipefail
 task=${1:?task}
 bin=${CODESIGN:-target/release/codesign}
 curves=()
-for run in runs/retrain/$task-{mee,nomee,mee-nodist,nomee-nodist}-s[0-9]*; do
-  [ -e "$run/.done" ] || continue
+source "$(dirname "$0")/conditions.sh"
+for run in $(for c in mee nomee mee-nodist nomee-nodist; do finished_runs "$task" "$c"; done); do
   csv=$run/sweep-paper.csv
   if [ ! -e "$csv" ]; then
     start=$(date +%s)

@@ -11,13 +11,8 @@
 set -euo pipefail
 task=${1:?task}; mode=${2:-stochastic}; shift $(( $# < 2 ? $# : 2 ))
 bin=${CODESIGN:-target/release/codesign}
-list() {
-  local cond=$1 out=()
-  for run in runs/retrain/$task-$cond-s[0-9]*; do
-    [ -e "$run/.done" ] && out+=("$run")
-  done
-  (IFS=,; echo "${out[*]}")
-}
+source "$(dirname "$0")/conditions.sh"
+list() { finished_runs "$task" "$1" | paste -sd, -; }
 mee=$(list mee); nomee=$(list nomee)
 [ -n "$mee" ] && [ -n "$nomee" ] || { echo "no finished runs of $task in runs/retrain" >&2; exit 1; }
 flags=(--task "$task" --mee-policies "$mee" --no-mee-policies "$nomee" --quiet)

@@ -18,29 +18,7 @@ seeds=${4:-}
 policy=${5:-}
 shift $(($# < 5 ? $# : 5))
 bin=${CODESIGN:-target/release/codesign}
-# A condition's label from its parts (docs/retrain.sh), e.g. mee-nodist: "w/ MEE, w/o dist.".
-label_of() {
-  local rest label
-  case $1 in
-    nomee*) label="w/o MEE"; rest=${1#nomee} ;;
-    mee*) label="w/ MEE"; rest=${1#mee} ;;
-    *) echo "$1"; return ;;
-  esac
-  while [ -n "$rest" ]; do
-    case $rest in
-      -nodist*) label+=", w/o dist."; rest=${rest#-nodist} ;;
-      -authors-lr*) label+=", authors' learning rate"; rest=${rest#-authors-lr} ;;
-      -sb3-loss*) label+=", SB3's value loss"; rest=${rest#-sb3-loss} ;;
-      -authors-batch*) label+=", authors' batch"; rest=${rest#-authors-batch} ;;
-      *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
-           label+=", ${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}
-         else
-           echo "$1"; return
-         fi ;;
-    esac
-  done
-  echo "$label"
-}
+source "$(dirname "$0")/conditions.sh"
 echo "| task | condition | seeds | success per seed | mean | std |"
 echo "|---|---|---|---|---|---|"
 for task in $tasks; do
@@ -48,7 +26,7 @@ for task in $tasks; do
     if [ -n "$seeds" ]; then
       runs=(); for s in $seeds; do runs+=("runs/retrain/$task-$cond-s$s"); done
     else
-      runs=(runs/retrain/$task-$cond-s[0-9]*)
+      mapfile -t runs < <(finished_runs "$task" "$cond")
     fi
     rates=()
     for run in "${runs[@]}"; do
@@ -57,7 +35,7 @@ for task in $tasks; do
       rates+=("$(printf '%s' "$out" | sed -E 's/.*"success_rate":([0-9.eE+-]+).*/\1/')")
     done
     [ ${#rates[@]} -gt 0 ] || continue
-    label=$(label_of "$cond")
+    label=$(condition_label "$cond")
     printf '%s\n' "${rates[@]}" | awk -v task="$task" -v label="$label" '
       { x[NR] = $1; s += $1 }
       END {
