@@ -10,6 +10,9 @@
 #                  0.5 x MSE, in place of CleanRL's clipped 0.25 x MSE; the task's own rate
 #   -authors-batch the authors' batch, docs/authors-batch.json: one environment x 2,048 steps
 #                  per update, in place of 8 x 256 (the same samples per update)
+#   -authors-shaping  the authors' form of the intrinsic reward, docs/authors-shaping.json
+#                  (Catch only: the landing point fixed at the start, the basket's frame origin;
+#                  docs/tasks.md, Catch, r_int)
 #   -<N>m          N million training steps in place of the task's default, the rate annealed
 #                  over them (e.g. -10m: Catch's default before 2026-12-23)
 # e.g. mee, nomee-nodist, mee-sb3-loss-10m. A run is runs/retrain/<task>-<condition>-s<seed>.
@@ -29,6 +32,7 @@ condition_parts() {
       -authors-lr*) echo "--config docs/authors-lr.json|authors' learning rate"; rest=${rest#-authors-lr} ;;
       -sb3-loss*) echo "--config docs/sb3-loss.json|SB3's value loss"; rest=${rest#-sb3-loss} ;;
       -authors-batch*) echo "--config docs/authors-batch.json|authors' batch"; rest=${rest#-authors-batch} ;;
+      -authors-shaping*) echo "--config docs/authors-shaping.json|authors' shaping"; rest=${rest#-authors-shaping} ;;
       *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
            echo "--steps ${BASH_REMATCH[1]}000000|${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}
          else

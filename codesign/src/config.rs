@@ -9,6 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use shared::task::TaskId;
 
+use crate::env::task::Shaping;
 use crate::error::{Error, Result};
 use crate::ppo::train::PpoConfig;
 
@@ -26,6 +27,10 @@ pub struct TrainConfig {
     pub mee_weight: f64,
     /// Episode horizon, policy actions. Default the task's (`codesign tasks`).
     pub horizon: u32,
+    /// The intrinsic reward's form: `"ours"` (the default, left out of `config.json`) or
+    /// `"authors"`, the authors' code's (Catch only; `docs/tasks.md`, Catch, `r_int`).
+    #[serde(default, skip_serializing_if = "Shaping::is_ours")]
+    pub shaping: Shaping,
 }
 
 impl TrainConfig {
@@ -47,6 +52,7 @@ impl TrainConfig {
             sigma: spec.disturbance.train_sigma,
             mee_weight: spec.mee_reward_weight,
             horizon: spec.timing.horizon_actions,
+            shaping: Shaping::Ours,
         }
     }
 
@@ -65,6 +71,12 @@ impl TrainConfig {
         merge(&mut base, over);
         let c: TrainConfig = serde_json::from_value(base).map_err(bad)?;
         c.check()?;
+        if !c.shaping.exists_for(task) {
+            return Err(Error::setting(
+                "shaping",
+                format!(" \"authors\" is Catch's alone; {task} has one form, \"ours\""),
+            ));
+        }
         Ok(c)
     }
 
@@ -288,5 +300,29 @@ mod tests {
         }
         assert_eq!(refused(r#"{"ppo": {"epochs": 0}}"#), Some("ppo.epochs"));
         assert_eq!(refused(r#"{"ppo": {"num_envs": 0}}"#), Some("ppo.num_envs"));
+    }
+
+    #[test]
+    fn the_authors_shaping_is_catchs_alone_and_the_default_stays_out_of_the_file() {
+        let c = TrainConfig::with_overrides(TaskId::Catch, r#"{"shaping": "authors"}"#).unwrap();
+        assert_eq!(c.shaping, Shaping::Authors);
+        assert!(
+            serde_json::to_string(&c)
+                .unwrap()
+                .contains(r#""shaping":"authors""#)
+        );
+        // Our form is the default and is not written: older runs' config.json stays the same.
+        let ours = TrainConfig::defaults(TaskId::Catch);
+        assert_eq!(ours.shaping, Shaping::Ours);
+        assert!(!serde_json::to_string(&ours).unwrap().contains("shaping"));
+        assert_eq!(refused(r#"{"shaping": "authors"}"#), Some("shaping"));
+        assert_eq!(refused(r#"{"shaping": "ours"}"#), None);
+        assert!(matches!(
+            TrainConfig::with_overrides(TaskId::Catch, r#"{"shaping": "theirs"}"#),
+            Err(Error::Setting {
+                setting: "--config",
+                ..
+            })
+        ));
     }
 }

@@ -382,9 +382,12 @@ pub fn controller_episode(
     let (mut mee, mut periods, mut cycles) = (0.0, 0u32, 0u64);
     let mut caging = CagingScore::default();
     let rules = crate::env::task::rules(config.task);
+    // Only the MEE term is read here: the shaping does not matter.
     let episode = crate::env::task::Episode {
         morphology: morphology.clone(),
         shape,
+        start: state,
+        shaping: crate::env::task::Shaping::Ours,
     };
     let mut opened = state;
     loop {
@@ -724,14 +727,17 @@ pub(crate) mod tests {
 
     /// How a trained Catch policy's evaluation episodes end: caught and held (success), caught
     /// and then lost, never caught, or at the horizon; with the longest run of caged steps
-    /// (MEE > 0) of each failure; then the approach: the episodes caught, the mean action index
-    /// of their first caged step, the mean |action| (clipped to the action range, as the world
-    /// clips it) over every episode's actions before its first caged step (all of them if it has
-    /// none), and the success per shape. The policy comes from `CCO_POLICY` (a `train` checkpoint;
-    /// tests run in `codesign/`, so give an absolute path):
+    /// (MEE > 0) of each failure and how many of each kind ended with the object past the
+    /// world's x bounds (carried there in the basket, or thrown); then the approach: the
+    /// episodes caught, the mean action index of their first caged step, the mean |action|
+    /// (clipped to the action range, as the world clips it) over every episode's actions before
+    /// its first caged step (all of them if it has none), and the success per shape. The policy
+    /// comes from `CCO_POLICY` (a `train` checkpoint; tests run in `codesign/`, so give an
+    /// absolute path):
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
     /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
-    /// episode's end"). Its successes must be the evaluation's of the same episodes.
+    /// episode's end"). Its successes must be the evaluation's of the same episodes. `CCO_SIGMA`
+    /// sets the disturbance (default: the training sigma, 0.5).
     #[test]
     #[ignore]
     fn catch_failures_of_a_trained_policy_by_kind() {
@@ -739,8 +745,14 @@ pub(crate) mod tests {
         let bytes = std::fs::read(&path).expect("the checkpoint reads");
         let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
         let policy = FloatPolicy::of(&c, Sampling::Mean);
-        let cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        let mut cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        if let Ok(s) = std::env::var("CCO_SIGMA") {
+            cfg.sigma = s.parse().expect("CCO_SIGMA is a number");
+            assert!(cfg.sigma >= 0.0, "CCO_SIGMA is at least 0");
+        }
         let mut kinds = std::collections::BTreeMap::new();
+        // Failures by kind that ended with the object past the world's x bounds.
+        let mut outside = std::collections::BTreeMap::new();
         // Caught episodes, the sum of their first caged steps' indices, and the sum and count of
         // |action| before each episode's first caged step.
         let (mut caught, mut first_sum, mut speed, mut approach) = (0u32, 0u64, 0.0, 0u64);
@@ -776,8 +788,17 @@ pub(crate) mod tests {
                     };
                 }
             };
+            // Where the object is at the end: past the world's x bounds (the basket carried it
+            // or it flew there) or not.
+            let out = (obs[0] * 40.0).abs() >= 40.0;
             if kind != "success" {
-                eprintln!("episode {i}: {kind}, longest caged run {longest} steps");
+                eprintln!(
+                    "episode {i}: {kind}, longest caged run {longest} steps{}",
+                    if out { ", object out of x bounds" } else { "" }
+                );
+                if out {
+                    *outside.entry(kind).or_insert(0) += 1;
+                }
             }
             *kinds.entry(kind).or_insert(0) += 1;
             let tally = per_shape.entry(shape).or_insert((0u32, 0u32));
@@ -788,7 +809,8 @@ pub(crate) mod tests {
                 first_sum += t;
             }
         }
-        eprintln!("{path}: {kinds:?}");
+        eprintln!("{path}, sigma {}: {kinds:?}", cfg.sigma);
+        eprintln!("of them ending with the object past x = +-40: {outside:?}");
         eprintln!(
             "caught {caught} of 250, first caged at action {:.0} on average; mean |action| before \
              it {:.3}; success per shape (successes, episodes) {per_shape:?}",

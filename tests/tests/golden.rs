@@ -22,7 +22,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "catch",
         [
-            "9b0fe303085505a7cc3d53cd91d6d3910d640487c7d20589abc96abde29890df",
+            "f07f90860b1ff71a164169dd28c53a2e8ed4fb5efbcb5e60ab4d731bcb30360d",
             "ebd5a690355eda8da365de5c1a8ebc5fe7ab2b24a00a1eacc4631e1d07764ed1",
             "fa2e0a5fcb8647bdd28fcd982bf4a88b2d56929b70be42ba11285b5a4377448a",
             "8de458cfa0106cfece9b31fa805e9463128e980136d058b541f0eb16affe661a",
@@ -32,7 +32,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "vpush",
         [
-            "137418b188f2b1b55203e70078c2a77d3a137cf8bdbb37018e7d14d43b66faf5",
+            "a085c02bbcca6443a3b3b0fb238576eaed66da52f3be2500b9a824440aabefd1",
             "c9d76bae33e09fa8ff014f9ef5c8cbaa0ee01a339140ec8e8e51864f0defed61",
             "b2fb7117e6093c2df5f6b39de18fb258fc68d02a3635f059eda67a25f949431b",
             "ef1bacb3174ec7e13eac1de64475ba18c09cba37dd018cec3ccf5d4e4ff642fa",
@@ -42,7 +42,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "b04a260b23b8f7fe5ae428b8373b7dcc50d45638e064da7b1ea37c79509208a2",
+            "f2bf14de2bac2aacc32d3aea937164afbaa744c20b4e14606ff459912b767fde",
             "e37431d2a699a70a1a484ab2a1b6753b10f8204599fd5789964f7c02287ff924",
             "2fc894f1751c0754d04443322ab0f9a32945d18a9aae7cbe42b1bfef5eec033e",
             "7b3554595046985bd209b7eadb870d61202b662d8f59671cfc75af7dc5c32816",
@@ -52,7 +52,7 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "scoop",
         [
-            "8105a78dc5ea3b12405ab649b898e6fe45eb63a21cc6f1f5cc465a397f0a12a5",
+            "b68b9354396dbad161eab14642e785feea411eb3393c6f375564d86b894c2f3d",
             "61c46207bab99eb5190dde3d4146fcdae6e4d9d9427c88ed191b7e50c361d29e",
             "a79f583495d2e5da1fc707aa11cd34460f4e225d7ec31649ac12145e1fc36566",
             "f123e7e3ad561732c9b77f8e10ac55e615e4fd7f85c6b9999607eeda72752e55",

@@ -6,12 +6,15 @@ use shared::blob::crc32;
 use shared::task::TaskId;
 
 use super::train::TrainState;
+use crate::env::task::Shaping;
 
 /// The first eight bytes of a checkpoint.
 pub const MAGIC: [u8; 8] = *b"CCOPCKPT";
-/// The format version written. Version 2 added the normalisation switches to the
-/// hyperparameters; version 1 is still read, with both switches on (how every such run trained).
-pub const VERSION: u16 = 2;
+/// The format version written. Version 3 added the intrinsic reward's form to the environment
+/// settings, version 2 the normalisation switches to the hyperparameters; version 2 is still
+/// read with our form, version 1 with our form and both switches on (how every such run
+/// trained).
+pub const VERSION: u16 = 3;
 /// No checkpoint is larger (a 2 x 256 network is under 2 MB).
 pub const MAX_LEN: usize = 64 << 20;
 
@@ -26,6 +29,8 @@ pub struct EnvSettings {
     pub mee_weight: f64,
     /// Episode horizon, actions.
     pub horizon: u32,
+    /// The intrinsic reward's form (format 3 on; before, ours).
+    pub shaping: Shaping,
 }
 
 /// A checkpoint.
@@ -88,7 +93,7 @@ impl Checkpoint {
             return Err(CheckpointError::BadMagic);
         }
         let version = u16::from_le_bytes([bytes[8], bytes[9]]);
-        if version != VERSION && version != 1 {
+        if !(1..=VERSION).contains(&version) {
             return Err(CheckpointError::Version(version));
         }
         let end = bytes.len() - 4;
@@ -100,15 +105,62 @@ impl Checkpoint {
         }
         let payload = &bytes[10..end];
         let bad = |e: postcard::Error| CheckpointError::Payload(e.to_string());
-        let c: Checkpoint = if version == 1 {
-            postcard::from_bytes::<v1::Checkpoint>(payload)
+        let c: Checkpoint = match version {
+            1 => postcard::from_bytes::<v1::Checkpoint>(payload)
                 .map_err(bad)?
-                .into()
-        } else {
-            postcard::from_bytes(payload).map_err(bad)?
+                .into(),
+            2 => postcard::from_bytes::<v2::Checkpoint>(payload)
+                .map_err(bad)?
+                .into(),
+            _ => postcard::from_bytes(payload).map_err(bad)?,
         };
         c.task()?;
         Ok(c)
+    }
+}
+
+/// Format 2's layout, whose environment settings lacked the reward's form: read into today's
+/// with our form.
+mod v2 {
+    use serde::Deserialize;
+
+    use crate::env::task::Shaping;
+    use crate::ppo::train::TrainState;
+
+    /// The environment settings of formats 1 and 2.
+    #[derive(Deserialize)]
+    pub struct EnvSettings {
+        task: u8,
+        sigma: f64,
+        mee_weight: f64,
+        horizon: u32,
+    }
+
+    impl From<EnvSettings> for super::EnvSettings {
+        fn from(e: EnvSettings) -> Self {
+            super::EnvSettings {
+                task: e.task,
+                sigma: e.sigma,
+                mee_weight: e.mee_weight,
+                horizon: e.horizon,
+                shaping: Shaping::Ours,
+            }
+        }
+    }
+
+    #[derive(Deserialize)]
+    pub struct Checkpoint {
+        env: EnvSettings,
+        state: TrainState,
+    }
+
+    impl From<Checkpoint> for super::Checkpoint {
+        fn from(c: Checkpoint) -> Self {
+            super::Checkpoint {
+                env: c.env.into(),
+                state: c.state,
+            }
+        }
     }
 }
 
@@ -118,7 +170,7 @@ mod v1 {
 
     use serde::Deserialize;
 
-    use super::EnvSettings;
+    use super::v2::EnvSettings;
     use crate::env::EpisodeRecord;
     use crate::ppo::adam::Adam;
     use crate::ppo::agent::{Agent, LossConfig};
@@ -168,7 +220,7 @@ mod v1 {
             let s = c.state;
             let k = s.config;
             super::Checkpoint {
-                env: c.env,
+                env: c.env.into(),
                 state: TrainState {
                     config: PpoConfig {
                         num_envs: k.num_envs,
@@ -222,6 +274,7 @@ mod tests {
                 sigma: 0.5,
                 mee_weight: 1.0,
                 horizon: 300,
+                shaping: Shaping::Authors,
             },
             state: TrainState {
                 obs_stats: crate::ppo::normalize::RunningStats::new(3),
@@ -253,10 +306,14 @@ mod tests {
         assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
         let payload = postcard::to_stdvec(&c).unwrap();
         assert_eq!(
-            Checkpoint::decode(&framed(3, &payload)),
-            Err(CheckpointError::Version(3))
+            Checkpoint::decode(&framed(4, &payload)),
+            Err(CheckpointError::Version(4))
         );
-        // A format-2 payload is not a format-1 one.
+        assert_eq!(
+            Checkpoint::decode(&framed(0, &payload)),
+            Err(CheckpointError::Version(0))
+        );
+        // A format-3 payload is not a format-1 one.
         assert!(matches!(
             Checkpoint::decode(&framed(1, &payload)),
             Err(CheckpointError::Payload(_))
@@ -288,7 +345,29 @@ mod tests {
             "{}",
             c.state.obs_stats.count
         );
-        // Written again, it is format 2 and reads back the same.
+        assert_eq!(c.env.shaping, Shaping::Ours);
+        // Written again, it is today's format and reads back the same.
+        let again = c.encode();
+        assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
+        assert_eq!(Checkpoint::decode(&again).unwrap(), c);
+    }
+
+    #[test]
+    fn a_format_2_checkpoint_reads_with_our_shaping() {
+        // Written by the last format-2 build (b2034e8, 2026-12-23):
+        // `codesign train --task catch --steps 512 --seed 5` with the config above.
+        let bytes = include_bytes!("../../tests/data/checkpoint-format2.bin");
+        assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 2);
+        let c = Checkpoint::decode(bytes).unwrap();
+        assert_eq!(c.task(), Ok(TaskId::Catch));
+        assert_eq!(c.env.shaping, Shaping::Ours);
+        assert_eq!(
+            (c.state.seed, c.state.global_step, c.state.update),
+            (5, 512, 2)
+        );
+        assert_eq!(c.state.config.hidden, [4]);
+        // Catch trains without normalisation: format 2 kept the switches.
+        assert!(!c.state.config.normalize_obs && !c.state.config.normalize_reward);
         let again = c.encode();
         assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
         assert_eq!(Checkpoint::decode(&again).unwrap(), c);

@@ -52,10 +52,17 @@ pub struct Training {
 pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv> {
     let task = TaskId::from_code(env.task)
         .ok_or_else(|| Error::Request(format!("unknown task code {}", env.task)))?;
+    if !env.shaping.exists_for(task) {
+        return Err(Error::Request(format!(
+            "the run's reward form {:?} is not one {task} has",
+            env.shaping
+        )));
+    }
     let mut cfg = TaskEnvConfig::new(task);
     cfg.sigma = env.sigma;
     cfg.mee_weight = env.mee_weight;
     cfg.horizon = env.horizon;
+    cfg.shaping = env.shaping;
     let envs: Vec<Box<dyn Env>> = (0..num_envs)
         .map(|_| Box::new(TaskEnv::new(cfg.clone())) as Box<dyn Env>)
         .collect();
@@ -129,6 +136,7 @@ pub fn run(a: &Training) -> Result<Checkpoint> {
             sigma: cfg.sigma,
             mee_weight: cfg.mee_weight,
             horizon: cfg.horizon,
+            shaping: cfg.shaping,
         };
         let envs = make_envs(&env, cfg.ppo.num_envs, a.seed)?;
         (

@@ -1,11 +1,14 @@
 //! Catch's rules *(ref)*: the intrinsic reward rewards the basket closing on the object's
 //! predicted landing point and the action approaching the velocity that gets it there; success
 //! is the object in the basket for 250 of the episode's actions (counted, not in a row, as the
-//! authors count them), and lasts to the episode's end.
+//! authors count them), and lasts to the episode's end. With [`Shaping::Authors`] the intrinsic
+//! reward is the authors' code's (`envs/ucatch_env.py`, `_compute_reward`; `sim/ucatch_sim.py`,
+//! `setup`): the landing point fixed at the start, the basket's frame origin, and the desired
+//! velocity in world units per second against the action in [-1, 1].
 
 use shared::wire::RobotState;
 
-use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults};
+use super::{Episode, Evaluated, Progress, Rules, Shaping, TrainingDefaults};
 
 /// Weight of the landing-gap progress (term a), per world unit *(ref)*.
 pub const LANDING_WEIGHT: f64 = 1.0;
@@ -20,6 +23,18 @@ pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
     let h = (y - s.tool_xy()[1]).max(0.0);
     let t = (vy + (vy * vy + 2.0 * g * h).sqrt()) / g;
     (x + vx * t, t)
+}
+
+/// The authors' fixed prediction, from the episode's start: the fall time to 5 units above the
+/// basket's frame (their "+5 offset"), the landing x the object's start velocity reaches in it,
+/// and the vertical velocity of a fall from the start to the frame's height *(ref)*.
+pub(crate) fn authors_landing(start: &RobotState) -> (f64, f64) {
+    let [x0, y0] = start.object_xy();
+    let vx0 = start.object_twist[0];
+    let y_frame = start.tool_xy()[1];
+    let g = shared::task::GRAVITY;
+    let fall = (2.0 * (y0 - (y_frame + 5.0)).max(0.0) / g).sqrt();
+    (x0 + vx0 * fall, -(2.0 * g * (y0 - y_frame).max(0.0)).sqrt())
 }
 
 /// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
@@ -46,8 +61,24 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
 pub struct Catch;
 
 impl Rules for Catch {
-    /// a: |landing x - basket centre|; b: |desired action - last action|.
+    /// Ours: a = |landing x - basket centre| (the landing predicted from the object's state
+    /// now), b = |desired action - last action|. The authors': a = |fixed landing x - basket
+    /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
+    /// fixed landing over the time the object's vertical velocity takes to reach the fixed
+    /// landing velocity.
     fn progress(&self, ep: &Episode, s: &RobotState, _mee: f64, last_action: f64) -> Progress {
+        if ep.shaping == Shaping::Authors {
+            let (x_land, vy_land) = authors_landing(&ep.start);
+            let x = s.tool_xy()[0];
+            let g = shared::task::GRAVITY;
+            let t = ((vy_land - s.object_twist[1]).abs() / g).max(1e-3);
+            let v_des = -(x - x_land) / t;
+            return Progress {
+                a: (x_land - x).abs(),
+                b: (v_des - last_action).abs(),
+                c: 0.0,
+            };
+        }
         let d = ep.morphology.values();
         let (x_land, t_land) = landing(s);
         let centre = s.tool_xy()[0] + d[0] / 2.0;
@@ -72,5 +103,69 @@ impl Rules for Catch {
 
     fn training(&self) -> TrainingDefaults {
         TRAINING
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared::task::{Morphology, ShapeId, TaskId};
+
+    /// The object at `o` with velocity `v`, the basket's frame at `basket`.
+    fn state(o: [f64; 2], v: [f64; 2], basket: [f64; 2]) -> RobotState {
+        let mut s = RobotState::ZERO;
+        (s.object_pose[0], s.object_pose[1]) = (o[0], o[1]);
+        (s.object_twist[0], s.object_twist[1]) = (v[0], v[1]);
+        (s.tool_pose[0], s.tool_pose[1]) = (basket[0], basket[1]);
+        s
+    }
+
+    fn episode(start: RobotState, shaping: Shaping) -> Episode {
+        Episode {
+            morphology: Morphology::midpoint(TaskId::Catch),
+            shape: ShapeId(0),
+            start,
+            shaping,
+        }
+    }
+
+    #[test]
+    fn the_authors_shaping_aims_the_basket_frame_at_a_landing_fixed_at_the_start() {
+        let g = shared::task::GRAVITY;
+        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
+        let ep = episode(start, Shaping::Authors);
+        // Their numbers: a fall of sqrt(2 (50 - 10) / g) s to the landing x, and the vertical
+        // velocity of a fall of 45 units.
+        let x_land = -30.0 + 10.0 * (80.0 / g).sqrt();
+        let vy_land = -(2.0 * g * 45.0).sqrt();
+        let p = Catch.progress(&ep, &start, 0.0, 0.0);
+        assert!((p.a - (25.0 - x_land)).abs() < 1e-12, "{p:?}");
+        let v_des = -(25.0 - x_land) / (vy_land.abs() / g);
+        assert!((p.b - v_des.abs()).abs() < 1e-12, "{p:?}");
+        // Mid-fall, kicked to a faster vx: the landing does not move; the time left shrinks.
+        let later = state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]);
+        let q = Catch.progress(&ep, &later, 0.0, -1.0);
+        assert!((q.a - (10.0 - x_land)).abs() < 1e-12, "{q:?}");
+        let v_des = -(10.0 - x_land) / ((vy_land + 15.0).abs() / g);
+        assert!((q.b - (v_des + 1.0).abs()).abs() < 1e-12, "{q:?}");
+        // Ours follows the object's state now: the kick moves its landing.
+        let ours = episode(start, Shaping::Ours);
+        let slow = Catch.progress(&ours, &later, 0.0, -1.0);
+        let fast = Catch.progress(
+            &ours,
+            &state([-10.0, 30.0], [18.0, -15.0], [10.0, 5.0]),
+            0.0,
+            -1.0,
+        );
+        assert!(slow.a != fast.a, "{slow:?} {fast:?}");
+        // Closing on the landing point pays in both forms.
+        let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
+        for ep in [ep, ours] {
+            let r = Catch.intrinsic(
+                Catch.progress(&ep, &later, 0.0, -1.0),
+                Catch.progress(&ep, &nearer, 0.0, -1.0),
+            );
+            assert!(r > 0.0, "{:?}: {r}", ep.shaping);
+        }
     }
 }

@@ -47,6 +47,33 @@ pub struct TaskEnvConfig {
     pub shape: Option<ShapeId>,
     /// World fidelity (training: kinematic).
     pub fidelity: Fidelity,
+    /// Which form of the task's intrinsic reward trains (only Catch has two).
+    pub shaping: Shaping,
+}
+
+/// The form of a task's intrinsic reward: ours, or the authors' code's where ours differs from
+/// it (`docs/tasks.md` says how, per task). Only Catch has an authors' form today; every other
+/// task's is the same in both.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shaping {
+    /// The task module's own form.
+    #[default]
+    Ours,
+    /// The authors' form.
+    Authors,
+}
+
+impl Shaping {
+    /// The default (for `skip_serializing_if`, which keeps older runs' files byte for byte).
+    pub fn is_ours(&self) -> bool {
+        *self == Shaping::Ours
+    }
+
+    /// Whether `task` has this form: every task has its own, Catch alone the authors'.
+    pub fn exists_for(self, task: TaskId) -> bool {
+        self == Shaping::Ours || task == TaskId::Catch
+    }
 }
 
 impl TaskEnvConfig {
@@ -61,6 +88,7 @@ impl TaskEnvConfig {
             morphology: None,
             shape: None,
             fidelity: Fidelity::Kinematic,
+            shaping: Shaping::Ours,
         }
     }
 }
@@ -77,13 +105,17 @@ pub struct Progress {
     pub c: f64,
 }
 
-/// What the design and shape of an episode are, for a task's rules.
+/// What the design, shape and start of an episode are, for a task's rules.
 #[derive(Clone, Debug)]
 pub struct Episode {
     /// The design.
     pub morphology: Morphology,
     /// The object's shape.
     pub shape: ShapeId,
+    /// The world's state at the episode's start.
+    pub start: RobotState,
+    /// The intrinsic reward's form.
+    pub shaping: Shaping,
 }
 
 /// One task's rules over its world: the progress terms its intrinsic reward rewards reducing,
@@ -145,6 +177,8 @@ pub struct TaskEnv {
     morphology: Morphology,
     shape: ShapeId,
     judge: Option<Judge>,
+    /// The world's state at the episode's start.
+    start: RobotState,
     last_action: f64,
     prev: Progress,
     /// The success reward was paid this episode (Catch's and Scoop's success last to the
@@ -172,6 +206,7 @@ impl TaskEnv {
             morphology,
             shape: ShapeId(0),
             judge: None,
+            start: RobotState::ZERO,
             last_action: 0.0,
             prev: Progress::default(),
             paid: false,
@@ -206,6 +241,8 @@ impl TaskEnv {
         Episode {
             morphology: self.morphology.clone(),
             shape: self.shape,
+            start: self.start,
+            shaping: self.config.shaping,
         }
     }
 }
@@ -254,6 +291,7 @@ impl Env for TaskEnv {
         self.last_action = 0.0;
         self.paid = false;
         let state = scene.state();
+        self.start = state;
         self.judge = Some(Judge::new(
             self.config.task,
             self.morphology.clone(),

@@ -168,6 +168,8 @@ mod tests {
             morphology: Morphology::new(TaskId::Scoop, &[LENGTH, CURVATURE]).unwrap(),
             // The smallest cube, half side 0.010 m.
             shape: ShapeId(0),
+            start: RobotState::ZERO,
+            shaping: crate::env::task::Shaping::Ours,
         }
     }
 
