@@ -42,10 +42,15 @@ condition_parts() {
   done
 }
 
-# A condition's `codesign train` flags, space-separated (none holds a space).
+# A condition's `codesign train` flags, space-separated (none holds a space); status 2 on a
+# condition with two parts that each give a config file (`train` takes one --config).
 condition_flags() {
   local parts
   parts=$(condition_parts "$1") || return 2
+  if [ "$(printf '%s\n' "$parts" | grep -c -- '--config')" -gt 1 ]; then
+    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping" >&2
+    return 2
+  fi
   printf '%s\n' "$parts" | cut -d'|' -f1 | tr '\n' ' '
 }
 
