@@ -52,8 +52,8 @@ pub struct TaskEnvConfig {
 }
 
 /// The form of a task's intrinsic reward: ours, or the authors' code's where ours differs from
-/// it (`docs/tasks.md` says how, per task). Only Catch has an authors' form today; every other
-/// task's is the same in both.
+/// it (`docs/tasks.md` says how, per task). Only Catch has an authors' form today; the other
+/// tasks have ours alone, and a config asking them for the authors' is refused.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shaping {
