@@ -320,6 +320,13 @@ mod tests {
         ));
     }
 
+    /// An older format's checkpoint, written again, is today's format and reads back the same.
+    fn rewrites_in_todays_format(c: &Checkpoint) {
+        let again = c.encode();
+        assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
+        assert_eq!(&Checkpoint::decode(&again).unwrap(), c);
+    }
+
     #[test]
     fn a_format_1_checkpoint_reads_with_both_normalisations_on() {
         // Written by the last format-1 build: `codesign train --task vpush --steps 512 --seed 5`
@@ -346,10 +353,7 @@ mod tests {
             c.state.obs_stats.count
         );
         assert_eq!(c.env.shaping, Shaping::Ours);
-        // Written again, it is today's format and reads back the same.
-        let again = c.encode();
-        assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
-        assert_eq!(Checkpoint::decode(&again).unwrap(), c);
+        rewrites_in_todays_format(&c);
     }
 
     #[test]
@@ -368,8 +372,6 @@ mod tests {
         assert_eq!(c.state.config.hidden, [4]);
         // Catch trains without normalisation: format 2 kept the switches.
         assert!(!c.state.config.normalize_obs && !c.state.config.normalize_reward);
-        let again = c.encode();
-        assert_eq!(u16::from_le_bytes([again[8], again[9]]), VERSION);
-        assert_eq!(Checkpoint::decode(&again).unwrap(), c);
+        rewrites_in_todays_format(&c);
     }
 }
