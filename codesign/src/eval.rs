@@ -725,13 +725,31 @@ pub(crate) mod tests {
         assert!(any > 0.9, "{any}");
     }
 
+    /// The Catch diagnostics' inputs: the checkpoint `CCO_POLICY` names (its path and the
+    /// checkpoint), and Catch's evaluation world with the checkpoint's MEE weight (so printed
+    /// rewards are its training's) at `CCO_SIGMA` (default: the training sigma, 0.5).
+    fn catch_diagnostic_inputs() -> (String, crate::ppo::checkpoint::Checkpoint, TaskEnvConfig) {
+        let path = std::env::var("CCO_POLICY").expect("CCO_POLICY names a Catch checkpoint");
+        let bytes = std::fs::read(&path).expect("the checkpoint reads");
+        let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
+        let mut cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
+        cfg.mee_weight = c.env.mee_weight;
+        if let Ok(s) = std::env::var("CCO_SIGMA") {
+            cfg.sigma = s.parse().expect("CCO_SIGMA is a number");
+            assert!(cfg.sigma >= 0.0, "CCO_SIGMA is at least 0");
+        }
+        (path, c, cfg)
+    }
+
     /// How a trained Catch policy's evaluation episodes end: caught and held (success), caught
     /// and then lost, never caught, or at the horizon; with the longest run of caged steps
     /// (MEE > 0) of each failure and how many of each kind ended with the object past the
     /// world's x bounds (carried there in the basket, or thrown); then the approach: the
     /// episodes caught, the mean action index of their first caged step, the mean |action|
     /// (clipped to the action range, as the world clips it) over every episode's actions before
-    /// its first caged step (all of them if it has none), and the success per shape. The policy
+    /// its first caged step (all of them if it has none), and the success per shape; and how many
+    /// of the caught-then-lost episodes the same policy would have kept by commanding the basket
+    /// to rest a few actions after the catch. The policy
     /// comes from `CCO_POLICY` (a `train` checkpoint; tests run in `codesign/`, so give an
     /// absolute path):
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
@@ -741,15 +759,8 @@ pub(crate) mod tests {
     #[test]
     #[ignore]
     fn catch_failures_of_a_trained_policy_by_kind() {
-        let path = std::env::var("CCO_POLICY").expect("CCO_POLICY names a Catch checkpoint");
-        let bytes = std::fs::read(&path).expect("the checkpoint reads");
-        let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
+        let (path, c, cfg) = catch_diagnostic_inputs();
         let policy = FloatPolicy::of(&c, Sampling::Mean);
-        let mut cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
-        if let Ok(s) = std::env::var("CCO_SIGMA") {
-            cfg.sigma = s.parse().expect("CCO_SIGMA is a number");
-            assert!(cfg.sigma >= 0.0, "CCO_SIGMA is at least 0");
-        }
         let mut kinds = std::collections::BTreeMap::new();
         // Failures by kind that ended with the object past the world's x bounds.
         let mut outside = std::collections::BTreeMap::new();
@@ -758,6 +769,8 @@ pub(crate) mod tests {
         let (mut caught, mut first_sum, mut speed, mut approach) = (0u32, 0u64, 0.0, 0u64);
         // Successes and episodes per shape.
         let mut per_shape = std::collections::BTreeMap::new();
+        // The caught-then-lost episodes, with their first caged action.
+        let mut lost = Vec::new();
         for i in 0..250u64 {
             let mut env = TaskEnv::new(cfg.clone());
             let mut obs = vec![0.0; env.obs_dim()];
@@ -807,6 +820,9 @@ pub(crate) mod tests {
             if let Some(t) = first {
                 caught += 1;
                 first_sum += t;
+                if kind == "caught, then lost" {
+                    lost.push((i, t));
+                }
             }
         }
         eprintln!("{path}, sigma {}: {kinds:?}", cfg.sigma);
@@ -817,6 +833,46 @@ pub(crate) mod tests {
             first_sum as f64 / f64::from(caught.max(1)),
             speed / approach as f64,
         );
+        // Would stopping have kept them? Each lost episode replayed with the basket commanded to
+        // rest `k` actions after its first caged one.
+        let mut any = vec![false; lost.len()];
+        for k in [0u64, 5, 15, 30, 60] {
+            let kept: Vec<bool> = lost
+                .par_iter()
+                .map(|&(i, t)| catch_episode_held_from(&policy, &cfg, i, Some(t + k), false))
+                .collect();
+            for (a, k) in any.iter_mut().zip(&kept) {
+                *a |= *k;
+            }
+            eprintln!(
+                "caught-then-lost episodes kept by stopping {k} actions after the catch: {} of {}",
+                kept.iter().filter(|k| **k).count(),
+                lost.len()
+            );
+        }
+        eprintln!(
+            "kept by one of those stops: {} of {}",
+            any.iter().filter(|a| **a).count(),
+            lost.len()
+        );
+        // The walls of the lost episodes' baskets, kept by a stop or not, beside all designs':
+        // the mean angle (degrees) of the wall on the side the object travels to (alpha0, the
+        // right wall; 90 is upright, 180 flat).
+        let alpha0 = |i: u64| episode_scene(&cfg, derive_seed(12345, 0, i)).0.values()[3];
+        let mean_deg = |v: &[u64]| {
+            v.iter().map(|&i| alpha0(i).to_degrees()).sum::<f64>() / v.len().max(1) as f64
+        };
+        let (kept, gone): (Vec<_>, Vec<_>) = lost.iter().zip(&any).partition(|(_, a)| **a);
+        let kept: Vec<u64> = kept.iter().map(|((i, _), _)| *i).collect();
+        let gone: Vec<u64> = gone.iter().map(|((i, _), _)| *i).collect();
+        let all: Vec<u64> = (0..250).collect();
+        eprintln!(
+            "right wall's mean angle: lost and kept by a stop {:.0} deg, lost for good {:.0} deg, \
+             all 250 designs {:.0} deg",
+            mean_deg(&kept),
+            mean_deg(&gone),
+            mean_deg(&all)
+        );
         // The breakdown is of the evaluation's own episodes: as many successes as it counts.
         let evaluated = evaluate(&policy, &cfg, 250, 12345);
         assert_eq!(
@@ -824,5 +880,77 @@ pub(crate) mod tests {
             evaluated.successes,
             "the breakdown's episodes are not the evaluation's"
         );
+    }
+
+    /// Catch evaluation episode `i` (as `catch_failures` numbers them) with `policy`, except that
+    /// from action `hold` on the basket is commanded to rest; whether it succeeds. With `trace`,
+    /// per action: the action, the basket's x and velocity, the object's x, y and velocity, the
+    /// MEE, the caging term and the reward.
+    fn catch_episode_held_from(
+        policy: &FloatPolicy,
+        cfg: &TaskEnvConfig,
+        i: u64,
+        hold: Option<u64>,
+        trace: bool,
+    ) -> bool {
+        let mut env = TaskEnv::new(cfg.clone());
+        let mut obs = vec![0.0; env.obs_dim()];
+        let mut action = Vec::new();
+        env.reset(derive_seed(12345, 0, i), &mut obs);
+        if trace {
+            eprintln!(
+                "design {:?}, shape {}",
+                env.morphology().values(),
+                env.shape().0
+            );
+            eprintln!("t action basket_x basket_vx obj_x obj_y obj_vx obj_vy mee caging reward");
+        }
+        for t in 0.. {
+            policy.act(&obs, &mut action);
+            if hold.is_some_and(|h| t >= h) {
+                action[0] = 0.0;
+            }
+            let s = env.step(&action, &mut obs);
+            if trace {
+                let st = env.scene_state().expect("reset");
+                eprintln!(
+                    "{t} {:.3} {:.2} {:.2} {:.2} {:.2} {:.2} {:.2} {:.3} {:.3} {:.4}",
+                    action[0],
+                    st.tool_pose[0],
+                    st.tool_twist[0],
+                    st.object_pose[0],
+                    st.object_pose[1],
+                    st.object_twist[0],
+                    st.object_twist[1],
+                    s.mee,
+                    s.caging,
+                    s.reward
+                );
+            }
+            if s.terminated || s.truncated {
+                if trace {
+                    eprintln!("end: success {}, terminated {}", s.success, s.terminated);
+                }
+                return s.success;
+            }
+        }
+        unreachable!("an episode ends at its horizon")
+    }
+
+    /// One Catch evaluation episode step by step (`CCO_EPISODE`, default 0; `CCO_POLICY` and
+    /// `CCO_SIGMA` as for `catch_failures`), to see what the policy does once the object is
+    /// caged; `CCO_HOLD_AT=T` commands the basket to rest from action T on, to see whether
+    /// stopping would have kept the object (BENCHMARKS.md, "What the carried-out Catch episodes
+    /// are").
+    #[test]
+    #[ignore]
+    fn catch_trace_of_one_episode() {
+        let (_, c, cfg) = catch_diagnostic_inputs();
+        let policy = FloatPolicy::of(&c, Sampling::Mean);
+        let i: u64 = std::env::var("CCO_EPISODE").map_or(0, |e| e.parse().expect("a number"));
+        let hold = std::env::var("CCO_HOLD_AT")
+            .ok()
+            .map(|h| h.parse().expect("CCO_HOLD_AT is an action index"));
+        catch_episode_held_from(&policy, &cfg, i, hold, true);
     }
 }
