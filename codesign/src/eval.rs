@@ -213,6 +213,38 @@ pub struct EpisodeEnd {
 
 /// One episode from `seed`; a stochastic policy's noise comes from the episode's own stream.
 pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> EpisodeEnd {
+    run_episode(policy, config, seed, None)
+}
+
+/// What one action of a traced episode did: the action as the policy gave it (a sample with
+/// its noise; the world clips it to `[-1, 1]`), the world's state after it, and the step's
+/// reward, MEE and verdict.
+#[derive(Clone, Debug)]
+pub struct TracedStep {
+    /// The action.
+    pub action: Vec<f64>,
+    /// The world's state after the action.
+    pub state: RobotState,
+    /// The step's reward, MEE, caging term and verdict.
+    pub step: crate::env::Step,
+}
+
+/// [`episode`], every action passed to `on_step` as it is taken: the same episode, bit for bit.
+pub fn episode_traced(
+    policy: &dyn Policy,
+    config: &TaskEnvConfig,
+    seed: u64,
+    on_step: &mut dyn FnMut(TracedStep),
+) -> EpisodeEnd {
+    run_episode(policy, config, seed, Some(on_step))
+}
+
+fn run_episode(
+    policy: &dyn Policy,
+    config: &TaskEnvConfig,
+    seed: u64,
+    mut on_step: Option<&mut dyn FnMut(TracedStep)>,
+) -> EpisodeEnd {
     let mut env = TaskEnv::new(config.clone());
     let mut obs = vec![0.0; env.obs_dim()];
     let mut action = Vec::new();
@@ -228,6 +260,13 @@ pub fn episode(policy: &dyn Policy, config: &TaskEnvConfig, seed: u64) -> Episod
             }
         }
         let s = env.step(&action, &mut obs);
+        if let Some(f) = on_step.as_mut() {
+            f(TracedStep {
+                action: action.clone(),
+                state: env.scene_state().expect("a reset episode has a scene"),
+                step: s,
+            });
+        }
         mee += s.mee;
         ret += s.reward;
         caging.add(s.caging);
@@ -839,7 +878,10 @@ pub(crate) mod tests {
         for k in [0u64, 5, 15, 30, 60] {
             let kept: Vec<bool> = lost
                 .par_iter()
-                .map(|&(i, t)| catch_episode_held_from(&policy, &cfg, i, Some(t + k), false))
+                .map(|&(i, t)| {
+                    let held = HeldFrom::new(&policy, t + k);
+                    episode(&held, &cfg, derive_seed(12345, 0, i)).success
+                })
                 .collect();
             for (a, k) in any.iter_mut().zip(&kept) {
                 *a |= *k;
@@ -882,75 +924,67 @@ pub(crate) mod tests {
         );
     }
 
-    /// Catch evaluation episode `i` (as `catch_failures` numbers them) with `policy`, except that
-    /// from action `hold` on the basket is commanded to rest; whether it succeeds. With `trace`,
-    /// per action: the action, the basket's x and velocity, the object's x, y and velocity, the
-    /// MEE, the caging term and the reward.
-    fn catch_episode_held_from(
-        policy: &FloatPolicy,
-        cfg: &TaskEnvConfig,
-        i: u64,
-        hold: Option<u64>,
-        trace: bool,
-    ) -> bool {
-        let mut env = TaskEnv::new(cfg.clone());
-        let mut obs = vec![0.0; env.obs_dim()];
-        let mut action = Vec::new();
-        env.reset(derive_seed(12345, 0, i), &mut obs);
-        if trace {
-            eprintln!(
-                "design {:?}, shape {}",
-                env.morphology().values(),
-                env.shape().0
-            );
-            eprintln!("t action basket_x basket_vx obj_x obj_y obj_vx obj_vy mee caging reward");
-        }
-        for t in 0.. {
-            policy.act(&obs, &mut action);
-            if hold.is_some_and(|h| t >= h) {
-                action[0] = 0.0;
-            }
-            let s = env.step(&action, &mut obs);
-            if trace {
-                let st = env.scene_state().expect("reset");
-                eprintln!(
-                    "{t} {:.3} {:.2} {:.2} {:.2} {:.2} {:.2} {:.2} {:.3} {:.3} {:.4}",
-                    action[0],
-                    st.tool_pose[0],
-                    st.tool_twist[0],
-                    st.object_pose[0],
-                    st.object_pose[1],
-                    st.object_twist[0],
-                    st.object_twist[1],
-                    s.mee,
-                    s.caging,
-                    s.reward
-                );
-            }
-            if s.terminated || s.truncated {
-                if trace {
-                    eprintln!("end: success {}, terminated {}", s.success, s.terminated);
-                }
-                return s.success;
-            }
-        }
-        unreachable!("an episode ends at its horizon")
+    /// A policy acting as `inner` until action `from`, then commanding 0 (Catch: the basket at
+    /// rest). It counts the actions it gives: one episode per value.
+    struct HeldFrom<'a> {
+        inner: &'a dyn Policy,
+        from: u64,
+        taken: std::sync::atomic::AtomicU64,
     }
 
-    /// One Catch evaluation episode step by step (`CCO_EPISODE`, default 0; `CCO_POLICY` and
-    /// `CCO_SIGMA` as for `catch_failures`), to see what the policy does once the object is
-    /// caged; `CCO_HOLD_AT=T` commands the basket to rest from action T on, to see whether
-    /// stopping would have kept the object (BENCHMARKS.md, "What the carried-out Catch episodes
-    /// are").
+    impl<'a> HeldFrom<'a> {
+        fn new(inner: &'a dyn Policy, from: u64) -> Self {
+            HeldFrom {
+                inner,
+                from,
+                taken: 0.into(),
+            }
+        }
+    }
+
+    impl Policy for HeldFrom<'_> {
+        fn act(&self, obs: &[f64], action: &mut Vec<f64>) {
+            self.inner.act(obs, action);
+            let t = self
+                .taken
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if t >= self.from {
+                action.iter_mut().for_each(|a| *a = 0.0);
+            }
+        }
+    }
+
+    /// One Catch evaluation episode as `codesign trace --csv` writes it (`CCO_EPISODE`, default
+    /// 0; `CCO_POLICY` and `CCO_SIGMA` as for `catch_failures`), with `CCO_HOLD_AT=T` commanding
+    /// the basket to rest from action T on, to see whether stopping would have kept the object
+    /// (BENCHMARKS.md, "What the carried-out Catch episodes are"). Without `CCO_HOLD_AT` it is
+    /// `codesign trace`'s episode.
     #[test]
     #[ignore]
-    fn catch_trace_of_one_episode() {
-        let (_, c, cfg) = catch_diagnostic_inputs();
+    fn catch_trace_of_one_episode_held_from() {
+        let (path, c, cfg) = catch_diagnostic_inputs();
         let policy = FloatPolicy::of(&c, Sampling::Mean);
         let i: u64 = std::env::var("CCO_EPISODE").map_or(0, |e| e.parse().expect("a number"));
-        let hold = std::env::var("CCO_HOLD_AT")
-            .ok()
-            .map(|h| h.parse().expect("CCO_HOLD_AT is an action index"));
-        catch_episode_held_from(&policy, &cfg, i, hold, true);
+        let hold = std::env::var("CCO_HOLD_AT").map_or(u64::MAX, |h| {
+            h.parse().expect("CCO_HOLD_AT is an action index")
+        });
+        let held = HeldFrom::new(&policy, hold);
+        let seed = derive_seed(12345, 0, i);
+        let (morphology, shape, _) = episode_scene(&cfg, seed);
+        let mut steps = Vec::new();
+        let end = episode_traced(&held, &cfg, seed, &mut |s| steps.push(s));
+        let traced = crate::workflow::trace::Traced {
+            policy: path.into(),
+            morphology,
+            shape,
+            sigma: cfg.sigma,
+            steps,
+            end,
+        };
+        print!(
+            "{}",
+            crate::workflow::trace::csv(cfg.task, cfg.fidelity, &traced)
+        );
+        eprintln!("{end:?}");
     }
 }

@@ -17,6 +17,7 @@ pub mod search_size;
 pub mod sweep;
 pub mod table;
 mod tasks;
+pub mod trace;
 pub mod train;
 
 use std::path::PathBuf;
@@ -48,6 +49,9 @@ enum Command {
     /// Evaluate a trained policy or a policy blob: success rate with its 95% interval, and mean
     /// MEE.
     Evaluate(evaluate::EvaluateArgs),
+    /// One of an evaluation's episodes, action by action, as CSV: the action, the tool's and the
+    /// object's pose and twist, the MEE, the reward and the verdict; and how it ended.
+    Trace(trace::TraceArgs),
     /// Quantise a trained policy to int8, verify it against the float policy, write the blob.
     Export(export::ExportArgs),
     /// Search the tool morphology for a trained policy (MTBO, BO, GA or random search).
@@ -156,6 +160,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Table(a) => done(table::run(a, &mut out)),
         Command::Train(a) => train::run(a, &mut out).map_err(CliError::Message),
         Command::Evaluate(a) => done(evaluate::run(a, &mut out)),
+        Command::Trace(a) => done(trace::run(a, &mut out)),
         Command::Mee(a) => done(mee::run(a, &mut out)),
         Command::MeeValidate(a) => done(mee_validate::validate(a, &mut out)),
         Command::BenchMee(a) => done(bench_mee::bench(a, &mut out)),

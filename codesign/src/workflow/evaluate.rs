@@ -16,6 +16,7 @@ use crate::eval::{
 };
 use crate::export::Int8Policy;
 use crate::io::read_bounded;
+use crate::ppo::checkpoint::Checkpoint;
 use crate::progress::Progress;
 use crate::runs::train::{load_checkpoint, resolve_policy};
 use crate::shard::{Shard, ShardOutcome, shard_indices, with_result};
@@ -121,28 +122,10 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
                     " runs a blob through the runtime's controller: give --blob FILE",
                 ));
             }
-            // A run's folder is named by the file that stands for it.
-            let path = &resolve_policy(path)?;
-            let c = load_checkpoint(path)?;
-            let task = c.task().map_err(|e| Error::file(path, e))?;
-            if task != a.task {
-                return Err(Error::mismatch(
-                    path,
-                    format!("the policy is for {task}, not {}", a.task),
-                ));
-            }
-            cfg.mee_weight = c.env.mee_weight;
-            cfg.horizon = c.env.horizon;
-            cfg.sigma = match a.sigma {
-                Some(s) => crate::inputs::sigma(s)?,
-                None => c.env.sigma,
-            };
-            cfg.morphology = crate::inputs::morphology(task, a.morphology.as_deref())?;
+            let (path, c) =
+                float_policy_world(path, a.task, a.sigma, a.morphology.as_deref(), &mut cfg)?;
             let policy = FloatPolicy::of(&c, a.sampling);
-            (
-                episodes(&policy, &cfg, &indices, a.seed, progress),
-                path.clone(),
-            )
+            (episodes(&policy, &cfg, &indices, a.seed, progress), path)
         }
         (None, Some(path)) => {
             if a.sampling == Sampling::Stochastic {
@@ -208,6 +191,36 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         outcomes,
         result,
     })
+}
+
+/// The checkpoint `path` names (a run's folder: the file that stands for it), checked to be for
+/// `task`, and its world in `cfg`: the training's MEE weight and horizon, the disturbance
+/// (`sigma`, or the training's) and the design (`morphology` pinned, or random per episode).
+/// Returns the checkpoint's file and the checkpoint.
+pub(crate) fn float_policy_world(
+    path: &std::path::Path,
+    task: TaskId,
+    sigma: Option<f64>,
+    morphology: Option<&[f64]>,
+    cfg: &mut TaskEnvConfig,
+) -> Result<(PathBuf, Checkpoint)> {
+    let path = resolve_policy(path)?;
+    let c = load_checkpoint(&path)?;
+    let trained = c.task().map_err(|e| Error::file(&path, e))?;
+    if trained != task {
+        return Err(Error::mismatch(
+            &path,
+            format!("the policy is for {trained}, not {task}"),
+        ));
+    }
+    cfg.mee_weight = c.env.mee_weight;
+    cfg.horizon = c.env.horizon;
+    cfg.sigma = match sigma {
+        Some(s) => crate::inputs::sigma(s)?,
+        None => c.env.sigma,
+    };
+    cfg.morphology = crate::inputs::morphology(task, morphology)?;
+    Ok((path, c))
 }
 
 #[cfg(test)]

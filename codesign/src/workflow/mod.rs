@@ -9,6 +9,7 @@
 //! - [`table`]: the paper's MTBO/BO/GA comparison over policy seeds;
 //! - [`train`]: PPO for one universal policy, resumable bit for bit;
 //! - [`evaluate`]: success and MEE of a policy or blob, all episodes or a shard;
+//! - [`trace`]: one of an evaluation's episodes, action by action;
 //! - [`export`]: the int8 blob, verified before it is written;
 //! - [`optimize`]: the morphology search (MTBO, BO, GA, random), resumable and shardable.
 
@@ -21,4 +22,5 @@ pub mod pipeline;
 pub mod report;
 pub mod sweep;
 pub mod table;
+pub mod trace;
 pub mod train;
