@@ -27,8 +27,9 @@ pub struct TrainConfig {
     pub mee_weight: f64,
     /// Episode horizon, policy actions. Default the task's (`codesign tasks`).
     pub horizon: u32,
-    /// The intrinsic reward's form: `"ours"` (the default, left out of `config.json`) or
-    /// `"authors"`, the authors' code's (Catch only; `docs/tasks.md`, Catch, `r_int`).
+    /// The intrinsic reward's form: `"ours"` (the default, left out of `config.json`),
+    /// `"authors"`, the authors' code's, or `"in-flight"`, ours while the object is in flight and
+    /// none while it lies in the basket (both Catch only; `docs/tasks.md`, Catch, `r_int`).
     #[serde(default, skip_serializing_if = "Shaping::is_ours")]
     pub shaping: Shaping,
 }

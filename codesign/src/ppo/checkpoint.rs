@@ -302,8 +302,11 @@ mod tests {
 
     #[test]
     fn a_checkpoint_round_trips_and_another_version_is_refused_by_number() {
-        let c = checkpoint();
-        assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
+        let mut c = checkpoint();
+        for shaping in [Shaping::Ours, Shaping::InFlight, Shaping::Authors] {
+            c.env.shaping = shaping;
+            assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
+        }
         let payload = postcard::to_stdvec(&c).unwrap();
         assert_eq!(
             Checkpoint::decode(&framed(4, &payload)),

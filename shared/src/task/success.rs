@@ -140,15 +140,22 @@ pub fn in_workspace(task: TaskId, p: [f64; 2]) -> bool {
     }
 }
 
-/// In the basket for [`CATCH_HOLD_STEPS`] actions of the episode (the authors count them and
-/// never reset the count, `envs/ucatch_env.py`); ends on the table or out of the world.
-fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotState) -> Verdict {
+/// Catch: the object's centre in the basket's polygon or within [`CATCH_SLACK`] of it, as the
+/// authors test it (`sim/ucatch_sim.py`, `check_end_condition`).
+pub fn catch_in_basket(morphology: &Morphology, s: &RobotState) -> bool {
     let (o, t) = (s.object_xy(), s.tool_xy());
     let b = Basket::from_values(morphology.values());
     let rel = [o[0] - t[0], o[1] - t[1]];
     let poly = b.polygon();
-    let inside = point_in_polygon(rel, &poly)
-        || (0..4).any(|i| distance_to_segment(rel, poly[i], poly[(i + 1) % 4]) <= CATCH_SLACK);
+    point_in_polygon(rel, &poly)
+        || (0..4).any(|i| distance_to_segment(rel, poly[i], poly[(i + 1) % 4]) <= CATCH_SLACK)
+}
+
+/// In the basket for [`CATCH_HOLD_STEPS`] actions of the episode (the authors count them and
+/// never reset the count, `envs/ucatch_env.py`); ends on the table or out of the world.
+fn catch(morphology: &Morphology, shape: ShapeId, j: &mut JudgeState, s: &RobotState) -> Verdict {
+    let o = s.object_xy();
+    let inside = catch_in_basket(morphology, s);
     j.held += u32::from(inside);
     j.succeeded |= j.held >= CATCH_HOLD_STEPS;
     let shape = TaskId::Catch.spec().shapes[shape.0 as usize];

@@ -4,7 +4,9 @@
 //! authors count them), and lasts to the episode's end. With [`Shaping::Authors`] the intrinsic
 //! reward is the authors' code's (`envs/ucatch_env.py`, `_compute_reward`; `sim/ucatch_sim.py`,
 //! `setup`): the landing point fixed at the start, the basket's frame origin, and the desired
-//! velocity in world units per second against the action in [-1, 1].
+//! velocity in world units per second against the action in [-1, 1]. With
+//! [`Shaping::InFlight`] it is ours while the object is in flight and nothing while it lies in
+//! the basket.
 
 use shared::wire::RobotState;
 
@@ -62,7 +64,8 @@ pub struct Catch;
 
 impl Rules for Catch {
     /// Ours: a = |landing x - basket centre| (the landing predicted from the object's state
-    /// now), b = |desired action - last action|. The authors': a = |fixed landing x - basket
+    /// now), b = |desired action - last action|; with [`Shaping::InFlight`], c = 1 while the
+    /// object lies in the basket (the success rule's test). The authors': a = |fixed landing x - basket
     /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
     /// fixed landing over the time the object's vertical velocity takes to reach the fixed
     /// landing velocity.
@@ -84,14 +87,22 @@ impl Rules for Catch {
         let centre = s.tool_xy()[0] + d[0] / 2.0;
         let scale = shared::task::TaskId::Catch.spec().actions[0].scale;
         let v_des = ((x_land - centre) / t_land.max(1e-3)).clamp(-scale, scale) / scale;
+        let landed = ep.shaping == Shaping::InFlight
+            && shared::task::success::catch_in_basket(&ep.morphology, s);
         Progress {
             a: (x_land - centre).abs(),
             b: (v_des - last_action).abs(),
-            c: 0.0,
+            c: f64::from(u8::from(landed)),
         }
     }
 
+    /// The two terms' progress while the object is in flight; nothing while it lies in the
+    /// basket (`c` = 1, the in-flight form only) or as it lands or leaves it, so that the
+    /// shaping resumes from the state it leaves the basket in.
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+        if prev.c != 0.0 || now.c != 0.0 {
+            return 0.0;
+        }
         LANDING_WEIGHT * (prev.a - now.a) + ACTION_WEIGHT * (prev.b - now.b)
     }
 
@@ -167,5 +178,44 @@ mod tests {
             );
             assert!(r > 0.0, "{:?}: {r}", ep.shaping);
         }
+    }
+
+    #[test]
+    fn the_in_flight_shaping_is_ours_in_flight_and_silent_while_the_object_lies_in_the_basket() {
+        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
+        let (ours, in_flight) = (
+            episode(start, Shaping::Ours),
+            episode(start, Shaping::InFlight),
+        );
+        let pay = |ep: &Episode, from: &RobotState, to: &RobotState, a: f64| {
+            Catch.intrinsic(
+                Catch.progress(ep, from, 0.0, a),
+                Catch.progress(ep, to, 0.0, a),
+            )
+        };
+        // In flight, the same reward to the bit.
+        let later = state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]);
+        let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
+        let (a, b) = (
+            pay(&ours, &later, &nearer, -1.0),
+            pay(&in_flight, &later, &nearer, -1.0),
+        );
+        assert!(a > 0.0 && a.to_bits() == b.to_bits(), "{a} {b}");
+        // Lying in the midpoint basket (d0 = 7.5; its frame at x = 10), rolling right with it:
+        // ours pays for the basket speeding after the object's predicted landing, the in-flight
+        // form nothing, whatever the basket does.
+        let lying = |bx: f64| state([bx + 5.0, 7.5], [12.0, 0.0], [bx, 5.0]);
+        assert!(shared::task::success::catch_in_basket(
+            &in_flight.morphology,
+            &lying(10.0)
+        ));
+        let (from, to) = (lying(10.0), lying(10.2));
+        assert!(pay(&ours, &from, &to, 0.3) != 0.0);
+        for a in [-1.0, 0.0, 0.3, 1.0] {
+            assert_eq!(pay(&in_flight, &from, &to, a), 0.0, "action {a}");
+        }
+        // Landing and leaving are not paid either: the terms re-base.
+        assert_eq!(pay(&in_flight, &later, &from, 0.0), 0.0);
+        assert_eq!(pay(&in_flight, &from, &later, 0.0), 0.0);
     }
 }

@@ -52,8 +52,9 @@ pub struct TaskEnvConfig {
 }
 
 /// The form of a task's intrinsic reward: ours, or the authors' code's where ours differs from
-/// it (`docs/tasks.md` says how, per task). Only Catch has an authors' form today; the other
-/// tasks have ours alone, and a config asking them for the authors' is refused.
+/// it (`docs/tasks.md` says how, per task), or ours with the phase where it misleads left out.
+/// Only Catch has the other forms today; the other tasks have ours alone, and a config asking
+/// them for another is refused.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shaping {
@@ -62,6 +63,10 @@ pub enum Shaping {
     Ours,
     /// The authors' form.
     Authors,
+    /// Ours while the object is in flight, none while it lies in the basket (Catch): once the
+    /// object has landed there is no landing left to aim at.
+    #[serde(rename = "in-flight")]
+    InFlight,
 }
 
 impl Shaping {
@@ -70,7 +75,7 @@ impl Shaping {
         *self == Shaping::Ours
     }
 
-    /// Whether `task` has this form: every task has its own, Catch alone the authors'.
+    /// Whether `task` has this form: every task has its own, Catch alone the others.
     pub fn exists_for(self, task: TaskId) -> bool {
         self == Shaping::Ours || task == TaskId::Catch
     }
