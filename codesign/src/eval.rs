@@ -924,6 +924,14 @@ pub(crate) mod tests {
         );
     }
 
+    /// The state an episode from `seed` starts in.
+    fn env_start_state(cfg: &TaskEnvConfig, seed: u64) -> RobotState {
+        let mut env = TaskEnv::new(cfg.clone());
+        let mut obs = vec![0.0; env.obs_dim()];
+        env.reset(seed, &mut obs);
+        env.scene_state().expect("reset")
+    }
+
     /// A policy acting as `inner` until action `from`, then commanding 0 (Catch: the basket at
     /// rest). It counts the actions it gives: one episode per value.
     struct HeldFrom<'a> {
@@ -973,6 +981,16 @@ pub(crate) mod tests {
         let (morphology, shape, _) = episode_scene(&cfg, seed);
         let mut steps = Vec::new();
         let end = episode_traced(&held, &cfg, seed, &mut |s| steps.push(s));
+        // Beside the CSV, every 15th action: the action and what our shaping's desired action
+        // was in the state it was chosen in.
+        let mut before = env_start_state(&cfg, seed);
+        for (t, s) in steps.iter().enumerate() {
+            if t % 15 == 0 {
+                let (_, _, desired) = crate::env::task::catch::aim(&morphology, &before);
+                eprintln!("action {t}: {:.3}, ours' desired {desired:.3}", s.action[0]);
+            }
+            before = s.state;
+        }
         let traced = crate::workflow::trace::Traced {
             policy: path.into(),
             morphology,

@@ -27,6 +27,16 @@ pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
     (x + vx * t, t)
 }
 
+/// What our shaping aims at in state `s`: the predicted landing x, the basket's centre x, and
+/// the desired action (the landing gap over the time to land, in action units, in [-1, 1]).
+pub(crate) fn aim(morphology: &shared::task::Morphology, s: &RobotState) -> (f64, f64, f64) {
+    let (x_land, t_land) = landing(s);
+    let centre = s.tool_xy()[0] + morphology.values()[0] / 2.0;
+    let scale = shared::task::TaskId::Catch.spec().actions[0].scale;
+    let v_des = ((x_land - centre) / t_land.max(1e-3)).clamp(-scale, scale) / scale;
+    (x_land, centre, v_des)
+}
+
 /// The authors' fixed prediction, from the episode's start: the fall time to 5 units above the
 /// basket's frame (their "+5 offset"), the landing x the object's start velocity reaches in it,
 /// and the vertical velocity of a fall from the start to the frame's height *(ref)*.
@@ -82,11 +92,7 @@ impl Rules for Catch {
                 c: 0.0,
             };
         }
-        let d = ep.morphology.values();
-        let (x_land, t_land) = landing(s);
-        let centre = s.tool_xy()[0] + d[0] / 2.0;
-        let scale = shared::task::TaskId::Catch.spec().actions[0].scale;
-        let v_des = ((x_land - centre) / t_land.max(1e-3)).clamp(-scale, scale) / scale;
+        let (x_land, centre, v_des) = aim(&ep.morphology, s);
         let landed = ep.shaping == Shaping::InFlight
             && shared::task::success::catch_in_basket(&ep.morphology, s);
         Progress {

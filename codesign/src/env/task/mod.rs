@@ -21,7 +21,7 @@ use shared::wire::RobotState;
 
 use super::{Env, Step};
 
-mod catch;
+pub(crate) mod catch;
 mod scoop;
 mod upush;
 mod vpush;
