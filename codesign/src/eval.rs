@@ -765,14 +765,12 @@ pub(crate) mod tests {
     }
 
     /// The Catch diagnostics' inputs: the checkpoint `CCO_POLICY` names (its path and the
-    /// checkpoint), and Catch's evaluation world with the checkpoint's MEE weight (so printed
-    /// rewards are its training's) at `CCO_SIGMA` (default: the training sigma, 0.5).
+    /// checkpoint), and the world it trained in, at `CCO_SIGMA` if given.
     fn catch_diagnostic_inputs() -> (String, crate::ppo::checkpoint::Checkpoint, TaskEnvConfig) {
         let path = std::env::var("CCO_POLICY").expect("CCO_POLICY names a Catch checkpoint");
         let bytes = std::fs::read(&path).expect("the checkpoint reads");
         let c = crate::ppo::checkpoint::Checkpoint::decode(&bytes).expect("a checkpoint");
-        let mut cfg = TaskEnvConfig::new(shared::task::TaskId::Catch);
-        cfg.mee_weight = c.env.mee_weight;
+        let mut cfg = TaskEnvConfig::trained(shared::task::TaskId::Catch, &c.env);
         if let Ok(s) = std::env::var("CCO_SIGMA") {
             cfg.sigma = s.parse().expect("CCO_SIGMA is a number");
             assert!(cfg.sigma >= 0.0, "CCO_SIGMA is at least 0");

@@ -256,12 +256,13 @@ mod v1 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::ppo::agent::Agent;
     use crate::ppo::train::PpoConfig;
 
-    fn checkpoint() -> Checkpoint {
+    /// A small VPush checkpoint (its network takes 3 inputs: not VPush's observation).
+    pub(crate) fn checkpoint() -> Checkpoint {
         let config = PpoConfig {
             hidden: vec![8],
             ..PpoConfig::default()

@@ -194,7 +194,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
 }
 
 /// The checkpoint `path` names (a run's folder: the file that stands for it), checked to be for
-/// `task`, and its world in `cfg`: the training's MEE weight and horizon, the disturbance
+/// `task`, and its world in `cfg`: the training's MEE weight, horizon and reward form, the disturbance
 /// (`sigma`, or the training's) and the design (`morphology` pinned, or random per episode).
 /// Returns the checkpoint's file and the checkpoint.
 pub(crate) fn float_policy_world(
@@ -213,13 +213,16 @@ pub(crate) fn float_policy_world(
             format!("the policy is for {trained}, not {task}"),
         ));
     }
-    cfg.mee_weight = c.env.mee_weight;
-    cfg.horizon = c.env.horizon;
-    cfg.sigma = match sigma {
-        Some(s) => crate::inputs::sigma(s)?,
-        None => c.env.sigma,
+    *cfg = TaskEnvConfig {
+        sigma: match sigma {
+            Some(s) => crate::inputs::sigma(s)?,
+            None => c.env.sigma,
+        },
+        morphology: crate::inputs::morphology(task, morphology)?,
+        shape: cfg.shape,
+        fidelity: cfg.fidelity,
+        ..TaskEnvConfig::trained(task, &c.env)
     };
-    cfg.morphology = crate::inputs::morphology(task, morphology)?;
     Ok((path, c))
 }
 
@@ -243,6 +246,49 @@ mod tests {
             sampling: Sampling::Mean,
             quiet: true,
         }
+    }
+
+    #[test]
+    fn a_checkpoints_world_is_the_one_it_trained_in_with_what_was_asked() {
+        let mut c = crate::ppo::checkpoint::tests::checkpoint();
+        c.env.shaping = crate::env::task::Shaping::InFlight;
+        (c.env.sigma, c.env.mee_weight, c.env.horizon) = (0.7, 0.3, 123);
+        let dir = std::env::temp_dir().join(format!("codesign-world-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("checkpoint.bin");
+        std::fs::write(&path, c.encode()).unwrap();
+        let mut cfg = TaskEnvConfig::new(TaskId::VPush);
+        cfg.fidelity = Fidelity::Arm;
+        cfg.shape = Some(shared::task::ShapeId(1));
+        float_policy_world(&path, TaskId::VPush, None, None, &mut cfg).unwrap();
+        assert_eq!(cfg.shaping, crate::env::task::Shaping::InFlight);
+        assert_eq!(
+            (
+                cfg.sigma,
+                cfg.mee_weight,
+                cfg.horizon,
+                cfg.morphology.clone()
+            ),
+            (0.7, 0.3, 123, None)
+        );
+        assert_eq!(
+            (cfg.fidelity, cfg.shape),
+            (Fidelity::Arm, Some(shared::task::ShapeId(1)))
+        );
+        // What was asked wins over the training's.
+        let midpoint = shared::task::Morphology::midpoint(TaskId::VPush);
+        float_policy_world(
+            &path,
+            TaskId::VPush,
+            Some(0.0),
+            Some(midpoint.values()),
+            &mut cfg,
+        )
+        .unwrap();
+        assert_eq!((cfg.sigma, cfg.morphology.clone()), (0.0, Some(midpoint)));
+        let e = float_policy_world(&path, TaskId::Catch, None, None, &mut cfg).unwrap_err();
+        assert!(e.to_string().contains("not catch"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

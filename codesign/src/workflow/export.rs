@@ -138,10 +138,7 @@ pub fn run(a: &Export) -> Result<Exported> {
             ));
         }
     }
-    let mut cfg = TaskEnvConfig::new(task);
-    cfg.sigma = c.env.sigma;
-    cfg.mee_weight = c.env.mee_weight;
-    cfg.horizon = c.env.horizon;
+    let mut cfg = TaskEnvConfig::trained(task, &c.env);
     cfg.morphology = Some(morphology.clone());
     let float = FloatPolicy::of(&c, Sampling::Mean);
     // Calibrate on one set of rollout states, verify on another.

@@ -93,11 +93,10 @@ fn rollout_world(
     c: &crate::ppo::checkpoint::Checkpoint,
     sigma: f64,
 ) -> TaskEnvConfig {
-    let mut world = TaskEnvConfig::new(task);
-    world.mee_weight = c.env.mee_weight;
-    world.horizon = c.env.horizon;
-    world.sigma = sigma;
-    world
+    TaskEnvConfig {
+        sigma,
+        ..TaskEnvConfig::trained(task, &c.env)
+    }
 }
 
 /// Checks the arguments, and makes the search (or reads it from `--out` when `resume`).

@@ -80,10 +80,10 @@ fn search_q(
     }
     let c = crate::runs::train::load_checkpoint(policy)?;
     let policy = FloatPolicy::of(&c, run.sampling);
-    let mut world = TaskEnvConfig::new(task);
-    world.mee_weight = c.env.mee_weight;
-    world.horizon = c.env.horizon;
-    world.sigma = sigma;
+    let world = TaskEnvConfig {
+        sigma,
+        ..TaskEnvConfig::trained(task, &c.env)
+    };
     let its = &run.search.iterations;
     let last = &its[its.len().saturating_sub(LAST_ITERATIONS)..];
     let mut success = Vec::new();

@@ -58,11 +58,7 @@ pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv
             env.shaping
         )));
     }
-    let mut cfg = TaskEnvConfig::new(task);
-    cfg.sigma = env.sigma;
-    cfg.mee_weight = env.mee_weight;
-    cfg.horizon = env.horizon;
-    cfg.shaping = env.shaping;
+    let cfg = TaskEnvConfig::trained(task, env);
     let envs: Vec<Box<dyn Env>> = (0..num_envs)
         .map(|_| Box::new(TaskEnv::new(cfg.clone())) as Box<dyn Env>)
         .collect();

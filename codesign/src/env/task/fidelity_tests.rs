@@ -302,11 +302,8 @@ fn fidelity_gap_of_a_policy() {
     let task = c.task().expect("a task");
     let policy = FloatPolicy::of(&c, Sampling::Mean);
     let base = TaskEnvConfig {
-        sigma: c.env.sigma,
-        mee_weight: c.env.mee_weight,
-        horizon: c.env.horizon,
         morphology: Some(Morphology::new(task, &design).expect("a valid design")),
-        ..TaskEnvConfig::new(task)
+        ..TaskEnvConfig::trained(task, &c.env)
     };
     let seeds: Vec<u64> = (0..200)
         .map(|i| shared::rng::derive_seed(12345, 0, i))

@@ -82,6 +82,18 @@ impl Shaping {
 }
 
 impl TaskEnvConfig {
+    /// The world a run trained in (`env`: its checkpoint's settings) for `task`: its sigma,
+    /// `w_E`, horizon and reward form; random designs and shapes, kinematic fidelity.
+    pub fn trained(task: TaskId, env: &crate::ppo::checkpoint::EnvSettings) -> Self {
+        TaskEnvConfig {
+            sigma: env.sigma,
+            mee_weight: env.mee_weight,
+            horizon: env.horizon,
+            shaping: env.shaping,
+            ..TaskEnvConfig::new(task)
+        }
+    }
+
     /// The task's defaults: training sigma, `w_E`, horizon, random designs, kinematic fidelity.
     pub fn new(task: TaskId) -> Self {
         let spec = task.spec();
