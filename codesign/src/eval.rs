@@ -792,7 +792,7 @@ pub(crate) mod tests {
     /// `CCO_POLICY=$PWD/runs/catch-latch-s1/checkpoint.bin cargo test --release -p codesign --lib
     /// catch_failures -- --ignored --nocapture` (BENCHMARKS.md, "Catch with success kept to the
     /// episode's end"). Its successes must be the evaluation's of the same episodes. `CCO_SIGMA`
-    /// sets the disturbance (default: the training sigma, 0.5).
+    /// sets the disturbance (default: the sigma the policy trained with).
     #[test]
     #[ignore]
     fn catch_failures_of_a_trained_policy_by_kind() {
