@@ -75,7 +75,10 @@ impl TrainConfig {
         if !c.shaping.exists_for(task) {
             return Err(Error::setting(
                 "shaping",
-                format!(" \"authors\" is Catch's alone; {task} has one form, \"ours\""),
+                format!(
+                    " \"{}\" is Catch's alone; {task} has one form, \"ours\"",
+                    c.shaping.name()
+                ),
             ));
         }
         Ok(c)

@@ -890,10 +890,16 @@ pub(crate) mod tests {
                 lost.len()
             );
         }
+        let kept_by_a_stop = any.iter().filter(|a| **a).count();
+        let successes = kinds.get("success").copied().unwrap_or(0) as usize;
         eprintln!(
-            "kept by one of those stops: {} of {}",
-            any.iter().filter(|a| **a).count(),
+            "kept by one of those stops: {kept_by_a_stop} of {}",
             lost.len()
+        );
+        eprintln!(
+            "successes with those stops: {} of 250 ({:.3})",
+            successes + kept_by_a_stop,
+            (successes + kept_by_a_stop) as f64 / 250.0
         );
         // The walls of the lost episodes' baskets, kept by a stop or not, beside all designs':
         // the mean angle (degrees) of the wall on the side the object travels to (alpha0, the
@@ -916,8 +922,7 @@ pub(crate) mod tests {
         // The breakdown is of the evaluation's own episodes: as many successes as it counts.
         let evaluated = evaluate(&policy, &cfg, 250, 12345);
         assert_eq!(
-            kinds.get("success").copied().unwrap_or(0) as usize,
-            evaluated.successes,
+            successes, evaluated.successes,
             "the breakdown's episodes are not the evaluation's"
         );
     }

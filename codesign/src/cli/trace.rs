@@ -65,8 +65,9 @@ pub fn run(a: TraceArgs, out: &mut impl Write) -> Result<(), String> {
     let table = csv(a.task, a.fidelity, &t);
     let e = &t.end;
     let ending = format!(
-        "{} episode {} (seed {}, sigma {}, {} fidelity), design {:?}, shape {}: {} after {} actions, \
-         return {:.2}, mean MEE {:.4} J",
+        "{}: {} episode {} (seed {}, sigma {}, {} fidelity), design {:?}, shape {}: {} after {} \
+         actions, return {:.2}, mean MEE {:.4} J",
+        t.policy.display(),
         a.task,
         a.episode,
         a.seed,

@@ -324,6 +324,18 @@ pub(crate) mod tests {
         ));
     }
 
+    /// An older format's test file: its version is `version`, and it decodes to the run of
+    /// `codesign train --task T --steps 512 --seed 5` (two updates).
+    fn older_format(bytes: &[u8], version: u16) -> Checkpoint {
+        assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), version);
+        let c = Checkpoint::decode(bytes).unwrap();
+        assert_eq!(
+            (c.state.seed, c.state.global_step, c.state.update),
+            (5, 512, 2)
+        );
+        c
+    }
+
     /// An older format's checkpoint, written again, is today's format and reads back the same.
     fn rewrites_in_todays_format(c: &Checkpoint) {
         let again = c.encode();
@@ -336,14 +348,8 @@ pub(crate) mod tests {
         // Written by the last format-1 build: `codesign train --task vpush --steps 512 --seed 5`
         // with `{"ppo": {"hidden": [4], "num_envs": 1, "rollout_len": 256, "minibatches": 4,
         // "epochs": 1}}`.
-        let bytes = include_bytes!("../../tests/data/checkpoint-format1.bin");
-        assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 1);
-        let c = Checkpoint::decode(bytes).unwrap();
+        let c = older_format(include_bytes!("../../tests/data/checkpoint-format1.bin"), 1);
         assert_eq!(c.task(), Ok(TaskId::VPush));
-        assert_eq!(
-            (c.state.seed, c.state.global_step, c.state.update),
-            (5, 512, 2)
-        );
         let k = &c.state.config;
         assert_eq!(
             (k.hidden.as_slice(), k.num_envs, k.rollout_len),
@@ -364,15 +370,9 @@ pub(crate) mod tests {
     fn a_format_2_checkpoint_reads_with_our_shaping() {
         // Written by the last format-2 build (b2034e8, 2026-12-23):
         // `codesign train --task catch --steps 512 --seed 5` with the config above.
-        let bytes = include_bytes!("../../tests/data/checkpoint-format2.bin");
-        assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 2);
-        let c = Checkpoint::decode(bytes).unwrap();
+        let c = older_format(include_bytes!("../../tests/data/checkpoint-format2.bin"), 2);
         assert_eq!(c.task(), Ok(TaskId::Catch));
         assert_eq!(c.env.shaping, Shaping::Ours);
-        assert_eq!(
-            (c.state.seed, c.state.global_step, c.state.update),
-            (5, 512, 2)
-        );
         assert_eq!(c.state.config.hidden, [4]);
         // Catch trains without normalisation: format 2 kept the switches.
         assert!(!c.state.config.normalize_obs && !c.state.config.normalize_reward);

@@ -54,8 +54,8 @@ pub fn make_envs(env: &EnvSettings, num_envs: usize, seed: u64) -> Result<VecEnv
         .ok_or_else(|| Error::Request(format!("unknown task code {}", env.task)))?;
     if !env.shaping.exists_for(task) {
         return Err(Error::Request(format!(
-            "the run's reward form {:?} is not one {task} has",
-            env.shaping
+            "the run's reward form \"{}\" is not one {task} has",
+            env.shaping.name()
         )));
     }
     let cfg = TaskEnvConfig::trained(task, env);

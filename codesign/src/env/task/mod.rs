@@ -75,6 +75,15 @@ impl Shaping {
         *self == Shaping::Ours
     }
 
+    /// The form's name in a training config (`"shaping"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Shaping::Ours => "ours",
+            Shaping::Authors => "authors",
+            Shaping::InFlight => "in-flight",
+        }
+    }
+
     /// Whether `task` has this form: every task has its own, Catch alone the others.
     pub fn exists_for(self, task: TaskId) -> bool {
         self == Shaping::Ours || task == TaskId::Catch
@@ -374,6 +383,16 @@ impl Env for TaskEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_reward_forms_name_is_the_one_configs_spell() {
+        for f in [Shaping::Ours, Shaping::Authors, Shaping::InFlight] {
+            assert_eq!(
+                serde_json::to_string(&f).unwrap(),
+                format!("\"{}\"", f.name())
+            );
+        }
+    }
 
     #[test]
     fn every_task_resets_and_steps_with_finite_rewards() {
