@@ -16,6 +16,9 @@
 #   -in-flight-shaping  our intrinsic reward while the object is in flight and none while it
 #                  lies in the basket, docs/in-flight-shaping.json (Catch only; docs/tasks.md,
 #                  Catch, r_int)
+#   -rest-shaping  ours while the object is in flight; while it lies in the basket, the basket's
+#                  centre closing on it and the action approaching rest, docs/rest-shaping.json
+#                  (Catch only; docs/tasks.md, Catch, r_int)
 #   -<N>m          N million training steps in place of the task's default, the rate annealed
 #                  over them (e.g. -10m: Catch's default before 2026-12-23)
 # e.g. mee, nomee-nodist, mee-sb3-loss-10m. A run is runs/retrain/<task>-<condition>-s<seed>.
@@ -37,6 +40,7 @@ condition_parts() {
       -authors-batch*) echo "--config docs/authors-batch.json|authors' batch"; rest=${rest#-authors-batch} ;;
       -authors-shaping*) echo "--config docs/authors-shaping.json|authors' shaping"; rest=${rest#-authors-shaping} ;;
       -in-flight-shaping*) echo "--config docs/in-flight-shaping.json|in-flight shaping"; rest=${rest#-in-flight-shaping} ;;
+      -rest-shaping*) echo "--config docs/rest-shaping.json|rest shaping"; rest=${rest#-rest-shaping} ;;
       *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
            echo "--steps ${BASH_REMATCH[1]}000000|${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}
          else
@@ -52,7 +56,7 @@ condition_flags() {
   local parts
   parts=$(condition_parts "$1") || return 2
   if [ "$(printf '%s\n' "$parts" | grep -c -- '--config')" -gt 1 ]; then
-    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping, -in-flight-shaping" >&2
+    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping, -in-flight-shaping, -rest-shaping" >&2
     return 2
   fi
   printf '%s\n' "$parts" | cut -d'|' -f1 | tr '\n' ' '

@@ -304,7 +304,7 @@ pub(crate) mod tests {
     #[test]
     fn a_checkpoint_round_trips_and_another_version_is_refused_by_number() {
         let mut c = checkpoint();
-        for shaping in [Shaping::Ours, Shaping::InFlight, Shaping::Authors] {
+        for shaping in Shaping::ALL {
             c.env.shaping = shaping;
             assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
         }

@@ -6,7 +6,8 @@
 //! `setup`): the landing point fixed at the start, the basket's frame origin, and the desired
 //! velocity in world units per second against the action in [-1, 1]. With
 //! [`Shaping::InFlight`] it is ours while the object is in flight and nothing while it lies in
-//! the basket.
+//! the basket; with [`Shaping::Rest`] ours in flight, and while the object lies in the basket
+//! the basket's centre closing on the object and the action approaching rest.
 
 use shared::wire::RobotState;
 
@@ -74,8 +75,9 @@ pub struct Catch;
 
 impl Rules for Catch {
     /// Ours: a = |landing x - basket centre| (the landing predicted from the object's state
-    /// now), b = |desired action - last action|; with [`Shaping::InFlight`], c = 1 while the
-    /// object lies in the basket (the success rule's test). The authors': a = |fixed landing x - basket
+    /// now), b = |desired action - last action|. While the object lies in the basket (the
+    /// success rule's test), c = 1 and with [`Shaping::InFlight`] a = b = 0, with
+    /// [`Shaping::Rest`] a = |object x - basket centre|, b = |last action|. The authors': a = |fixed landing x - basket
     /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
     /// fixed landing over the time the object's vertical velocity takes to reach the fixed
     /// landing velocity.
@@ -93,20 +95,33 @@ impl Rules for Catch {
             };
         }
         let (x_land, centre, v_des) = aim(&ep.morphology, s);
-        let landed = ep.shaping == Shaping::InFlight
-            && shared::task::success::catch_in_basket(&ep.morphology, s);
+        let phased = matches!(ep.shaping, Shaping::InFlight | Shaping::Rest);
+        if phased && shared::task::success::catch_in_basket(&ep.morphology, s) {
+            return match ep.shaping {
+                Shaping::Rest => Progress {
+                    a: (s.object_xy()[0] - centre).abs(),
+                    b: last_action.abs(),
+                    c: 1.0,
+                },
+                _ => Progress {
+                    a: 0.0,
+                    b: 0.0,
+                    c: 1.0,
+                },
+            };
+        }
         Progress {
             a: (x_land - centre).abs(),
             b: (v_des - last_action).abs(),
-            c: f64::from(u8::from(landed)),
+            c: 0.0,
         }
     }
 
-    /// The two terms' progress while the object is in flight; nothing while it lies in the
-    /// basket (`c` = 1, the in-flight form only) or as it lands or leaves it, so that the
-    /// shaping resumes from the state it leaves the basket in.
+    /// The two terms' progress within a phase (`c`: in flight, 0, or lying in the basket, 1;
+    /// ours has the first alone); nothing as the object lands in the basket or leaves it, so
+    /// that each phase's terms start from the state the phase begins in.
     fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
-        if prev.c != 0.0 || now.c != 0.0 {
+        if prev.c != now.c {
             return 0.0;
         }
         LANDING_WEIGHT * (prev.a - now.a) + ACTION_WEIGHT * (prev.b - now.b)
@@ -223,5 +238,40 @@ mod tests {
         // Landing and leaving are not paid either: the terms re-base.
         assert_eq!(pay(&in_flight, &later, &from, 0.0), 0.0);
         assert_eq!(pay(&in_flight, &from, &later, 0.0), 0.0);
+    }
+
+    #[test]
+    fn the_rest_shaping_pays_for_braking_under_a_lying_object_and_is_ours_in_flight() {
+        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
+        let (ours, rest) = (episode(start, Shaping::Ours), episode(start, Shaping::Rest));
+        let pay = |ep: &Episode, from: (&RobotState, f64), to: (&RobotState, f64)| {
+            Catch.intrinsic(
+                Catch.progress(ep, from.0, 0.0, from.1),
+                Catch.progress(ep, to.0, 0.0, to.1),
+            )
+        };
+        let later = state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]);
+        let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
+        let (a, b) = (
+            pay(&ours, (&later, -1.0), (&nearer, -0.5)),
+            pay(&rest, (&later, -1.0), (&nearer, -0.5)),
+        );
+        assert!(a != 0.0 && a.to_bits() == b.to_bits(), "{a} {b}");
+        // Lying in the midpoint basket (d0 = 7.5, centre 3.75 right of the frame), 1.25 right
+        // of its centre, rolling right with it: braking from 0.8 to 0.3 pays 0.5.
+        let lying = |bx: f64| state([bx + 5.0, 7.5], [12.0, 0.0], [bx, 5.0]);
+        assert!(shared::task::success::catch_in_basket(
+            &rest.morphology,
+            &lying(10.0)
+        ));
+        let braking = pay(&rest, (&lying(10.0), 0.8), (&lying(10.0), 0.3));
+        assert!((braking - 0.5).abs() < 1e-12, "{braking}");
+        // The basket's centre moving under the ball pays what it closes.
+        let under = state([15.0, 7.5], [12.0, 0.0], [10.5, 5.0]);
+        let closing = pay(&rest, (&lying(10.0), 0.3), (&under, 0.3));
+        assert!((closing - 0.5).abs() < 1e-12, "{closing}");
+        // Landing and leaving re-base the terms, as in the in-flight form.
+        assert_eq!(pay(&rest, (&later, 0.0), (&lying(10.0), 0.0)), 0.0);
+        assert_eq!(pay(&rest, (&lying(10.0), 0.0), (&later, 0.0)), 0.0);
     }
 }

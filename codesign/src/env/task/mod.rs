@@ -67,9 +67,21 @@ pub enum Shaping {
     /// object has landed there is no landing left to aim at.
     #[serde(rename = "in-flight")]
     InFlight,
+    /// Ours while the object is in flight; once it lies in the basket, the basket's centre aims
+    /// at the object where it lies and the action at rest (Catch): a landed object's landing is
+    /// where it is, and nothing is left to chase.
+    Rest,
 }
 
 impl Shaping {
+    /// Every form, in the order they were added (a checkpoint stores a form by that order).
+    pub const ALL: [Shaping; 4] = [
+        Shaping::Ours,
+        Shaping::Authors,
+        Shaping::InFlight,
+        Shaping::Rest,
+    ];
+
     /// The default (for `skip_serializing_if`, which keeps older runs' files byte for byte).
     pub fn is_ours(&self) -> bool {
         *self == Shaping::Ours
@@ -81,6 +93,7 @@ impl Shaping {
             Shaping::Ours => "ours",
             Shaping::Authors => "authors",
             Shaping::InFlight => "in-flight",
+            Shaping::Rest => "rest",
         }
     }
 
@@ -386,7 +399,7 @@ mod tests {
 
     #[test]
     fn a_reward_forms_name_is_the_one_configs_spell() {
-        for f in [Shaping::Ours, Shaping::Authors, Shaping::InFlight] {
+        for f in Shaping::ALL {
             assert_eq!(
                 serde_json::to_string(&f).unwrap(),
                 format!("\"{}\"", f.name())
