@@ -4,14 +4,18 @@
 # (its folder: its task's policy of record, Panda-UPush's best.bin, the others' checkpoint.bin)
 # at the paper's sigmas, 50 episodes per point with sampled actions (as the authors' rollouts),
 # into RUN/sweep-paper.csv (skipped when present), then one pooled curve per condition beside
-# the paper's curves in docs/figures/sweep4-<task>.svg.
-# Usage: docs/paper-sweeps.sh <task>
+# the paper's curves in docs/figures/sweep4-<task>.svg. Other conditions (docs/conditions.sh)
+# may be given in place of the four, and the figure another name.
+# Usage: docs/paper-sweeps.sh <task> ["<conditions>" [<figure name>]], e.g.
+#   docs/paper-sweeps.sh catch "mee-rest-shaping nomee-rest-shaping" sweep-catch-rest-shaping
 set -euo pipefail
 task=${1:?task}
+conditions=${2:-mee nomee mee-nodist nomee-nodist}
+figure=${3:-sweep4-$task}
 bin=${CODESIGN:-target/release/codesign}
 curves=()
 source "$(dirname "$0")/conditions.sh"
-for run in $(for c in mee nomee mee-nodist nomee-nodist; do finished_runs "$task" "$c"; done); do
+for run in $(for c in $conditions; do finished_runs "$task" "$c"; done); do
   csv=$run/sweep-paper.csv
   if [ ! -e "$csv" ]; then
     start=$(date +%s)
@@ -23,4 +27,4 @@ for run in $(for c in mee nomee mee-nodist nomee-nodist; do finished_runs "$task
   curves+=(--sweep "$run=$csv")
 done
 [ ${#curves[@]} -gt 0 ] || { echo "no finished runs of $task" >&2; exit 1; }
-"$bin" sweep-figure --task "$task" --pool "${curves[@]}" --out "docs/figures/sweep4-$task"
+"$bin" sweep-figure --task "$task" --pool "${curves[@]}" --out "docs/figures/$figure"

@@ -1,5 +1,6 @@
 //! Training curves over seeds: `codesign train` folders grouped by what they were trained with
-//! (w/ or w/o MEE, the disturbance sigma, from each config.json), each group drawn as the mean
+//! (w/ or w/o MEE, the disturbance sigma, the reward form, from each config.json; runs pool
+//! only when their whole config.json is the same), each group drawn as the mean
 //! success of recent training episodes against environment steps with its spread over seeds
 //! (lowest to highest) shaded, and written as `curves.csv`.
 
@@ -10,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::io::write_atomically;
 use crate::plot::{Band, LinePlot, Series, condition_color, range, register_font, write_lines};
 use crate::runs::train::METRICS;
-use crate::workflow::report::{csv_columns, run_condition, run_label};
+use crate::workflow::report::{csv_columns, distinct_labels, run_trained};
 
 /// What to draw.
 #[derive(Clone, Debug)]
@@ -65,17 +66,23 @@ pub fn groups(runs: &[PathBuf]) -> Result<Vec<Group>> {
     if runs.is_empty() {
         return Err(Error::Request("no training runs given".into()));
     }
-    let mut by: BTreeMap<(bool, u64), (String, Vec<PathBuf>)> = BTreeMap::new();
+    // By condition, then by the whole training config: runs pool only when theirs are equal.
+    type Key = (bool, u64, String);
+    let mut by: BTreeMap<Key, (String, Vec<PathBuf>)> = BTreeMap::new();
     for r in runs {
-        let (mee, sigma) = run_condition(r)?;
-        let label = run_label(r)?;
-        by.entry((!mee, sigma.to_bits()))
+        let t = run_trained(r)?;
+        let label = t.label();
+        by.entry((!t.mee, t.sigma.to_bits(), t.config))
             .or_insert_with(|| (label, Vec::new()))
             .1
             .push(r.clone());
     }
+    distinct_labels(
+        by.values()
+            .map(|(label, runs)| (label.as_str(), runs[0].as_path())),
+    )?;
     by.into_iter()
-        .map(|((no_mee, sigma), (label, runs))| {
+        .map(|((no_mee, sigma, _), (label, runs))| {
             let n = runs.len();
             group(
                 format!("{label} ({n} seed{})", if n == 1 { "" } else { "s" }),

@@ -37,8 +37,41 @@ pub struct Report {
     pub compare: Vec<PathBuf>,
 }
 
-/// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
-pub(crate) fn run_condition(dir: &Path) -> Result<(bool, f64)> {
+/// What a training run was trained with, from its config.json.
+pub(crate) struct Trained {
+    /// w/ MEE (`mee_weight` > 0).
+    pub mee: bool,
+    /// The training disturbance's sigma.
+    pub sigma: f64,
+    /// The reward form, where it is not ours (`shaping`).
+    pub shaping: Option<String>,
+    /// The whole file, parsed and printed again: runs pool as seeds of one condition only when
+    /// theirs are the same.
+    pub config: String,
+}
+
+impl Trained {
+    /// The condition's label: "w/ MEE, disturbance 0.5", with the reward form where it is not
+    /// ours ("w/ MEE, disturbance 0.5, rest shaping").
+    pub fn label(&self) -> String {
+        let mut label = format!(
+            "{}, {}",
+            if self.mee { "w/ MEE" } else { "w/o MEE" },
+            if self.sigma > 0.0 {
+                format!("disturbance {}", self.sigma)
+            } else {
+                "no disturbance".into()
+            }
+        );
+        if let Some(shaping) = &self.shaping {
+            label.push_str(&format!(", {shaping} shaping"));
+        }
+        label
+    }
+}
+
+/// What the training run in `dir` was trained with.
+pub(crate) fn run_trained(dir: &Path) -> Result<Trained> {
     let path = dir.join(CONFIG);
     let text = read_text(&path)?;
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::file(&path, e))?;
@@ -47,20 +80,51 @@ pub(crate) fn run_condition(dir: &Path) -> Result<(bool, f64)> {
             .as_f64()
             .ok_or_else(|| Error::file(&path, format!("no number '{name}'")))
     };
-    Ok((field("mee_weight")? > 0.0, field("sigma")?))
+    let shaping = match &v["shaping"] {
+        serde_json::Value::Null => None,
+        serde_json::Value::String(s) if s == crate::env::task::Shaping::Ours.name() => None,
+        serde_json::Value::String(s) => Some(s.clone()),
+        other => {
+            return Err(Error::file(
+                &path,
+                format!("'shaping' is {other}, not a reward form's name"),
+            ));
+        }
+    };
+    Ok(Trained {
+        mee: field("mee_weight")? > 0.0,
+        sigma: field("sigma")?,
+        shaping,
+        config: v.to_string(),
+    })
+}
+
+/// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
+pub(crate) fn run_condition(dir: &Path) -> Result<(bool, f64)> {
+    let t = run_trained(dir)?;
+    Ok((t.mee, t.sigma))
 }
 
 pub(crate) fn run_label(dir: &Path) -> Result<String> {
-    let (mee, sigma) = run_condition(dir)?;
-    Ok(format!(
-        "{}, {}",
-        if mee { "w/ MEE" } else { "w/o MEE" },
-        if sigma > 0.0 {
-            format!("disturbance {sigma}")
-        } else {
-            "no disturbance".into()
+    Ok(run_trained(dir)?.label())
+}
+
+/// Refuses two groups of runs that would be drawn under one label though their training
+/// configs differ (e.g. two learning rates): `groups` gives each group's label and a run of it.
+pub(crate) fn distinct_labels<'a>(groups: impl Iterator<Item = (&'a str, &'a Path)>) -> Result<()> {
+    let mut seen: Vec<(&str, &Path)> = Vec::new();
+    for (label, run) in groups {
+        if let Some((_, other)) = seen.iter().find(|(l, _)| *l == label) {
+            return Err(Error::Request(format!(
+                "{} and {} would be drawn as one condition, \"{label}\", but their {CONFIG} differ \
+                 in more than that: draw them in separate figures",
+                other.display(),
+                run.display()
+            )));
         }
-    ))
+        seen.push((label, run));
+    }
+    Ok(())
 }
 
 /// The colour of a run's curves, by what it was trained with.
@@ -165,63 +229,80 @@ fn curves_csv(series: &[Series]) -> String {
 /// successes over the episodes of every run at that sigma (the paper's 250 rollouts per point
 /// are 50 per seed over five seeds). The runs of a condition must share their sigmas.
 fn pooled_series(sweeps: &[(PathBuf, PathBuf)]) -> Result<Vec<Series>> {
-    // (condition, its label, sigmas, successes, episodes, runs), in first-seen order.
-    type Group = ((bool, bool), String, Vec<f64>, Vec<f64>, Vec<f64>, usize);
-    let mut groups: Vec<Group> = Vec::new();
+    /// One condition's runs pooled, in first-seen order.
+    struct Pool<'a> {
+        trained: Trained,
+        run: &'a Path,
+        sigmas: Vec<f64>,
+        successes: Vec<f64>,
+        episodes: Vec<f64>,
+        runs: usize,
+    }
+    let mut pools: Vec<Pool> = Vec::new();
     for (run, csv) in sweeps {
-        let (mee, sigma) = run_condition(run)?;
-        let key = (mee, sigma > 0.0);
+        let trained = run_trained(run)?;
         let successes = csv_columns(csv, "sigma", "successes")?;
         let episodes = csv_columns(csv, "sigma", "episodes")?;
         let sigmas: Vec<f64> = successes.iter().map(|p| p.0).collect();
-        match groups.iter_mut().find(|g| g.0 == key) {
-            Some(g) => {
-                if g.2 != sigmas {
+        match pools
+            .iter_mut()
+            .find(|p| p.trained.config == trained.config)
+        {
+            Some(p) => {
+                if p.sigmas != sigmas {
                     return Err(Error::file(
                         csv,
                         format!(
                             "its sigmas {sigmas:?} differ from those of the other runs of its condition ({:?})",
-                            g.2
+                            p.sigmas
                         ),
                     ));
                 }
                 for (k, (s, e)) in successes.iter().zip(&episodes).enumerate() {
-                    g.3[k] += s.1;
-                    g.4[k] += e.1;
+                    p.successes[k] += s.1;
+                    p.episodes[k] += e.1;
                 }
-                g.5 += 1;
+                p.runs += 1;
             }
-            None => groups.push((
-                key,
-                run_label(run)?,
+            None => pools.push(Pool {
+                trained,
+                run,
                 sigmas,
-                successes.iter().map(|p| p.1).collect(),
-                episodes.iter().map(|p| p.1).collect(),
-                1,
-            )),
+                successes: successes.iter().map(|p| p.1).collect(),
+                episodes: episodes.iter().map(|p| p.1).collect(),
+                runs: 1,
+            }),
         }
     }
-    Ok(groups
+    let labels: Vec<String> = pools.iter().map(|p| p.trained.label()).collect();
+    distinct_labels(
+        labels
+            .iter()
+            .map(String::as_str)
+            .zip(pools.iter().map(|p| p.run)),
+    )?;
+    Ok(pools
         .into_iter()
-        .map(
-            |((mee, disturbed), label, sigmas, successes, episodes, runs)| {
-                let per_point = episodes.first().copied().unwrap_or(0.0);
-                Series {
-                    label: format!(
-                        "ours: {label} ({runs} seed{} pooled, {per_point:.0} episodes per point)",
-                        if runs == 1 { "" } else { "s" }
-                    ),
-                    points: sigmas
-                        .iter()
-                        .zip(successes.iter().zip(&episodes))
-                        .map(|(x, (s, e))| (*x, if *e > 0.0 { s / e } else { 0.0 }))
-                        .collect(),
-                    color: condition_color(mee, disturbed),
-                    line: true,
-                    markers: true,
-                }
-            },
-        )
+        .zip(labels)
+        .map(|(p, label)| {
+            let per_point = p.episodes.first().copied().unwrap_or(0.0);
+            Series {
+                label: format!(
+                    "ours: {label} ({} seed{} pooled, {per_point:.0} episodes per point)",
+                    p.runs,
+                    if p.runs == 1 { "" } else { "s" }
+                ),
+                points: p
+                    .sigmas
+                    .iter()
+                    .zip(p.successes.iter().zip(&p.episodes))
+                    .map(|(x, (s, e))| (*x, if *e > 0.0 { s / e } else { 0.0 }))
+                    .collect(),
+                color: condition_color(p.trained.mee, p.trained.sigma > 0.0),
+                line: true,
+                markers: true,
+            }
+        })
         .collect())
 }
 
@@ -841,6 +922,42 @@ mod tests {
         };
         let e = e.to_string();
         assert!(e.contains("e.csv") && e.contains("sigmas"), "{e}");
+        // Another reward form is another condition, labelled so; runs that differ in a setting
+        // the label does not name are refused, not pooled.
+        let config = |name: &str, extra: &str| {
+            let r = d.join(name);
+            std::fs::create_dir_all(&r).unwrap();
+            std::fs::write(
+                r.join(CONFIG),
+                format!(r#"{{"mee_weight": 10, "sigma": 0.1{extra}}}"#),
+            )
+            .unwrap();
+            (r, d.join("a.csv"))
+        };
+        let rest = config("rest", r#", "shaping": "rest""#);
+        let series = pooled_series(&[sweeps[0].clone(), rest.clone()]).unwrap();
+        assert_eq!(series.len(), 2);
+        assert!(
+            series[1]
+                .label
+                .contains("w/ MEE, disturbance 0.1, rest shaping")
+        );
+        assert!(!series[0].label.contains("shaping"));
+        let ours = config("ours", r#", "shaping": "ours""#);
+        assert_eq!(run_label(&ours.0).unwrap(), "w/ MEE, disturbance 0.1");
+        let other = config("lr", r#", "ppo": {"learning_rate": 0.001}"#);
+        let Err(e) = pooled_series(&[sweeps[0].clone(), other.clone()]) else {
+            panic!("pooled across learning rates")
+        };
+        let e = e.to_string();
+        assert!(e.contains("lr") && e.contains("separate figures"), "{e}");
+        let Err(e) = crate::workflow::curves::groups(&[sweeps[0].0.clone(), other.0]) else {
+            panic!("curves pooled across learning rates")
+        };
+        assert!(e.to_string().contains("separate figures"), "{e}");
+        let bad = config("bad", r#", "shaping": 3"#);
+        let e = run_label(&bad.0).unwrap_err().to_string();
+        assert!(e.contains("config.json") && e.contains("shaping"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 }
