@@ -874,16 +874,18 @@ mod tests {
     #[test]
     fn pooled_sweeps_sum_the_successes_of_a_conditions_seeds() {
         let d = temp("sweep-pool");
-        let run = |name: &str, mee: f64, sigma: f64| {
+        // A run folder whose config.json has `mee_weight`, `sigma` and the fields `extra`.
+        let run_with = |name: &str, mee: f64, sigma: f64, extra: &str| {
             let r = d.join(name);
             std::fs::create_dir_all(&r).unwrap();
             std::fs::write(
                 r.join(CONFIG),
-                format!(r#"{{"mee_weight": {mee}, "sigma": {sigma}}}"#),
+                format!(r#"{{"mee_weight": {mee}, "sigma": {sigma}{extra}}}"#),
             )
             .unwrap();
             r
         };
+        let run = |name: &str, mee: f64, sigma: f64| run_with(name, mee, sigma, "");
         let csv = |name: &str, rows: &str| {
             let p = d.join(name);
             std::fs::write(&p, format!("sigma,episodes,successes,success_rate\n{rows}")).unwrap();
@@ -924,16 +926,7 @@ mod tests {
         assert!(e.contains("e.csv") && e.contains("sigmas"), "{e}");
         // Another reward form is another condition, labelled so; runs that differ in a setting
         // the label does not name are refused, not pooled.
-        let config = |name: &str, extra: &str| {
-            let r = d.join(name);
-            std::fs::create_dir_all(&r).unwrap();
-            std::fs::write(
-                r.join(CONFIG),
-                format!(r#"{{"mee_weight": 10, "sigma": 0.1{extra}}}"#),
-            )
-            .unwrap();
-            (r, d.join("a.csv"))
-        };
+        let config = |name: &str, extra: &str| (run_with(name, 10.0, 0.1, extra), d.join("a.csv"));
         let rest = config("rest", r#", "shaping": "rest""#);
         let series = pooled_series(&[sweeps[0].clone(), rest.clone()]).unwrap();
         assert_eq!(series.len(), 2);
