@@ -19,6 +19,9 @@
 #   -rest-shaping  ours while the object is in flight; while it lies in the basket, the basket's
 #                  centre closing on it and the action approaching rest, docs/rest-shaping.json
 #                  (Catch only; docs/tasks.md, Catch, r_int)
+#   -authors-landed-shaping  ours while the object is in flight, the authors' while it lies in
+#                  the basket, docs/authors-landed-shaping.json (Catch only; docs/tasks.md,
+#                  Catch, r_int)
 #   -<N>m          N million training steps in place of the task's default, the rate annealed
 #                  over them (e.g. -10m: Catch's default before 2026-12-23)
 # e.g. mee, nomee-nodist, mee-sb3-loss-10m. A run is runs/retrain/<task>-<condition>-s<seed>.
@@ -38,6 +41,7 @@ condition_parts() {
       -authors-lr*) echo "--config docs/authors-lr.json|authors' learning rate"; rest=${rest#-authors-lr} ;;
       -sb3-loss*) echo "--config docs/sb3-loss.json|SB3's value loss"; rest=${rest#-sb3-loss} ;;
       -authors-batch*) echo "--config docs/authors-batch.json|authors' batch"; rest=${rest#-authors-batch} ;;
+      -authors-landed-shaping*) echo "--config docs/authors-landed-shaping.json|authors' shaping once landed"; rest=${rest#-authors-landed-shaping} ;;
       -authors-shaping*) echo "--config docs/authors-shaping.json|authors' shaping"; rest=${rest#-authors-shaping} ;;
       -in-flight-shaping*) echo "--config docs/in-flight-shaping.json|in-flight shaping"; rest=${rest#-in-flight-shaping} ;;
       -rest-shaping*) echo "--config docs/rest-shaping.json|rest shaping"; rest=${rest#-rest-shaping} ;;
@@ -56,7 +60,7 @@ condition_flags() {
   local parts
   parts=$(condition_parts "$1") || return 2
   if [ "$(printf '%s\n' "$parts" | grep -c -- '--config')" -gt 1 ]; then
-    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping, -in-flight-shaping, -rest-shaping" >&2
+    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping, -in-flight-shaping, -rest-shaping, -authors-landed-shaping" >&2
     return 2
   fi
   printf '%s\n' "$parts" | cut -d'|' -f1 | tr '\n' ' '

@@ -7,7 +7,9 @@
 //! velocity in world units per second against the action in [-1, 1]. With
 //! [`Shaping::InFlight`] it is ours while the object is in flight and nothing while it lies in
 //! the basket; with [`Shaping::Rest`] ours in flight, and while the object lies in the basket
-//! the basket's centre closing on the object and the action approaching rest.
+//! the basket's centre closing on the object and the action approaching rest; with
+//! [`Shaping::AuthorsLanded`] ours in flight and the authors' while the object lies in the
+//! basket.
 
 use shared::wire::RobotState;
 
@@ -50,6 +52,20 @@ pub(crate) fn authors_landing(start: &RobotState) -> (f64, f64) {
     (x0 + vx0 * fall, -(2.0 * g * (y0 - y_frame).max(0.0)).sqrt())
 }
 
+/// The authors' terms (see [`Catch::progress`]), in the first phase.
+fn authors_progress(ep: &Episode, s: &RobotState, last_action: f64) -> Progress {
+    let (x_land, vy_land) = authors_landing(&ep.start);
+    let x = s.tool_xy()[0];
+    let g = shared::task::GRAVITY;
+    let t = ((vy_land - s.object_twist[1]).abs() / g).max(1e-3);
+    let v_des = -(x - x_land) / t;
+    Progress {
+        a: (x_land - x).abs(),
+        b: (v_des - last_action).abs(),
+        c: 0.0,
+    }
+}
+
 /// The task's training defaults (`docs/tasks.md`, "Lower level: the learner").
 pub const TRAINING: TrainingDefaults = TrainingDefaults {
     // Default training steps: the authors' 5 M. Until 2026-12-23 ours were 10 M, which scored
@@ -77,38 +93,30 @@ impl Rules for Catch {
     /// Ours: a = |landing x - basket centre| (the landing predicted from the object's state
     /// now), b = |desired action - last action|. While the object lies in the basket (the
     /// success rule's test), c = 1 and with [`Shaping::InFlight`] a = b = 0, with
-    /// [`Shaping::Rest`] a = |object x - basket centre|, b = |last action|. The authors': a = |fixed landing x - basket
+    /// [`Shaping::Rest`] a = |object x - basket centre|, b = |last action|, with
+    /// [`Shaping::AuthorsLanded`] the authors' a and b. The authors': a = |fixed landing x - basket
     /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
     /// fixed landing over the time the object's vertical velocity takes to reach the fixed
     /// landing velocity.
     fn progress(&self, ep: &Episode, s: &RobotState, _mee: f64, last_action: f64) -> Progress {
         if ep.shaping == Shaping::Authors {
-            let (x_land, vy_land) = authors_landing(&ep.start);
-            let x = s.tool_xy()[0];
-            let g = shared::task::GRAVITY;
-            let t = ((vy_land - s.object_twist[1]).abs() / g).max(1e-3);
-            let v_des = -(x - x_land) / t;
-            return Progress {
-                a: (x_land - x).abs(),
-                b: (v_des - last_action).abs(),
-                c: 0.0,
-            };
+            return authors_progress(ep, s, last_action);
         }
         let (x_land, centre, v_des) = aim(&ep.morphology, s);
-        let phased = matches!(ep.shaping, Shaping::InFlight | Shaping::Rest);
+        let phased = matches!(
+            ep.shaping,
+            Shaping::InFlight | Shaping::Rest | Shaping::AuthorsLanded
+        );
         if phased && shared::task::success::catch_in_basket(&ep.morphology, s) {
-            return match ep.shaping {
-                Shaping::Rest => Progress {
-                    a: (s.object_xy()[0] - centre).abs(),
-                    b: last_action.abs(),
-                    c: 1.0,
-                },
-                _ => Progress {
-                    a: 0.0,
-                    b: 0.0,
-                    c: 1.0,
-                },
+            let (a, b) = match ep.shaping {
+                Shaping::Rest => ((s.object_xy()[0] - centre).abs(), last_action.abs()),
+                Shaping::AuthorsLanded => {
+                    let p = authors_progress(ep, s, last_action);
+                    (p.a, p.b)
+                }
+                _ => (0.0, 0.0),
             };
+            return Progress { a, b, c: 1.0 };
         }
         Progress {
             a: (x_land - centre).abs(),
@@ -201,77 +209,91 @@ mod tests {
         }
     }
 
+    /// What `ep`'s intrinsic reward pays from `from` to `to`, each with its last action.
+    fn pay(ep: &Episode, from: (&RobotState, f64), to: (&RobotState, f64)) -> f64 {
+        Catch.intrinsic(
+            Catch.progress(ep, from.0, 0.0, from.1),
+            Catch.progress(ep, to.0, 0.0, to.1),
+        )
+    }
+
+    /// The phased forms' episode (the start of the authors' test), and its flight: the object
+    /// falling, then the same moment with the basket one unit nearer its landing.
+    fn phased(shaping: Shaping) -> (Episode, RobotState, RobotState) {
+        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
+        (
+            episode(start, shaping),
+            state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]),
+            state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]),
+        )
+    }
+
+    /// The object lying in the midpoint basket (d0 = 7.5, its centre 3.75 right of the frame
+    /// at `bx`), 1.25 right of its centre, rolling right with it.
+    fn lying(bx: f64) -> RobotState {
+        let s = state([bx + 5.0, 7.5], [12.0, 0.0], [bx, 5.0]);
+        let midpoint = Morphology::midpoint(TaskId::Catch);
+        assert!(shared::task::success::catch_in_basket(&midpoint, &s));
+        s
+    }
+
+    /// `shaping` pays ours' reward in flight, to the bit, and nothing as the object lands in
+    /// the basket or leaves it (the terms re-base); returns its episode.
+    fn ours_in_flight(shaping: Shaping) -> Episode {
+        let (ours, later, nearer) = phased(Shaping::Ours);
+        let (ep, ..) = phased(shaping);
+        let (a, b) = (
+            pay(&ours, (&later, -1.0), (&nearer, -0.5)),
+            pay(&ep, (&later, -1.0), (&nearer, -0.5)),
+        );
+        assert!(
+            a > 0.0 && a.to_bits() == b.to_bits(),
+            "{shaping:?}: {a} {b}"
+        );
+        assert_eq!(pay(&ep, (&later, 0.0), (&lying(10.0), 0.0)), 0.0);
+        assert_eq!(pay(&ep, (&lying(10.0), 0.0), (&later, 0.0)), 0.0);
+        ep
+    }
+
     #[test]
     fn the_in_flight_shaping_is_ours_in_flight_and_silent_while_the_object_lies_in_the_basket() {
-        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
-        let (ours, in_flight) = (
-            episode(start, Shaping::Ours),
-            episode(start, Shaping::InFlight),
-        );
-        let pay = |ep: &Episode, from: &RobotState, to: &RobotState, a: f64| {
-            Catch.intrinsic(
-                Catch.progress(ep, from, 0.0, a),
-                Catch.progress(ep, to, 0.0, a),
-            )
-        };
-        // In flight, the same reward to the bit.
-        let later = state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]);
-        let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
-        let (a, b) = (
-            pay(&ours, &later, &nearer, -1.0),
-            pay(&in_flight, &later, &nearer, -1.0),
-        );
-        assert!(a > 0.0 && a.to_bits() == b.to_bits(), "{a} {b}");
-        // Lying in the midpoint basket (d0 = 7.5; its frame at x = 10), rolling right with it:
-        // ours pays for the basket speeding after the object's predicted landing, the in-flight
-        // form nothing, whatever the basket does.
-        let lying = |bx: f64| state([bx + 5.0, 7.5], [12.0, 0.0], [bx, 5.0]);
-        assert!(shared::task::success::catch_in_basket(
-            &in_flight.morphology,
-            &lying(10.0)
-        ));
+        let in_flight = ours_in_flight(Shaping::InFlight);
+        // Rolling right with the basket: ours pays for the basket speeding after the object's
+        // predicted landing, the in-flight form nothing, whatever the basket does.
+        let (ours, ..) = phased(Shaping::Ours);
         let (from, to) = (lying(10.0), lying(10.2));
-        assert!(pay(&ours, &from, &to, 0.3) != 0.0);
+        assert!(pay(&ours, (&from, 0.3), (&to, 0.3)) != 0.0);
         for a in [-1.0, 0.0, 0.3, 1.0] {
-            assert_eq!(pay(&in_flight, &from, &to, a), 0.0, "action {a}");
+            assert_eq!(pay(&in_flight, (&from, a), (&to, a)), 0.0, "action {a}");
         }
-        // Landing and leaving are not paid either: the terms re-base.
-        assert_eq!(pay(&in_flight, &later, &from, 0.0), 0.0);
-        assert_eq!(pay(&in_flight, &from, &later, 0.0), 0.0);
     }
 
     #[test]
     fn the_rest_shaping_pays_for_braking_under_a_lying_object_and_is_ours_in_flight() {
-        let start = state([-30.0, 50.0], [10.0, 0.0], [25.0, 5.0]);
-        let (ours, rest) = (episode(start, Shaping::Ours), episode(start, Shaping::Rest));
-        let pay = |ep: &Episode, from: (&RobotState, f64), to: (&RobotState, f64)| {
-            Catch.intrinsic(
-                Catch.progress(ep, from.0, 0.0, from.1),
-                Catch.progress(ep, to.0, 0.0, to.1),
-            )
-        };
-        let later = state([-10.0, 30.0], [14.0, -15.0], [10.0, 5.0]);
-        let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
-        let (a, b) = (
-            pay(&ours, (&later, -1.0), (&nearer, -0.5)),
-            pay(&rest, (&later, -1.0), (&nearer, -0.5)),
-        );
-        assert!(a != 0.0 && a.to_bits() == b.to_bits(), "{a} {b}");
-        // Lying in the midpoint basket (d0 = 7.5, centre 3.75 right of the frame), 1.25 right
-        // of its centre, rolling right with it: braking from 0.8 to 0.3 pays 0.5.
-        let lying = |bx: f64| state([bx + 5.0, 7.5], [12.0, 0.0], [bx, 5.0]);
-        assert!(shared::task::success::catch_in_basket(
-            &rest.morphology,
-            &lying(10.0)
-        ));
+        let rest = ours_in_flight(Shaping::Rest);
+        // Braking from 0.8 to 0.3 pays 0.5.
         let braking = pay(&rest, (&lying(10.0), 0.8), (&lying(10.0), 0.3));
         assert!((braking - 0.5).abs() < 1e-12, "{braking}");
         // The basket's centre moving under the ball pays what it closes.
         let under = state([15.0, 7.5], [12.0, 0.0], [10.5, 5.0]);
         let closing = pay(&rest, (&lying(10.0), 0.3), (&under, 0.3));
         assert!((closing - 0.5).abs() < 1e-12, "{closing}");
-        // Landing and leaving re-base the terms, as in the in-flight form.
-        assert_eq!(pay(&rest, (&later, 0.0), (&lying(10.0), 0.0)), 0.0);
-        assert_eq!(pay(&rest, (&lying(10.0), 0.0), (&later, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn the_authors_landed_shaping_is_ours_in_flight_and_theirs_once_the_object_lies_in_the_basket()
+    {
+        let landed = ours_in_flight(Shaping::AuthorsLanded);
+        let ((theirs, ..), (rest, ..)) = (phased(Shaping::Authors), phased(Shaping::Rest));
+        // Carried right, away from the authors' fixed landing (x about -1.4, left of the frame
+        // at 10): every step of the drift costs what it moves, as theirs, where a steady action
+        // costs ours' rest form nothing.
+        for bx in [10.0, 14.0, 18.0] {
+            let (from, to) = ((&lying(bx), 0.3), (&lying(bx + 0.2), 0.3));
+            let d = pay(&landed, from, to);
+            assert_eq!(d.to_bits(), pay(&theirs, from, to).to_bits());
+            assert!(d < -0.19, "at {bx}: {d}");
+            assert_eq!(pay(&rest, from, to), 0.0);
+        }
     }
 }

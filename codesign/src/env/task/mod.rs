@@ -52,7 +52,8 @@ pub struct TaskEnvConfig {
 }
 
 /// The form of a task's intrinsic reward: ours, or the authors' code's where ours differs from
-/// it (`docs/tasks.md` says how, per task), or ours with the phase where it misleads left out.
+/// it (`docs/tasks.md` says how, per task), or ours with the phase where it misleads (the
+/// object lying in Catch's basket) left out or replaced.
 /// Only Catch has the other forms today; the other tasks have ours alone, and a config asking
 /// them for another is refused.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -71,15 +72,21 @@ pub enum Shaping {
     /// at the object where it lies and the action at rest (Catch): a landed object's landing is
     /// where it is, and nothing is left to chase.
     Rest,
+    /// Ours while the object is in flight, the authors' while it lies in the basket (Catch):
+    /// their landing is fixed at the start, so once the object has landed theirs pulls the
+    /// basket to a fixed point and a basket drifting away from it loses pay at every step.
+    #[serde(rename = "authors-landed")]
+    AuthorsLanded,
 }
 
 impl Shaping {
     /// Every form, in the order they were added (a checkpoint stores a form by that order).
-    pub const ALL: [Shaping; 4] = [
+    pub const ALL: [Shaping; 5] = [
         Shaping::Ours,
         Shaping::Authors,
         Shaping::InFlight,
         Shaping::Rest,
+        Shaping::AuthorsLanded,
     ];
 
     /// The default (for `skip_serializing_if`, which keeps older runs' files byte for byte).
@@ -94,6 +101,7 @@ impl Shaping {
             Shaping::Authors => "authors",
             Shaping::InFlight => "in-flight",
             Shaping::Rest => "rest",
+            Shaping::AuthorsLanded => "authors-landed",
         }
     }
 
