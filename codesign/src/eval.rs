@@ -840,7 +840,12 @@ pub(crate) mod tests {
             };
             // Where the object is at the end: past the world's x bounds (the basket carried it
             // or it flew there) or not.
-            let out = (obs[0] * 40.0).abs() >= 40.0;
+            let x = env
+                .scene_state()
+                .expect("a reset episode has a scene")
+                .object_xy()[0];
+            let (lo, hi) = shared::task::success::CATCH_X_BOUNDS;
+            let out = x <= lo || x >= hi;
             if kind != "success" {
                 eprintln!(
                     "episode {i}: {kind}, longest caged run {longest} steps{}",

@@ -13,6 +13,7 @@ use plotters::prelude::*;
 use shared::task::{DisturbanceKind, TaskId};
 
 use crate::bo::rollouts::design_values;
+use crate::env::task::Shaping;
 use crate::error::{Error, Result};
 use crate::io::{read_bounded, write_atomically};
 use crate::plot::{
@@ -43,8 +44,8 @@ pub(crate) struct Trained {
     pub mee: bool,
     /// The training disturbance's sigma.
     pub sigma: f64,
-    /// The reward form, where it is not ours (`shaping`).
-    pub shaping: Option<String>,
+    /// The reward form (`shaping`; ours when left out).
+    pub shaping: Shaping,
     /// The whole file, parsed and printed again: runs pool as seeds of one condition only when
     /// theirs are the same.
     pub config: String,
@@ -63,8 +64,8 @@ impl Trained {
                 "no disturbance".into()
             }
         );
-        if let Some(shaping) = &self.shaping {
-            label.push_str(&format!(", {shaping} shaping"));
+        if !self.shaping.is_ours() {
+            label.push_str(&format!(", {} shaping", self.shaping.name()));
         }
         label
     }
@@ -81,15 +82,13 @@ pub(crate) fn run_trained(dir: &Path) -> Result<Trained> {
             .ok_or_else(|| Error::file(&path, format!("no number '{name}'")))
     };
     let shaping = match &v["shaping"] {
-        serde_json::Value::Null => None,
-        serde_json::Value::String(s) if s == crate::env::task::Shaping::Ours.name() => None,
-        serde_json::Value::String(s) => Some(s.clone()),
-        other => {
-            return Err(Error::file(
+        serde_json::Value::Null => Shaping::Ours,
+        other => serde::Deserialize::deserialize(other).map_err(|e| {
+            Error::file(
                 &path,
-                format!("'shaping' is {other}, not a reward form's name"),
-            ));
-        }
+                format!("'shaping' is {other}, not a reward form: {e}"),
+            )
+        })?,
     };
     Ok(Trained {
         mee: field("mee_weight")? > 0.0,
@@ -97,12 +96,6 @@ pub(crate) fn run_trained(dir: &Path) -> Result<Trained> {
         shaping,
         config: v.to_string(),
     })
-}
-
-/// What a training run was trained with: (w/ MEE, disturbance sigma), from its config.json.
-pub(crate) fn run_condition(dir: &Path) -> Result<(bool, f64)> {
-    let t = run_trained(dir)?;
-    Ok((t.mee, t.sigma))
 }
 
 pub(crate) fn run_label(dir: &Path) -> Result<String> {
@@ -129,8 +122,8 @@ pub(crate) fn distinct_labels<'a>(groups: impl Iterator<Item = (&'a str, &'a Pat
 
 /// The colour of a run's curves, by what it was trained with.
 pub(crate) fn run_color(dir: &Path) -> Result<RGBColor> {
-    let (mee, sigma) = run_condition(dir)?;
-    Ok(condition_color(mee, sigma > 0.0))
+    let t = run_trained(dir)?;
+    Ok(condition_color(t.mee, t.sigma > 0.0))
 }
 
 /// Success against disturbance: `ours` (labelled and coloured by the caller) beside the

@@ -16,7 +16,7 @@ pub const CATCH_HOLD_STEPS: u32 = 250;
 /// Catch: slack around the basket polygon for "inside" *(ref)*, world units.
 pub const CATCH_SLACK: f64 = 2.0;
 /// Catch: the world's x bounds, world units *(ref)*.
-const CATCH_X_BOUNDS: (f64, f64) = (-40.0, 40.0);
+pub const CATCH_X_BOUNDS: (f64, f64) = (-40.0, 40.0);
 /// Catch: the world's y bounds, world units *(ref)*.
 const CATCH_Y_BOUNDS: (f64, f64) = (0.0, 60.0);
 /// Catch: the table's top surface, y *(ref)*.
