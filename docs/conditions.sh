@@ -22,6 +22,9 @@
 #   -authors-landed-shaping  ours while the object is in flight, the authors' while it lies in
 #                  the basket, docs/authors-landed-shaping.json (Catch only; docs/tasks.md,
 #                  Catch, r_int)
+#   -still-shaping  the rest form, and while the object lies in the basket a charge of one
+#                  pay unit per world unit the basket travels, docs/still-shaping.json (Catch
+#                  only; docs/tasks.md, Catch, r_int)
 #   -<N>m          N million training steps in place of the task's default, the rate annealed
 #                  over them (e.g. -10m: Catch's default before 2026-12-23)
 # e.g. mee, nomee-nodist, mee-sb3-loss-10m. A run is runs/retrain/<task>-<condition>-s<seed>.
@@ -45,6 +48,7 @@ condition_parts() {
       -authors-shaping*) echo "--config docs/authors-shaping.json|authors' shaping"; rest=${rest#-authors-shaping} ;;
       -in-flight-shaping*) echo "--config docs/in-flight-shaping.json|in-flight shaping"; rest=${rest#-in-flight-shaping} ;;
       -rest-shaping*) echo "--config docs/rest-shaping.json|rest shaping"; rest=${rest#-rest-shaping} ;;
+      -still-shaping*) echo "--config docs/still-shaping.json|still shaping"; rest=${rest#-still-shaping} ;;
       *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
            echo "--steps ${BASH_REMATCH[1]}000000|${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}
          else

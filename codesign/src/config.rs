@@ -30,9 +30,10 @@ pub struct TrainConfig {
     /// The intrinsic reward's form: `"ours"` (the default, left out of `config.json`),
     /// `"authors"`, the authors' code's, `"in-flight"`, ours while the object is in flight and
     /// none while it lies in the basket, `"rest"`, ours in flight and, while the object lies in
-    /// the basket, the basket's centre closing on it and the action approaching rest, or
-    /// `"authors-landed"`, ours in flight and the authors' while it lies in the basket (all
-    /// Catch only; `docs/tasks.md`, Catch, `r_int`).
+    /// the basket, the basket's centre closing on it and the action approaching rest,
+    /// `"authors-landed"`, ours in flight and the authors' while it lies in the basket, or
+    /// `"still"`, the rest form with the basket's travel charged while the object lies in it
+    /// (all Catch only; `docs/tasks.md`, Catch, `r_int`).
     #[serde(default, skip_serializing_if = "Shaping::is_ours")]
     pub shaping: Shaping,
 }

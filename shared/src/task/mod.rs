@@ -185,6 +185,13 @@ pub struct Timing {
     pub period_cycles: u16,
 }
 
+impl Timing {
+    /// The training world's policy period, s: its physics step times its steps per action.
+    pub fn action_period(&self) -> f64 {
+        self.physics_dt * self.steps_per_action as f64
+    }
+}
+
 /// Everything this project knows about one task, as constants.
 #[derive(Debug)]
 pub struct TaskSpec {
@@ -292,7 +299,7 @@ mod tests {
                 "{t}"
             );
             // The real-time period is the training action period in whole milliseconds.
-            let action_ms = s.timing.physics_dt * s.timing.steps_per_action as f64 * 1000.0;
+            let action_ms = s.timing.action_period() * 1000.0;
             assert!(
                 (action_ms - s.timing.period_cycles as f64).abs() <= 0.5,
                 "{t}: {action_ms}"

@@ -200,8 +200,7 @@ fn upush(j: &mut JudgeState, s: &RobotState) -> Verdict {
 /// dropped after its lift or drifted off the gripper's axis ends the episode.
 fn scoop(j: &mut JudgeState, s: &RobotState) -> Verdict {
     let up = s.object_z() - j.start_z >= SCOOP_LIFT;
-    let spec = TaskId::Scoop.spec();
-    let period = spec.timing.steps_per_action as f64 * spec.timing.physics_dt;
+    let period = TaskId::Scoop.spec().timing.action_period();
     let in_time = j.t as f64 * period <= crate::task::scoop::LIFT_WITHIN + 1e-9;
     j.succeeded |= up && in_time;
     let [x, y] = s.object_xy();

@@ -9,7 +9,8 @@
 //! the basket; with [`Shaping::Rest`] ours in flight, and while the object lies in the basket
 //! the basket's centre closing on the object and the action approaching rest; with
 //! [`Shaping::AuthorsLanded`] ours in flight and the authors' while the object lies in the
-//! basket.
+//! basket; with [`Shaping::Still`] the rest form and, while the object lies in the basket, a
+//! charge for the distance the basket travels.
 
 use shared::wire::RobotState;
 
@@ -19,6 +20,15 @@ use super::{Episode, Evaluated, Progress, Rules, Shaping, TrainingDefaults};
 pub const LANDING_WEIGHT: f64 = 1.0;
 /// Weight of the action-error progress (term b), per unit of the action range *(ref)*.
 pub const ACTION_WEIGHT: f64 = 1.0;
+/// The still form's charge per world unit the basket travels while the object lies in it: the
+/// landing gap's pay per world unit, so that a unit of drift undoes a unit of closing.
+pub const TRAVEL_WEIGHT: f64 = LANDING_WEIGHT;
+
+/// The distance (world units) the basket travels in one action at `action` (in [-1, 1]).
+fn travel(action: f64) -> f64 {
+    let spec = shared::task::TaskId::Catch.spec();
+    action.abs() * spec.actions[0].scale * spec.timing.action_period()
+}
 
 /// The ballistic prediction: where the object reaches the basket's height, and when (s).
 pub(crate) fn landing(s: &RobotState) -> (f64, f64) {
@@ -93,8 +103,8 @@ impl Rules for Catch {
     /// Ours: a = |landing x - basket centre| (the landing predicted from the object's state
     /// now), b = |desired action - last action|. While the object lies in the basket (the
     /// success rule's test), c = 1 and with [`Shaping::InFlight`] a = b = 0, with
-    /// [`Shaping::Rest`] a = |object x - basket centre|, b = |last action|, with
-    /// [`Shaping::AuthorsLanded`] the authors' a and b. The authors': a = |fixed landing x - basket
+    /// [`Shaping::Rest`] and [`Shaping::Still`] a = |object x - basket centre|, b = |last
+    /// action|, with [`Shaping::AuthorsLanded`] the authors' a and b. The authors': a = |fixed landing x - basket
     /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
     /// fixed landing over the time the object's vertical velocity takes to reach the fixed
     /// landing velocity.
@@ -105,11 +115,13 @@ impl Rules for Catch {
         let (x_land, centre, v_des) = aim(&ep.morphology, s);
         let phased = matches!(
             ep.shaping,
-            Shaping::InFlight | Shaping::Rest | Shaping::AuthorsLanded
+            Shaping::InFlight | Shaping::Rest | Shaping::AuthorsLanded | Shaping::Still
         );
         if phased && shared::task::success::catch_in_basket(&ep.morphology, s) {
             let (a, b) = match ep.shaping {
-                Shaping::Rest => ((s.object_xy()[0] - centre).abs(), last_action.abs()),
+                Shaping::Rest | Shaping::Still => {
+                    ((s.object_xy()[0] - centre).abs(), last_action.abs())
+                }
                 Shaping::AuthorsLanded => {
                     let p = authors_progress(ep, s, last_action);
                     (p.a, p.b)
@@ -127,12 +139,19 @@ impl Rules for Catch {
 
     /// The two terms' progress within a phase (`c`: in flight, 0, or lying in the basket, 1;
     /// ours has the first alone); nothing as the object lands in the basket or leaves it, so
-    /// that each phase's terms start from the state the phase begins in.
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+    /// that each phase's terms start from the state the phase begins in. With
+    /// [`Shaping::Still`], each action the object lies in the basket through also pays
+    /// [`TRAVEL_WEIGHT`] per world unit the basket travels in it (`now.b`, its action).
+    fn intrinsic(&self, ep: &Episode, prev: Progress, now: Progress) -> f64 {
         if prev.c != now.c {
             return 0.0;
         }
-        LANDING_WEIGHT * (prev.a - now.a) + ACTION_WEIGHT * (prev.b - now.b)
+        let progress = LANDING_WEIGHT * (prev.a - now.a) + ACTION_WEIGHT * (prev.b - now.b);
+        if ep.shaping == Shaping::Still && now.c == 1.0 {
+            progress - TRAVEL_WEIGHT * travel(now.b)
+        } else {
+            progress
+        }
     }
 
     /// The height to the rim *(ref)*: our `m g h` over the object's `m g`.
@@ -202,6 +221,7 @@ mod tests {
         let nearer = state([-10.0, 30.0], [14.0, -15.0], [9.0, 5.0]);
         for ep in [ep, ours] {
             let r = Catch.intrinsic(
+                &ep,
                 Catch.progress(&ep, &later, 0.0, -1.0),
                 Catch.progress(&ep, &nearer, 0.0, -1.0),
             );
@@ -212,6 +232,7 @@ mod tests {
     /// What `ep`'s intrinsic reward pays from `from` to `to`, each with its last action.
     fn pay(ep: &Episode, from: (&RobotState, f64), to: (&RobotState, f64)) -> f64 {
         Catch.intrinsic(
+            ep,
             Catch.progress(ep, from.0, 0.0, from.1),
             Catch.progress(ep, to.0, 0.0, to.1),
         )
@@ -294,6 +315,30 @@ mod tests {
             assert_eq!(d.to_bits(), pay(&theirs, from, to).to_bits());
             assert!(d < -0.19, "at {bx}: {d}");
             assert_eq!(pay(&rest, from, to), 0.0);
+        }
+    }
+
+    #[test]
+    fn the_still_shaping_charges_a_basket_drifting_under_a_lying_object_and_is_the_rest_form_else()
+    {
+        let still = ours_in_flight(Shaping::Still);
+        let (rest, ..) = phased(Shaping::Rest);
+        // Carried right at a steady action of 0.3: the rest form pays nothing, the still form
+        // charges the 0.3 x 20 u/s x 1/60 s = 0.1 world units the basket travels, at every step.
+        for bx in [10.0, 14.0, 18.0] {
+            let (from, to) = ((&lying(bx), 0.3), (&lying(bx + 0.1), 0.3));
+            assert_eq!(pay(&rest, from, to), 0.0);
+            let d = pay(&still, from, to);
+            assert!((d + 0.1).abs() < 1e-12, "at {bx}: {d}");
+        }
+        // At rest under the ball it is the rest form, to the bit: braking pays, standing costs
+        // nothing.
+        for (a, b) in [(0.8, 0.0), (0.0, 0.0)] {
+            let (from, to) = ((&lying(10.0), a), (&lying(10.0), b));
+            assert_eq!(
+                pay(&still, from, to).to_bits(),
+                pay(&rest, from, to).to_bits()
+            );
         }
     }
 }

@@ -77,16 +77,21 @@ pub enum Shaping {
     /// basket to a fixed point and a basket drifting away from it loses pay at every step.
     #[serde(rename = "authors-landed")]
     AuthorsLanded,
+    /// The rest form, with a charge for every world unit the basket travels while the object
+    /// lies in it (Catch): a caught object is held by a basket at rest, and a steady drift,
+    /// which the rest form's progress terms do not see, carries it out of the world.
+    Still,
 }
 
 impl Shaping {
     /// Every form, in the order they were added (a checkpoint stores a form by that order).
-    pub const ALL: [Shaping; 5] = [
+    pub const ALL: [Shaping; 6] = [
         Shaping::Ours,
         Shaping::Authors,
         Shaping::InFlight,
         Shaping::Rest,
         Shaping::AuthorsLanded,
+        Shaping::Still,
     ];
 
     /// The default (for `skip_serializing_if`, which keeps older runs' files byte for byte).
@@ -102,6 +107,7 @@ impl Shaping {
             Shaping::InFlight => "in-flight",
             Shaping::Rest => "rest",
             Shaping::AuthorsLanded => "authors-landed",
+            Shaping::Still => "still",
         }
     }
 
@@ -171,9 +177,9 @@ pub struct Episode {
 pub trait Rules: Sync {
     /// The progress terms of state `s` (`last_action`: the first action entry, in [-1, 1]).
     fn progress(&self, ep: &Episode, s: &RobotState, mee: f64, last_action: f64) -> Progress;
-    /// The intrinsic reward of going from `prev` to `now`. A switch of phase (caged or not)
-    /// only re-bases the progress, it is not rewarded itself.
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64;
+    /// The intrinsic reward of going from `prev` to `now` in episode `ep`. A switch of phase
+    /// (caged or not) only re-bases the progress, it is not rewarded itself.
+    fn intrinsic(&self, ep: &Episode, prev: Progress, now: Progress) -> f64;
     /// What the reward's weight `w_E` multiplies: the fast MEE `mee` (J) in the unit of the
     /// authors' caging term, so that `w_E` is their weight (`docs/tasks.md` shows each
     /// conversion).
@@ -367,8 +373,9 @@ impl Env for TaskEnv {
         let state = scene.state();
         let mee = min_escape_energy(&self.morphology, self.shape, &state);
         let rules = rules(self.config.task);
-        let now = rules.progress(&self.episode(), &state, mee, self.last_action);
-        let r_int = rules.intrinsic(self.prev, now);
+        let episode = self.episode();
+        let now = rules.progress(&episode, &state, mee, self.last_action);
+        let r_int = rules.intrinsic(&episode, self.prev, now);
         self.prev = now;
         let Verdict {
             success,
@@ -388,7 +395,7 @@ impl Env for TaskEnv {
         } else {
             0.0
         };
-        let mee_term = rules.mee_term(&self.episode(), mee);
+        let mee_term = rules.mee_term(&episode, mee);
         let reward = r_int + bonus + self.config.mee_weight * mee_term;
         Step {
             reward,

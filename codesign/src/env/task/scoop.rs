@@ -63,7 +63,7 @@ impl Rules for Scoop {
     /// base-approach term (0.001 per its unit, 0.01 per m: under 0.001 an episode); and its
     /// penalties for bodies sunk 1-2 mm into each other, an allowance of Bullet's soft contacts
     /// that ours has no counterpart of (`docs/tasks.md`, Scoop, reward).
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+    fn intrinsic(&self, _ep: &Episode, prev: Progress, now: Progress) -> f64 {
         LIFT_WEIGHT * (prev.a - now.a)
             + APPROACH_WEIGHT * (prev.b - now.b)
             + UNDER_WEIGHT * (now.c - prev.c)
@@ -219,11 +219,11 @@ mod tests {
     #[test]
     fn lifting_approaching_and_getting_under_the_cube_pay_and_are_potential_differences() {
         let p = |a: f64, b: f64, c: f64| Progress { a, b, c };
-        let lift = Scoop.intrinsic(p(0.0, 0.0, 0.0), p(-0.01, 0.0, 0.0));
+        let lift = Scoop.intrinsic(&episode(), p(0.0, 0.0, 0.0), p(-0.01, 0.0, 0.0));
         assert!((lift - LIFT_WEIGHT * 0.01).abs() < 1e-12);
-        let approach = Scoop.intrinsic(p(0.0, 0.02, 0.0), p(0.0, 0.0, 0.0));
+        let approach = Scoop.intrinsic(&episode(), p(0.0, 0.02, 0.0), p(0.0, 0.0, 0.0));
         assert!((approach - APPROACH_WEIGHT * 0.02).abs() < 1e-12);
-        let under = Scoop.intrinsic(p(0.0, 0.0, -0.01), p(0.0, 0.0, 0.01));
+        let under = Scoop.intrinsic(&episode(), p(0.0, 0.0, -0.01), p(0.0, 0.0, 0.01));
         assert!((under - UNDER_WEIGHT * 0.02).abs() < 1e-12);
         // Any path back to where it started earns nothing: no cycle pays.
         let (x, y, z) = (
@@ -231,7 +231,9 @@ mod tests {
             p(-0.02, 0.0, 0.01),
             p(-0.05, 0.01, 0.0),
         );
-        let cycle = Scoop.intrinsic(x, y) + Scoop.intrinsic(y, z) + Scoop.intrinsic(z, x);
+        let cycle = Scoop.intrinsic(&episode(), x, y)
+            + Scoop.intrinsic(&episode(), y, z)
+            + Scoop.intrinsic(&episode(), z, x);
         assert!(cycle.abs() < 1e-12, "{cycle}");
     }
 }

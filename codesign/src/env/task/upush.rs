@@ -59,7 +59,7 @@ impl Rules for UPush {
         }
     }
 
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+    fn intrinsic(&self, _ep: &Episode, prev: Progress, now: Progress) -> f64 {
         if prev.c == now.c {
             HEADING_WEIGHT * (prev.a - now.a) + PUSH_WEIGHT * (prev.b - now.b)
         } else {

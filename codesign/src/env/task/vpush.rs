@@ -45,7 +45,7 @@ impl Rules for VPush {
         }
     }
 
-    fn intrinsic(&self, prev: Progress, now: Progress) -> f64 {
+    fn intrinsic(&self, _ep: &Episode, prev: Progress, now: Progress) -> f64 {
         HEADING_WEIGHT * (prev.a - now.a)
             + if prev.c == now.c {
                 PUSH_WEIGHT * (prev.b - now.b)
