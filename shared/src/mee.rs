@@ -115,21 +115,70 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     sliding_weight(TaskId::PandaUPush, shape) * (u.depth() - rel[0] + r).max(0.0)
 }
 
+/// Scoop: points across the cup at which [`scoop`] tests the cube's way out.
+const SCOOP_PATH_SAMPLES: usize = 24;
+
+/// The highest point of the segment `a`-`b` over `lo <= x <= hi`, if any of it is there.
+fn highest_over(a: [f64; 2], b: [f64; 2], lo: f64, hi: f64) -> Option<f64> {
+    let (p, q) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+    if q[0] < lo || p[0] > hi {
+        return None;
+    }
+    if q[0] - p[0] <= f64::EPSILON {
+        return Some(p[1].max(q[1]));
+    }
+    let z_at = |x: f64| p[1] + (q[1] - p[1]) * (x - p[0]) / (q[0] - p[0]);
+    Some(z_at(p[0].max(lo)).max(z_at(q[0].min(hi))))
+}
+
+/// Scoop: the highest point of either tip (`pts`, the right tip; the left is its mirror image)
+/// over `lo <= x <= hi`, if any of them is there.
+fn tips_highest_over(pts: &[[f64; 2]], lo: f64, hi: f64) -> Option<f64> {
+    let mut top: Option<f64> = None;
+    for side in [1.0, -1.0] {
+        for w in pts.windows(2) {
+            let (a, b) = ([side * w[0][0], w[0][1]], [side * w[1][0], w[1][1]]);
+            if let Some(z) = highest_over(a, b, lo, hi) {
+                top = Some(top.map_or(z, |t| t.max(z)));
+            }
+        }
+    }
+    top
+}
+
+/// Scoop, for a cube of half side `half` turned flat with the gripper with its centre at `x`
+/// (gripper frame): the height of its centre resting on the tips `pts` (on their centre lines;
+/// `None` where no tip is under it), and the height at which it is wholly out of the
+/// cup, above the cup's outline (the tips, the line between their ends and the opening line
+/// between the fingers' lower ends, as the reference's goal region).
+fn scoop_floor_and_rim(pts: &[[f64; 2]], x: f64, half: f64) -> (Option<f64>, f64) {
+    let (lo, hi) = (x - half, x + half);
+    let tips = tips_highest_over(pts, lo, hi);
+    let end = pts[pts.len() - 1];
+    let chord = highest_over([-end[0], end[1]], end, lo, hi);
+    let rim = tips.unwrap_or(0.0).max(chord.unwrap_or(0.0)).max(0.0);
+    (tips.map(|z| z + half), rim + half)
+}
+
 /// Scoop (gravity), in the gripper's plane (x across, z up, pitched by `pitch` about y): the
 /// least rise of the cube's centre, along world up, that takes it out of the tips' cup.
 ///
-/// The cup opens upward into the channel between the fingers, along the line between their lower
-/// ends. The cube leaves through that opening the cheapest way: turned flat (turning costs no
-/// work where there is room), slid against the lower finger of a pitched gripper and raised
-/// until its bottom is on the opening line. MEE = `m g max(0, exit - start)`, the heights of the
-/// centre at that exit and now. It is 0 when the cube is outside the fingers, or when the gap
-/// between the tips somewhere below its centre is at least its width (it can drop through).
+/// The cup is the outline of the tips, closed by the line between their ends and by the
+/// opening line between the fingers' lower ends. The cube leaves it the cheapest way: turned
+/// flat (turning costs no work where there is room), it slides across the cup on the tips to
+/// some point and is raised there until it is wholly above the outline (its bottom on the
+/// opening line, or on a hooked tip's end where that is higher). The way across follows the
+/// tips' floor (a cube higher in the cup is higher in the world too, the pitch being within a
+/// quarter turn), so its cost is the highest point of the floor on the way, in world terms: a
+/// ridge of the tips between the cube and the lower finger of a pitched gripper must be
+/// climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the cheapest exit so
+/// reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points. It is 0 when the
+/// cube is outside the fingers, or when the gap between the tips somewhere below its centre is
+/// at least its width (it can drop through).
 ///
 /// `rel` is the cube's centre in the gripper frame, `opening` the distance between the fingers
-/// and `flex` the tips' flex angle. Against the lattice reference on trained policies' states
-/// it misses a cube wedged tilted against the tips' slope (the reference rises without turning),
-/// a cube behind a hooked tip's upturned end, and a cube whose way to the lower finger the tips
-/// bar (the exit above assumes that way open; `docs/tasks.md`, Scoop, MEE).
+/// and `flex` the tips' flex angle (`docs/tasks.md`, Scoop, MEE, says where it misses the
+/// lattice reference).
 pub fn scoop(
     tip: &ScoopTip,
     shape: &ShapeSpec,
@@ -143,9 +192,9 @@ pub fn scoop(
         return 0.0;
     }
     let half = shape.kind.min_support();
+    let pts = tip.polyline(opening, flex);
     // The narrowest gap between the mirrored tips at points below the cube's centre.
-    let gap = tip
-        .polyline(opening, flex)
+    let gap = pts
         .iter()
         .filter(|p| p[1] <= rel[1])
         .map(|p| 2.0 * p[0].max(0.0))
@@ -153,11 +202,32 @@ pub fn scoop(
     if gap >= 2.0 * half {
         return 0.0;
     }
-    // World up in the gripper frame; the exit against the lower finger, the cube's bottom on the
-    // opening line z = 0.
+    // World up in the gripper frame; a point's height along it.
     let up = [-libm::sin(pitch), libm::cos(pitch)];
-    let exit = -fabs(up[0]) * (half_opening - half).max(0.0) + up[1] * half;
-    let start = up[0] * rel[0] + up[1] * rel[1];
+    let height = |x: f64, z: f64| up[0] * x + up[1] * z;
+    let start = height(rel[0], rel[1]);
+    // Across the cup from the cube to each side: the highest floor passed (never above the
+    // rim, where the cube is out), and the cheapest exit from a point reached. A cube resting
+    // lower than this floor where it is (sampled tips, a cube tilted into a hollow) meets the
+    // floor as much lower everywhere. (Taking the floor as it is counts 19 % of a policy's
+    // states caged that the reference finds free: `BENCHMARKS.md`, "Scoop's fast MEE with the
+    // way across the cup".)
+    let sunk = scoop_floor_and_rim(&pts, rel[0], half)
+        .0
+        .map_or(0.0, |z| (z - rel[1]).max(0.0));
+    let reach = (half_opening - half).max(0.0);
+    let mut exit = f64::INFINITY;
+    for side in [1.0, -1.0] {
+        let mut pass = f64::NEG_INFINITY;
+        for i in 0..=SCOOP_PATH_SAMPLES {
+            let x = rel[0] + side * (reach - side * rel[0]) * i as f64 / SCOOP_PATH_SAMPLES as f64;
+            let (floor, rim) = scoop_floor_and_rim(&pts, x, half);
+            if let Some(z) = floor {
+                pass = pass.max(height(x, (z - sunk).min(rim)));
+            }
+            exit = exit.min(pass.max(height(x, rim)));
+        }
+    }
     shape.mass * GRAVITY * (exit - start).max(0.0)
 }
 

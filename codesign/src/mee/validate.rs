@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use shared::task::TaskId;
 
-use super::{GridConfig, SamplingConfig, from_state, solve_grid, solve_sampling};
+use super::{Energy, GridConfig, SamplingConfig, from_state, solve_grid, solve_sampling};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
 use crate::eval::{FloatPolicy, Policy, RandomPolicy, Sampling, scene_states};
@@ -92,6 +92,10 @@ pub struct Validation {
     pub false_caged: f64,
     /// Share of states the fast formula calls free that the reference calls caged.
     pub false_free: f64,
+    /// Share of states the fast formula calls free where the reference's MEE is more than the
+    /// work of moving the object through its contact tolerance (m g or mu m g times it): the
+    /// false escapes larger than the reference's own resolution.
+    pub false_free_resolved: f64,
     /// Share of states where the two differ by more than 10 % of the reference (or the fast
     /// formula is positive on a free state).
     pub off_by_10_percent: f64,
@@ -107,8 +111,14 @@ pub struct Validation {
     pub ms_per_query: f64,
 }
 
-/// The statistics of pairs `(fast, reference)`.
-pub fn compare(pairs: &[(f64, f64)], skipped: usize, ms_per_query: f64) -> Validation {
+/// The statistics of pairs `(fast, reference)`, `resolution` the reference's resolution of each
+/// (J: the work of moving through its contact tolerance).
+pub fn compare(
+    pairs: &[(f64, f64)],
+    resolution: &[f64],
+    skipped: usize,
+    ms_per_query: f64,
+) -> Validation {
     let n = pairs.len().max(1) as f64;
     let mut abs: Vec<f64> = pairs.iter().map(|(f, r)| (f - r).abs()).collect();
     abs.sort_by(f64::total_cmp);
@@ -139,6 +149,12 @@ pub fn compare(pairs: &[(f64, f64)], skipped: usize, ms_per_query: f64) -> Valid
         spearman: spearman(&fast, &reference),
         false_caged: share(&|(f, r)| *f > 0.0 && *r == 0.0),
         false_free: share(&|(f, r)| *f == 0.0 && *r > 0.0),
+        false_free_resolved: pairs
+            .iter()
+            .zip(resolution)
+            .filter(|((f, r), tol)| *f == 0.0 && r > tol)
+            .count() as f64
+            / n,
         off_by_10_percent: share(&|(f, r)| {
             if *r > 0.0 {
                 (f - r).abs() > 0.1 * r
@@ -187,9 +203,9 @@ pub fn run(a: &Validate) -> Result<Validation> {
         a.quiet,
     );
     let started = Instant::now();
-    // Per state: the object's start in the tool frame and the contact tolerance used, and
-    // (fast, reference) when solved.
-    type Compared = (Option<([f64; 3], f64)>, Option<(f64, f64)>);
+    // Per state: the object's start in the tool frame, the contact tolerance used and the
+    // work of moving through it, and (fast, reference) when solved.
+    type Compared = (Option<([f64; 3], f64, f64)>, Option<(f64, f64)>);
     let results: Vec<Compared> = states
         .par_iter()
         .map(|(m, shape, s)| {
@@ -200,9 +216,13 @@ pub fn run(a: &Validate) -> Result<Validation> {
                 Reference::Grid(c) => solve_grid(p, c),
             });
             bar.inc(1);
-            let start = problem
-                .zip(solution.as_ref())
-                .map(|(p, s)| (p.start, s.tolerance));
+            let start = problem.zip(solution.as_ref()).map(|(p, s)| {
+                let force = match p.energy {
+                    Energy::Gravity { weight, .. } => weight,
+                    Energy::Friction { force, .. } => force,
+                };
+                (p.start, s.tolerance, force * s.tolerance)
+            });
             let reference = solution.and_then(|s| s.energy);
             (start, reference.map(|r| (fast, r)))
         })
@@ -210,10 +230,13 @@ pub fn run(a: &Validate) -> Result<Validation> {
     bar.finish();
     let elapsed = started.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads() as f64;
-    let pairs: Vec<(f64, f64)> = results.iter().filter_map(|r| r.1).collect();
+    let solved = || results.iter().filter(|r| r.1.is_some());
+    let pairs: Vec<(f64, f64)> = solved().filter_map(|r| r.1).collect();
+    let resolution: Vec<f64> = solved().map(|r| r.0.map_or(0.0, |s| s.2)).collect();
     let skipped = results.len() - pairs.len();
     let v = compare(
         &pairs,
+        &resolution,
         skipped,
         elapsed * 1e3 * threads / results.len().max(1) as f64,
     );
@@ -224,7 +247,7 @@ pub fn run(a: &Validate) -> Result<Validation> {
     for (k, ((m, shape, s), (start, r))) in states.iter().zip(&results).enumerate() {
         let design: Vec<String> = m.values().iter().map(|v| format!("{v}")).collect();
         let joints: Vec<String> = s.joints[..joints].iter().map(|v| format!("{v}")).collect();
-        let q = start.map_or([const { String::new() }; 4], |(q, tol)| {
+        let q = start.map_or([const { String::new() }; 4], |(q, tol, _)| {
             [q[0], q[1], q[2], tol].map(|x| format!("{x}"))
         });
         let (f, r) = match r {
@@ -288,7 +311,7 @@ mod tests {
         // (fast, reference): a match, a 20 % overestimate, a false cage, a false escape, and a
         // free state both call free.
         let pairs = [(1.0, 1.0), (1.2, 1.0), (0.5, 0.0), (0.0, 2.0), (0.0, 0.0)];
-        let v = compare(&pairs, 3, 1.5);
+        let v = compare(&pairs, &[0.0, 0.0, 0.0, 1.0, 0.0], 3, 1.5);
         assert_eq!((v.states, v.skipped), (5, 3));
         assert!((v.abs_mean - (0.0 + 0.2 + 0.5 + 2.0 + 0.0) / 5.0).abs() < 1e-12);
         assert!((v.abs_max - 2.0).abs() < 1e-12);
@@ -297,6 +320,11 @@ mod tests {
         assert!((v.rel_max - 1.0).abs() < 1e-12);
         assert!((v.false_caged - 0.2).abs() < 1e-12);
         assert!((v.false_free - 0.2).abs() < 1e-12);
+        // The false escape is larger than its resolution (1 J) ...
+        assert!((v.false_free_resolved - 0.2).abs() < 1e-12);
+        // ... and not once the resolution is larger.
+        let coarse = compare(&pairs, &[0.0, 0.0, 0.0, 2.0, 0.0], 3, 1.5);
+        assert_eq!(coarse.false_free_resolved, 0.0);
         // Off by more than 10 %: the overestimate, the false cage and the false escape.
         assert!((v.off_by_10_percent - 0.6).abs() < 1e-12);
         assert_eq!(v.ms_per_query, 1.5);
@@ -304,11 +332,14 @@ mod tests {
         // the first two, ratios 1.0 and 1.2, whose nearest-rank median is the upper one.
         assert_eq!((v.reference_caged, v.both_caged), (3, 2));
         assert_eq!(v.both_caged_median_ratio, Some(1.2));
-        assert_eq!(compare(&[(0.0, 1.0)], 0, 0.0).both_caged_median_ratio, None);
+        assert_eq!(
+            compare(&[(0.0, 1.0)], &[0.0], 0, 0.0).both_caged_median_ratio,
+            None
+        );
         // The same order on both sides: rank correlation 1; reversed: -1.
-        let same = compare(&[(1.0, 2.0), (2.0, 3.0), (3.0, 5.0)], 0, 0.0);
+        let same = compare(&[(1.0, 2.0), (2.0, 3.0), (3.0, 5.0)], &[0.0; 3], 0, 0.0);
         assert!((same.spearman - 1.0).abs() < 1e-12);
-        let reversed = compare(&[(3.0, 2.0), (2.0, 3.0), (1.0, 5.0)], 0, 0.0);
+        let reversed = compare(&[(3.0, 2.0), (2.0, 3.0), (1.0, 5.0)], &[0.0; 3], 0, 0.0);
         assert!((reversed.spearman + 1.0).abs() < 1e-12);
     }
 }
