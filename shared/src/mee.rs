@@ -424,6 +424,30 @@ mod tests {
     }
 
     #[test]
+    fn scoop_hooked_ends_above_the_opening_line_still_cage_a_cube_over_it() {
+        let cube = &TaskId::Scoop.spec().shapes[6]; // half side 0.016
+        // Flexed inward by 1 rad, the tips bend 3 rad in all: their ends cross the centre and
+        // rise above the opening line (a trained policy's state; the reference finds 1.1 mJ).
+        let tip = ScoopTip::from_values(&[0.0498, 40.7]);
+        let (opening, flex) = (0.0445, 1.0);
+        let pts = tip.polyline(opening, flex);
+        let end = pts[pts.len() - 1];
+        assert!(end[1] > 0.01 && end[0] < 0.0, "{end:?}");
+        let top = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        // The cube's bottom above the opening line, below the ends: caged, by no more than a
+        // straight rise clear of the tips' highest point.
+        let rel = [0.0, 0.016 + 0.002];
+        let e = scoop(&tip, cube, opening, flex, rel, 0.0);
+        let straight_up = 0.1 * 9.81 * (top + 0.016 - rel[1]);
+        assert!(e > 0.0 && e <= straight_up + EPS, "{e} vs {straight_up}");
+        // Clear of the ends: free.
+        assert_eq!(
+            scoop(&tip, cube, opening, flex, [0.0, top + 0.017], 0.0),
+            0.0
+        );
+    }
+
+    #[test]
     fn non_finite_state_gives_zero() {
         let m = Morphology::midpoint(TaskId::VPush);
         let mut s = RobotState::ZERO;
