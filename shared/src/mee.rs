@@ -209,9 +209,8 @@ pub fn scoop(
     // Across the cup from the cube to each side: the highest floor passed (never above the
     // rim, where the cube is out), and the cheapest exit from a point reached. A cube resting
     // lower than this floor where it is (sampled tips, a cube tilted into a hollow) meets the
-    // floor as much lower everywhere. (Taking the floor as it is counts 19 % of a policy's
-    // states caged that the reference finds free: `BENCHMARKS.md`, "Scoop's fast MEE with the
-    // way across the cup".)
+    // floor as much lower everywhere (taking the floor as it is, the formula called many free
+    // states caged, the reference turning such a cube where there is room).
     let sunk = scoop_floor_and_rim(&pts, rel[0], half)
         .0
         .map_or(0.0, |z| (z - rel[1]).max(0.0));
