@@ -64,7 +64,7 @@ condition_flags() {
   local parts
   parts=$(condition_parts "$1") || return 2
   if [ "$(printf '%s\n' "$parts" | grep -c -- '--config')" -gt 1 ]; then
-    echo "condition $1: at most one of -authors-lr, -sb3-loss, -authors-batch, -authors-shaping, -in-flight-shaping, -rest-shaping, -authors-landed-shaping" >&2
+    echo "condition $1: at most one part that gives a config file (--config; see docs/conditions.sh)" >&2
     return 2
   fi
   printf '%s\n' "$parts" | cut -d'|' -f1 | tr '\n' ' '

@@ -796,8 +796,10 @@ pub(crate) mod tests {
     #[test]
     #[ignore]
     fn catch_failures_of_a_trained_policy_by_kind() {
+        const EPISODES: u64 = 250;
         let (path, c, cfg) = catch_diagnostic_inputs();
         let policy = FloatPolicy::of(&c, Sampling::Mean);
+        let (x_lo, x_hi) = shared::task::success::CATCH_X_BOUNDS;
         let mut kinds = std::collections::BTreeMap::new();
         // Failures by kind that ended with the object past the world's x bounds.
         let mut outside = std::collections::BTreeMap::new();
@@ -808,7 +810,7 @@ pub(crate) mod tests {
         let mut per_shape = std::collections::BTreeMap::new();
         // The caught-then-lost episodes, with their first caged action.
         let mut lost = Vec::new();
-        for i in 0..250u64 {
+        for i in 0..EPISODES {
             let mut env = TaskEnv::new(cfg.clone());
             let mut obs = vec![0.0; env.obs_dim()];
             let mut action = Vec::new();
@@ -844,8 +846,7 @@ pub(crate) mod tests {
                 .scene_state()
                 .expect("a reset episode has a scene")
                 .object_xy()[0];
-            let (lo, hi) = shared::task::success::CATCH_X_BOUNDS;
-            let out = x <= lo || x >= hi;
+            let out = x <= x_lo || x >= x_hi;
             if kind != "success" {
                 eprintln!(
                     "episode {i}: {kind}, longest caged run {longest} steps{}",
@@ -868,9 +869,9 @@ pub(crate) mod tests {
             }
         }
         eprintln!("{path}, sigma {}: {kinds:?}", cfg.sigma);
-        eprintln!("of them ending with the object past x = +-40: {outside:?}");
+        eprintln!("of them ending with the object past x = {x_lo} or {x_hi}: {outside:?}");
         eprintln!(
-            "caught {caught} of 250, first caged at action {:.0} on average; mean |action| before \
+            "caught {caught} of {EPISODES}, first caged at action {:.0} on average; mean |action| before \
              it {:.3}; success per shape (successes, episodes) {per_shape:?}",
             first_sum as f64 / f64::from(caught.max(1)),
             speed / approach as f64,
@@ -902,9 +903,9 @@ pub(crate) mod tests {
             lost.len()
         );
         eprintln!(
-            "successes with those stops: {} of 250 ({:.3})",
+            "successes with those stops: {} of {EPISODES} ({:.3})",
             successes + kept_by_a_stop,
-            (successes + kept_by_a_stop) as f64 / 250.0
+            (successes + kept_by_a_stop) as f64 / EPISODES as f64
         );
         // The walls of the lost episodes' baskets, kept by a stop or not, beside all designs':
         // the mean angle (degrees) of the wall on the side the object travels to (alpha0, the
@@ -916,28 +917,20 @@ pub(crate) mod tests {
         let (kept, gone): (Vec<_>, Vec<_>) = lost.iter().zip(&any).partition(|(_, a)| **a);
         let kept: Vec<u64> = kept.iter().map(|((i, _), _)| *i).collect();
         let gone: Vec<u64> = gone.iter().map(|((i, _), _)| *i).collect();
-        let all: Vec<u64> = (0..250).collect();
+        let all: Vec<u64> = (0..EPISODES).collect();
         eprintln!(
             "right wall's mean angle: lost and kept by a stop {:.0} deg, lost for good {:.0} deg, \
-             all 250 designs {:.0} deg",
+             all {EPISODES} designs {:.0} deg",
             mean_deg(&kept),
             mean_deg(&gone),
             mean_deg(&all)
         );
         // The breakdown is of the evaluation's own episodes: as many successes as it counts.
-        let evaluated = evaluate(&policy, &cfg, 250, 12345);
+        let evaluated = evaluate(&policy, &cfg, EPISODES as usize, 12345);
         assert_eq!(
             successes, evaluated.successes,
             "the breakdown's episodes are not the evaluation's"
         );
-    }
-
-    /// The state an episode from `seed` starts in.
-    fn env_start_state(cfg: &TaskEnvConfig, seed: u64) -> RobotState {
-        let mut env = TaskEnv::new(cfg.clone());
-        let mut obs = vec![0.0; env.obs_dim()];
-        env.reset(seed, &mut obs);
-        env.scene_state().expect("reset")
     }
 
     /// A policy acting as `inner` until action `from`, then commanding 0 (Catch: the basket at
@@ -986,12 +979,14 @@ pub(crate) mod tests {
         });
         let held = HeldFrom::new(&policy, hold);
         let seed = derive_seed(12345, 0, i);
-        let (morphology, shape, _) = episode_scene(&cfg, seed);
+        let (morphology, shape, scene) = episode_scene(&cfg, seed);
         let mut steps = Vec::new();
         let end = episode_traced(&held, &cfg, seed, &mut |s| steps.push(s));
         // Beside the CSV, every 15th action: the action and what our shaping's desired action
         // was in the state it was chosen in.
-        let mut before = env_start_state(&cfg, seed);
+        let mut before = firmware_sim::scene::Scene::new(scene)
+            .expect("the episode's scene")
+            .state();
         for (t, s) in steps.iter().enumerate() {
             if t % 15 == 0 {
                 let (_, _, desired) = crate::env::task::catch::aim(&morphology, &before);

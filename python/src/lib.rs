@@ -166,7 +166,7 @@ impl PyEnv {
     /// Simulated seconds one action lasts (its physics steps at this fidelity).
     #[getter]
     fn seconds_per_action(&self) -> f64 {
-        self.fidelity.steps_per_action(self.task) as f64 * self.fidelity.physics_dt(self.task)
+        self.fidelity.action_period(self.task)
     }
 
     /// `(low, high)` of every observation entry (see `observation_bounds`).

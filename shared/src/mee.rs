@@ -211,14 +211,15 @@ pub fn scoop(
     // lower than this floor where it is (sampled tips, a cube tilted into a hollow) meets the
     // floor as much lower everywhere (taking the floor as it is, the formula called many free
     // states caged, the reference turning such a cube where there is room).
-    let sunk = scoop_floor_and_rim(&pts, rel[0], half)
-        .0
-        .map_or(0.0, |z| (z - rel[1]).max(0.0));
+    let (floor, rim) = scoop_floor_and_rim(&pts, rel[0], half);
+    let sunk = floor.map_or(0.0, |z| (z - rel[1]).max(0.0));
+    // Where the cube is, then each side's points out to the finger.
+    let start_pass = floor.map_or(f64::NEG_INFINITY, |z| height(rel[0], (z - sunk).min(rim)));
+    let mut exit = start_pass.max(height(rel[0], rim));
     let reach = (half_opening - half).max(0.0);
-    let mut exit = f64::INFINITY;
     for side in [1.0, -1.0] {
-        let mut pass = f64::NEG_INFINITY;
-        for i in 0..=SCOOP_PATH_SAMPLES {
+        let mut pass = start_pass;
+        for i in 1..=SCOOP_PATH_SAMPLES {
             let x = rel[0] + side * (reach - side * rel[0]) * i as f64 / SCOOP_PATH_SAMPLES as f64;
             let (floor, rim) = scoop_floor_and_rim(&pts, x, half);
             if let Some(z) = floor {

@@ -230,9 +230,10 @@ pub fn run(a: &Validate) -> Result<Validation> {
     bar.finish();
     let elapsed = started.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads() as f64;
-    let solved = || results.iter().filter(|r| r.1.is_some());
-    let pairs: Vec<(f64, f64)> = solved().filter_map(|r| r.1).collect();
-    let resolution: Vec<f64> = solved().map(|r| r.0.map_or(0.0, |s| s.2)).collect();
+    let (pairs, resolution): (Vec<(f64, f64)>, Vec<f64>) = results
+        .iter()
+        .filter_map(|(start, r)| r.map(|r| (r, start.map_or(0.0, |s| s.2))))
+        .unzip();
     let skipped = results.len() - pairs.len();
     let v = compare(
         &pairs,

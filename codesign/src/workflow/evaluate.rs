@@ -194,8 +194,9 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
 }
 
 /// The checkpoint `path` names (a run's folder: the file that stands for it), checked to be for
-/// `task`, and its world in `cfg`: the training's MEE weight, horizon and reward form, the disturbance
-/// (`sigma`, or the training's) and the design (`morphology` pinned, or random per episode).
+/// `task`, and its world in `cfg`: the training's MEE weight, horizon and reward form, the
+/// disturbance (`sigma`, or the training's) and the design (`morphology` pinned, or random per
+/// episode).
 /// Returns the checkpoint's file and the checkpoint.
 pub(crate) fn float_policy_world(
     path: &std::path::Path,

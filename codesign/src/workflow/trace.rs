@@ -116,7 +116,7 @@ const STATE_COLUMNS: [&str; 24] = [
 /// angles in rad; joints 0-6), the MEE (J), the caging term, the reward and the verdict so far.
 pub fn csv(task: TaskId, fidelity: Fidelity, t: &Traced) -> String {
     let spec = task.spec();
-    let period = fidelity.physics_dt(task) * f64::from(fidelity.steps_per_action(task));
+    let period = fidelity.action_period(task);
     let mut out = String::from("action,time_s");
     for a in spec.actions {
         let _ = write!(out, ",a_{}", a.name);

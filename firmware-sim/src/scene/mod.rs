@@ -105,6 +105,12 @@ impl Fidelity {
             Fidelity::KinematicFine | Fidelity::Arm => timing.period_cycles as u32,
         }
     }
+
+    /// Simulated seconds one policy action of `task` lasts at this fidelity: its physics steps
+    /// times the step.
+    pub fn action_period(self, task: TaskId) -> f64 {
+        self.physics_dt(task) * f64::from(self.steps_per_action(task))
+    }
 }
 
 impl std::fmt::Display for Fidelity {

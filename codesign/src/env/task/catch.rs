@@ -104,20 +104,19 @@ impl Rules for Catch {
     /// now), b = |desired action - last action|. While the object lies in the basket (the
     /// success rule's test), c = 1 and with [`Shaping::InFlight`] a = b = 0, with
     /// [`Shaping::Rest`] and [`Shaping::Still`] a = |object x - basket centre|, b = |last
-    /// action|, with [`Shaping::AuthorsLanded`] the authors' a and b. The authors': a = |fixed landing x - basket
-    /// frame x|, b = |desired vx (u/s) - last action|, the desired vx the frame's gap to the
-    /// fixed landing over the time the object's vertical velocity takes to reach the fixed
-    /// landing velocity.
+    /// action|, with [`Shaping::AuthorsLanded`] the authors' a and b. The authors': a = |fixed
+    /// landing x - basket frame x|, b = |desired vx (u/s) - last action|, the desired vx the
+    /// frame's gap to the fixed landing over the time the object's vertical velocity takes to
+    /// reach the fixed landing velocity.
     fn progress(&self, ep: &Episode, s: &RobotState, _mee: f64, last_action: f64) -> Progress {
         if ep.shaping == Shaping::Authors {
             return authors_progress(ep, s, last_action);
         }
+        // Every form but ours and the authors' has a phase of its own while the object lies in
+        // the basket.
         let (x_land, centre, v_des) = aim(&ep.morphology, s);
-        let phased = matches!(
-            ep.shaping,
-            Shaping::InFlight | Shaping::Rest | Shaping::AuthorsLanded | Shaping::Still
-        );
-        if phased && shared::task::success::catch_in_basket(&ep.morphology, s) {
+        if ep.shaping != Shaping::Ours && shared::task::success::catch_in_basket(&ep.morphology, s)
+        {
             let (a, b) = match ep.shaping {
                 Shaping::Rest | Shaping::Still => {
                     ((s.object_xy()[0] - centre).abs(), last_action.abs())

@@ -75,8 +75,7 @@ fn episode(
     tracking: &mut Tracking,
 ) -> End {
     let spec = config.task.spec();
-    let seconds = config.fidelity.steps_per_action(config.task) as f64
-        * config.fidelity.physics_dt(config.task);
+    let seconds = config.fidelity.action_period(config.task);
     let mut env = TaskEnv::new(config.clone());
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(seed, &mut obs);
@@ -224,7 +223,7 @@ fn the_fine_world_is_the_training_tool_at_one_millisecond() {
     let mut poses = Vec::new();
     for fidelity in [Fidelity::Kinematic, Fidelity::KinematicFine] {
         assert_eq!(
-            fidelity.steps_per_action(task) as f64 * fidelity.physics_dt(task),
+            fidelity.action_period(task),
             0.1,
             "{fidelity}: Panda-UPush acts at 10 Hz"
         );

@@ -219,11 +219,12 @@ mod tests {
     #[test]
     fn lifting_approaching_and_getting_under_the_cube_pay_and_are_potential_differences() {
         let p = |a: f64, b: f64, c: f64| Progress { a, b, c };
-        let lift = Scoop.intrinsic(&episode(), p(0.0, 0.0, 0.0), p(-0.01, 0.0, 0.0));
+        let ep = episode();
+        let lift = Scoop.intrinsic(&ep, p(0.0, 0.0, 0.0), p(-0.01, 0.0, 0.0));
         assert!((lift - LIFT_WEIGHT * 0.01).abs() < 1e-12);
-        let approach = Scoop.intrinsic(&episode(), p(0.0, 0.02, 0.0), p(0.0, 0.0, 0.0));
+        let approach = Scoop.intrinsic(&ep, p(0.0, 0.02, 0.0), p(0.0, 0.0, 0.0));
         assert!((approach - APPROACH_WEIGHT * 0.02).abs() < 1e-12);
-        let under = Scoop.intrinsic(&episode(), p(0.0, 0.0, -0.01), p(0.0, 0.0, 0.01));
+        let under = Scoop.intrinsic(&ep, p(0.0, 0.0, -0.01), p(0.0, 0.0, 0.01));
         assert!((under - UNDER_WEIGHT * 0.02).abs() < 1e-12);
         // Any path back to where it started earns nothing: no cycle pays.
         let (x, y, z) = (
@@ -231,9 +232,8 @@ mod tests {
             p(-0.02, 0.0, 0.01),
             p(-0.05, 0.01, 0.0),
         );
-        let cycle = Scoop.intrinsic(&episode(), x, y)
-            + Scoop.intrinsic(&episode(), y, z)
-            + Scoop.intrinsic(&episode(), z, x);
+        let cycle =
+            Scoop.intrinsic(&ep, x, y) + Scoop.intrinsic(&ep, y, z) + Scoop.intrinsic(&ep, z, x);
         assert!(cycle.abs() < 1e-12, "{cycle}");
     }
 }
