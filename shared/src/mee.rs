@@ -8,7 +8,9 @@
 
 use libm::fabs;
 
-use crate::task::geometry::{Basket, ScoopTip, UTool, VTool};
+use crate::task::geometry::{
+    Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, UTool, VTool,
+};
 use crate::task::observation::{scoop_relative, to_frame};
 use crate::task::{GRAVITY, Morphology, ShapeId, ShapeSpec, TaskId};
 use crate::wire::RobotState;
@@ -115,6 +117,9 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     sliding_weight(TaskId::PandaUPush, shape) * (u.depth() - rel[0] + r).max(0.0)
 }
 
+/// Scoop: a rise of the cube's centre this small, m, is rounding in the heights, not a cage.
+const SCOOP_RISE_ROUNDING: f64 = 1e-12;
+
 /// Scoop: points across the cup at which [`scoop`] tests the cube's way out.
 const SCOOP_PATH_SAMPLES: usize = 24;
 
@@ -131,14 +136,13 @@ fn highest_over(a: [f64; 2], b: [f64; 2], lo: f64, hi: f64) -> Option<f64> {
     Some(z_at(p[0].max(lo)).max(z_at(q[0].min(hi))))
 }
 
-/// Scoop: the highest point of either tip (`pts`, the right tip; the left is its mirror image)
-/// over `lo <= x <= hi`, if any of them is there.
-fn tips_highest_over(pts: &[[f64; 2]], lo: f64, hi: f64) -> Option<f64> {
+/// Scoop: the highest point of either tip's segments (`segs`, the right tip's; the left's are
+/// their mirror images) over `lo <= x <= hi`, if any of them is there.
+fn tips_highest_over(segs: &[[[f64; 2]; 2]], lo: f64, hi: f64) -> Option<f64> {
     let mut top: Option<f64> = None;
     for side in [1.0, -1.0] {
-        for w in pts.windows(2) {
-            let (a, b) = ([side * w[0][0], w[0][1]], [side * w[1][0], w[1][1]]);
-            if let Some(z) = highest_over(a, b, lo, hi) {
+        for [a, b] in segs {
+            if let Some(z) = highest_over([side * a[0], a[1]], [side * b[0], b[1]], lo, hi) {
                 top = Some(top.map_or(z, |t| t.max(z)));
             }
         }
@@ -146,18 +150,54 @@ fn tips_highest_over(pts: &[[f64; 2]], lo: f64, hi: f64) -> Option<f64> {
     top
 }
 
+/// Scoop: the right tip's segments, on its centre line (`pts`) and on the face toward the cup,
+/// half a plate's thickness in from it (where a cube rests).
+type TipSegments = [[[f64; 2]; 2]; SCOOP_TIP_SEGMENTS];
+
+fn tip_segments(pts: &[[f64; 2]; SCOOP_TIP_SEGMENTS + 1]) -> (TipSegments, TipSegments) {
+    let (mut centre, mut face) = (
+        [[[0.0; 2]; 2]; SCOOP_TIP_SEGMENTS],
+        [[[0.0; 2]; 2]; SCOOP_TIP_SEGMENTS],
+    );
+    for (i, w) in pts.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
+        let len = libm::sqrt(dx * dx + dz * dz);
+        // The cup's side of a segment heading (dx, dz) is (dz, -dx) turned toward it: inward at
+        // the base (heading down), up at the bottom (heading inward).
+        let k = if len > 0.0 {
+            0.5 * SCOOP_PLATE_THICKNESS / len
+        } else {
+            0.0
+        };
+        let n = [k * dz, -k * dx];
+        centre[i] = [a, b];
+        face[i] = [[a[0] + n[0], a[1] + n[1]], [b[0] + n[0], b[1] + n[1]]];
+    }
+    (centre, face)
+}
+
 /// Scoop, for a cube of half side `half` turned flat with the gripper with its centre at `x`
-/// (gripper frame): the height of its centre resting on the tips `pts` (on their centre lines;
-/// `None` where no tip is under it), and the height at which it is wholly out of the
-/// cup, above the cup's outline (the tips, the line between their ends and the opening line
-/// between the fingers' lower ends, as the reference's goal region).
-fn scoop_floor_and_rim(pts: &[[f64; 2]], x: f64, half: f64) -> (Option<f64>, f64) {
+/// (gripper frame): the height of its centre resting on the tips' faces (`None` where no tip
+/// is under it), and the height at which it is wholly out of the cup, above the cup's outline
+/// (the tips' centre lines, the line between their ends and the opening line between the
+/// fingers' lower ends, as the reference's goal region).
+fn scoop_floor_and_rim(
+    (centre, face): &(TipSegments, TipSegments),
+    x: f64,
+    half: f64,
+) -> (Option<f64>, f64) {
     let (lo, hi) = (x - half, x + half);
-    let tips = tips_highest_over(pts, lo, hi);
-    let end = pts[pts.len() - 1];
+    let end = centre[SCOOP_TIP_SEGMENTS - 1][1];
     let chord = highest_over([-end[0], end[1]], end, lo, hi);
-    let rim = tips.unwrap_or(0.0).max(chord.unwrap_or(0.0)).max(0.0);
-    (tips.map(|z| z + half), rim + half)
+    let rim = tips_highest_over(centre, lo, hi)
+        .unwrap_or(0.0)
+        .max(chord.unwrap_or(0.0))
+        .max(0.0);
+    (
+        tips_highest_over(face, lo, hi).map(|z| z + half),
+        rim + half,
+    )
 }
 
 /// Scoop (gravity), in the gripper's plane (x across, z up, pitched by `pitch` about y): the
@@ -167,10 +207,11 @@ fn scoop_floor_and_rim(pts: &[[f64; 2]], x: f64, half: f64) -> (Option<f64>, f64
 /// opening line between the fingers' lower ends. The cube leaves it the cheapest way: turned
 /// flat (turning costs no work where there is room), it slides across the cup on the tips to
 /// some point and is raised there until it is wholly above the outline (its bottom on the
-/// opening line, or on a hooked tip's end where that is higher). The way across follows the
-/// tips' floor (a cube higher in the cup is higher in the world too, the pitch being within a
-/// quarter turn), so its cost is the highest point of the floor on the way, in world terms: a
-/// ridge of the tips between the cube and the lower finger of a pitched gripper must be
+/// opening line, or on a hooked tip's end where that is higher; the outline runs on the
+/// plates' centre lines, as the reference's goal region). The way across follows the tips'
+/// floor, their faces toward the cup (a cube higher in the cup is higher in the world too, the
+/// pitch being within a quarter turn), so its cost is the highest point of the floor on the
+/// way, in world terms: a ridge of the tips between the cube and the lower finger of a pitched gripper must be
 /// climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the cheapest exit so
 /// reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points. It is 0 when the
 /// cube is outside the fingers, or when the gap between the tips somewhere below its centre is
@@ -193,6 +234,7 @@ pub fn scoop(
     }
     let half = shape.kind.min_support();
     let pts = tip.polyline(opening, flex);
+    let segs = tip_segments(&pts);
     // The narrowest gap between the mirrored tips at points below the cube's centre.
     let gap = pts
         .iter()
@@ -211,24 +253,33 @@ pub fn scoop(
     // lower than this floor where it is (sampled tips, a cube tilted into a hollow) meets the
     // floor as much lower everywhere (taking the floor as it is, the formula called many free
     // states caged, the reference turning such a cube where there is room).
-    let (floor, rim) = scoop_floor_and_rim(&pts, rel[0], half);
+    let (floor, rim) = scoop_floor_and_rim(&segs, rel[0], half);
     let sunk = floor.map_or(0.0, |z| (z - rel[1]).max(0.0));
     // Where the cube is, then each side's points out to the finger.
     let start_pass = floor.map_or(f64::NEG_INFINITY, |z| height(rel[0], (z - sunk).min(rim)));
     let mut exit = start_pass.max(height(rel[0], rim));
+    // As far as the fingers' centre planes: the reference's contact tolerance is more than half
+    // a plate, so it takes a cube into the fingers' faces (stopping at the faces, the formula
+    // was further from it on a policy's states and on the cradles of `codesign`'s test).
     let reach = (half_opening - half).max(0.0);
     for side in [1.0, -1.0] {
         let mut pass = start_pass;
         for i in 1..=SCOOP_PATH_SAMPLES {
             let x = rel[0] + side * (reach - side * rel[0]) * i as f64 / SCOOP_PATH_SAMPLES as f64;
-            let (floor, rim) = scoop_floor_and_rim(&pts, x, half);
+            let (floor, rim) = scoop_floor_and_rim(&segs, x, half);
             if let Some(z) = floor {
                 pass = pass.max(height(x, (z - sunk).min(rim)));
             }
             exit = exit.min(pass.max(height(x, rim)));
         }
     }
-    shape.mass * GRAVITY * (exit - start).max(0.0)
+    // A rise within rounding of the heights (a quarter-turned gripper) is no rise.
+    let rise = exit - start;
+    if rise > SCOOP_RISE_ROUNDING {
+        shape.mass * GRAVITY * rise
+    } else {
+        0.0
+    }
 }
 
 /// The fast MEE of the scene in `state` for the design `morphology` and object `shape`, J.
@@ -366,6 +417,24 @@ mod tests {
         let x = wide.depth() + 0.01;
         let e = upush(&wide, rect, [x, 0.0], 0.0);
         assert!((e - mu_mg * 0.05).abs() < 1e-9, "{e}");
+    }
+
+    #[test]
+    fn scoop_tips_are_floored_half_a_plate_in_from_their_centre_lines() {
+        // Straight down at the base, inward along the bottom (a quarter turn over the tip).
+        let tip = ScoopTip::from_values(&[0.04, FRAC_PI_2 / 0.04]);
+        let pts = tip.polyline(0.06, 0.0);
+        let (centre, face) = tip_segments(&pts);
+        let t = 0.5 * SCOOP_PLATE_THICKNESS;
+        let (first, last) = (0, SCOOP_TIP_SEGMENTS - 1);
+        assert_eq!(centre[first][0], pts[0]);
+        // The first segment heads nearly straight down: its face is in toward the cup (-x) ...
+        assert!((face[first][0][0] - (pts[0][0] - t)).abs() < 0.1 * t);
+        assert!((face[first][0][1] - pts[0][1]).abs() < 0.2 * t);
+        // ... the last nearly level: its face is up, by half a plate.
+        let end = pts[SCOOP_TIP_SEGMENTS];
+        assert!((face[last][1][1] - (end[1] + t)).abs() < 0.1 * t);
+        assert!((face[last][1][0] - end[0]).abs() < 0.2 * t);
     }
 
     #[test]

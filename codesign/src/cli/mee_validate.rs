@@ -64,7 +64,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
     })?;
     writeln!(
         out,
-        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} %, false free {:.1} % ({:.1} % beyond the reference's resolution); off by > 10 %: {:.1} % of states; caged by the reference {}, by both {} (median fast / reference {}); {:.1} ms per reference query; wrote {}",
+        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} % ({:.1} % beyond the reference's resolution), false free {:.1} % ({:.1} % beyond it); off by > 10 %: {:.1} % of states; caged by the reference {}, by both {} (median fast / reference {}); {:.1} ms per reference query; wrote {}",
         a.task,
         v.states,
         v.skipped,
@@ -76,6 +76,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         100.0 * v.rel_max,
         v.spearman,
         100.0 * v.false_caged,
+        100.0 * v.false_caged_resolved,
         100.0 * v.false_free,
         100.0 * v.false_free_resolved,
         100.0 * v.off_by_10_percent,

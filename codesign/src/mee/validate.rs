@@ -90,6 +90,10 @@ pub struct Validation {
     pub spearman: f64,
     /// Share of states the fast formula calls caged (> 0) that the reference calls free (0).
     pub false_caged: f64,
+    /// Share of those where the fast formula's MEE is more than the work of moving the object
+    /// through the reference's contact tolerance: the false cages larger than the reference's
+    /// resolution.
+    pub false_caged_resolved: f64,
     /// Share of states the fast formula calls free that the reference calls caged.
     pub false_free: f64,
     /// Share of states the fast formula calls free where the reference's MEE is more than the
@@ -130,6 +134,11 @@ pub fn compare(
     rel.sort_by(f64::total_cmp);
     let share =
         |pred: &dyn Fn(&(f64, f64)) -> bool| pairs.iter().filter(|p| pred(p)).count() as f64 / n;
+    // The share of states where `pred(fast, reference, resolution)` holds.
+    let resolved = |pred: &dyn Fn(f64, f64, f64) -> bool| {
+        let hits = pairs.iter().zip(resolution);
+        hits.filter(|((f, r), tol)| pred(*f, *r, **tol)).count() as f64 / n
+    };
     let (fast, reference): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
     let mut ratios: Vec<f64> = pairs
         .iter()
@@ -148,13 +157,9 @@ pub fn compare(
         rel_max: rel.last().copied().unwrap_or(0.0),
         spearman: spearman(&fast, &reference),
         false_caged: share(&|(f, r)| *f > 0.0 && *r == 0.0),
+        false_caged_resolved: resolved(&|f, r, tol| r == 0.0 && f > tol),
         false_free: share(&|(f, r)| *f == 0.0 && *r > 0.0),
-        false_free_resolved: pairs
-            .iter()
-            .zip(resolution)
-            .filter(|((f, r), tol)| *f == 0.0 && r > tol)
-            .count() as f64
-            / n,
+        false_free_resolved: resolved(&|f, r, tol| f == 0.0 && r > tol),
         off_by_10_percent: share(&|(f, r)| {
             if *r > 0.0 {
                 (f - r).abs() > 0.1 * r
@@ -312,7 +317,7 @@ mod tests {
         // (fast, reference): a match, a 20 % overestimate, a false cage, a false escape, and a
         // free state both call free.
         let pairs = [(1.0, 1.0), (1.2, 1.0), (0.5, 0.0), (0.0, 2.0), (0.0, 0.0)];
-        let v = compare(&pairs, &[0.0, 0.0, 0.0, 1.0, 0.0], 3, 1.5);
+        let v = compare(&pairs, &[0.0, 0.0, 0.4, 1.0, 0.0], 3, 1.5);
         assert_eq!((v.states, v.skipped), (5, 3));
         assert!((v.abs_mean - (0.0 + 0.2 + 0.5 + 2.0 + 0.0) / 5.0).abs() < 1e-12);
         assert!((v.abs_max - 2.0).abs() < 1e-12);
@@ -321,10 +326,12 @@ mod tests {
         assert!((v.rel_max - 1.0).abs() < 1e-12);
         assert!((v.false_caged - 0.2).abs() < 1e-12);
         assert!((v.false_free - 0.2).abs() < 1e-12);
-        // The false escape is larger than its resolution (1 J) ...
+        // The false cage and the false escape are larger than their resolutions (0.4 J, 1 J) ...
+        assert!((v.false_caged_resolved - 0.2).abs() < 1e-12);
         assert!((v.false_free_resolved - 0.2).abs() < 1e-12);
-        // ... and not once the resolution is larger.
-        let coarse = compare(&pairs, &[0.0, 0.0, 0.0, 2.0, 0.0], 3, 1.5);
+        // ... and not once the resolutions are larger.
+        let coarse = compare(&pairs, &[0.0, 0.0, 0.5, 2.0, 0.0], 3, 1.5);
+        assert_eq!(coarse.false_caged_resolved, 0.0);
         assert_eq!(coarse.false_free_resolved, 0.0);
         // Off by more than 10 %: the overestimate, the false cage and the false escape.
         assert!((v.off_by_10_percent - 0.6).abs() < 1e-12);
