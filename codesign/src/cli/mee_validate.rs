@@ -64,7 +64,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
     })?;
     writeln!(
         out,
-        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} % ({:.1} % beyond the reference's resolution), false free {:.1} % ({:.1} % beyond it); off by > 10 %: {:.1} % of states; caged by the reference {}, by both {} (median fast / reference {}); {:.1} ms per reference query; wrote {}",
+        "{}: {} states ({} skipped); |fast - reference| mean {:.3e} J, p95 {:.3e} J, max {:.3e} J; relative mean {:.1} %, p95 {:.1} %, max {:.1} %; Spearman {:.3}; false caged {:.1} % ({:.1} % beyond the reference's resolution), false free {:.1} % ({:.1} % beyond it); off by > 10 %: {:.1} % of states ({:.1} % by more than the resolution too); caged by the reference {}, by both {} (median fast / reference {}); {:.1} ms per reference query; wrote {}",
         a.task,
         v.states,
         v.skipped,
@@ -80,6 +80,7 @@ pub fn validate(a: ValidateArgs, out: &mut impl Write) -> Result<Validation, Str
         100.0 * v.false_free,
         100.0 * v.false_free_resolved,
         100.0 * v.off_by_10_percent,
+        100.0 * v.off_by_10_percent_resolved,
         v.reference_caged,
         v.both_caged,
         v.both_caged_median_ratio

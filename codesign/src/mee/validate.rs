@@ -103,6 +103,8 @@ pub struct Validation {
     /// Share of states where the two differ by more than 10 % of the reference (or the fast
     /// formula is positive on a free state).
     pub off_by_10_percent: f64,
+    /// Share of those where the two also differ by more than the reference's resolution.
+    pub off_by_10_percent_resolved: f64,
     /// States the reference calls caged (> 0).
     pub reference_caged: usize,
     /// States both call caged.
@@ -167,6 +169,7 @@ pub fn compare(
                 *f > 0.0
             }
         }),
+        off_by_10_percent_resolved: resolved(&|f, r, tol| (f - r).abs() > (0.1 * r).max(tol)),
         reference_caged: reference.iter().filter(|r| **r > 0.0).count(),
         both_caged: ratios.len(),
         both_caged_median_ratio: (!ratios.is_empty()).then(|| quantile(&ratios, 0.5)),
@@ -333,8 +336,12 @@ mod tests {
         let coarse = compare(&pairs, &[0.0, 0.0, 0.5, 2.0, 0.0], 3, 1.5);
         assert_eq!(coarse.false_caged_resolved, 0.0);
         assert_eq!(coarse.false_free_resolved, 0.0);
-        // Off by more than 10 %: the overestimate, the false cage and the false escape.
+        // Off by more than 10 %: the overestimate, the false cage and the false escape; all
+        // three by more than their resolutions too, and only the false escape at the coarse ones.
         assert!((v.off_by_10_percent - 0.6).abs() < 1e-12);
+        assert!((v.off_by_10_percent_resolved - 0.6).abs() < 1e-12);
+        let coarser = compare(&pairs, &[0.0, 0.3, 0.5, 1.0, 0.0], 3, 1.5);
+        assert!((coarser.off_by_10_percent_resolved - 0.2).abs() < 1e-12);
         assert_eq!(v.ms_per_query, 1.5);
         // Caged by the reference: the match, the overestimate and the false escape; by both:
         // the first two, ratios 1.0 and 1.2, whose nearest-rank median is the upper one.
