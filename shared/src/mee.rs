@@ -150,10 +150,11 @@ fn tips_highest_over(segs: &[[[f64; 2]; 2]], lo: f64, hi: f64) -> Option<f64> {
     top
 }
 
-/// Scoop: the right tip's segments, on its centre line (`pts`) and on the face toward the cup,
-/// half a plate's thickness in from it (where a cube rests).
+/// Scoop: a tip's segments, each as its two ends.
 type TipSegments = [[[f64; 2]; 2]; SCOOP_TIP_SEGMENTS];
 
+/// Scoop: the right tip's segments on its centre line (`pts`) and on its face toward the cup,
+/// half a plate's thickness in from the centre line (where a cube rests).
 fn tip_segments(pts: &[[f64; 2]; SCOOP_TIP_SEGMENTS + 1]) -> (TipSegments, TipSegments) {
     let (mut centre, mut face) = (
         [[[0.0; 2]; 2]; SCOOP_TIP_SEGMENTS],
@@ -163,8 +164,8 @@ fn tip_segments(pts: &[[f64; 2]; SCOOP_TIP_SEGMENTS + 1]) -> (TipSegments, TipSe
         let (a, b) = (w[0], w[1]);
         let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
         let len = libm::sqrt(dx * dx + dz * dz);
-        // The cup's side of a segment heading (dx, dz) is (dz, -dx) turned toward it: inward at
-        // the base (heading down), up at the bottom (heading inward).
+        // The normal (dz, -dx) of a segment heading (dx, dz) points into the cup: inward at the
+        // base (heading down), up at the bottom (heading inward).
         let k = if len > 0.0 {
             0.5 * SCOOP_PLATE_THICKNESS / len
         } else {
@@ -211,8 +212,8 @@ fn scoop_floor_and_rim(
 /// plates' centre lines, as the reference's goal region). The way across follows the tips'
 /// floor, their faces toward the cup (a cube higher in the cup is higher in the world too, the
 /// pitch being within a quarter turn), so its cost is the highest point of the floor on the
-/// way, in world terms: a ridge of the tips between the cube and the lower finger of a pitched gripper must be
-/// climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the cheapest exit so
+/// way, in world terms: a ridge of the tips between the cube and the lower finger of a pitched
+/// gripper must be climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the cheapest exit so
 /// reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points. It is 0 when the
 /// cube is outside the fingers, or when the gap between the tips somewhere below its centre is
 /// at least its width (it can drop through).

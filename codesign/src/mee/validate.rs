@@ -90,9 +90,9 @@ pub struct Validation {
     pub spearman: f64,
     /// Share of states the fast formula calls caged (> 0) that the reference calls free (0).
     pub false_caged: f64,
-    /// Share of those where the fast formula's MEE is more than the work of moving the object
-    /// through the reference's contact tolerance: the false cages larger than the reference's
-    /// resolution.
+    /// Share of states counted in `false_caged` where the fast formula's MEE is more than the
+    /// work of moving the object through the reference's contact tolerance: the false cages
+    /// larger than the reference's resolution.
     pub false_caged_resolved: f64,
     /// Share of states the fast formula calls free that the reference calls caged.
     pub false_free: f64,
@@ -103,7 +103,8 @@ pub struct Validation {
     /// Share of states where the two differ by more than 10 % of the reference (or the fast
     /// formula is positive on a free state).
     pub off_by_10_percent: f64,
-    /// Share of those where the two also differ by more than the reference's resolution.
+    /// Share of states counted in `off_by_10_percent` where the two also differ by more than
+    /// the reference's resolution.
     pub off_by_10_percent_resolved: f64,
     /// States the reference calls caged (> 0).
     pub reference_caged: usize,
