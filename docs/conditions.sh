@@ -18,7 +18,11 @@
 #                  Catch, r_int)
 #   -rest-shaping  ours while the object is in flight; while it lies in the basket, the basket's
 #                  centre closing on it and the action approaching rest, docs/rest-shaping.json
-#                  (Catch only; docs/tasks.md, Catch, r_int)
+#                  (Catch only; docs/tasks.md, Catch, r_int). Catch's default since 2026-12-24,
+#                  so its runs are the same, bit for bit, as those of the condition without it
+#   -ours-shaping  ours throughout, docs/ours-shaping.json (Catch only): Catch's default until
+#                  2026-12-24, whose landing prediction runs ahead of a ball in the basket; every
+#                  Catch run before then was trained on it, whatever its condition's name
 #   -authors-landed-shaping  ours while the object is in flight, the authors' while it lies in
 #                  the basket, docs/authors-landed-shaping.json (Catch only; docs/tasks.md,
 #                  Catch, r_int)
@@ -48,6 +52,7 @@ condition_parts() {
       -authors-shaping*) echo "--config docs/authors-shaping.json|authors' shaping"; rest=${rest#-authors-shaping} ;;
       -in-flight-shaping*) echo "--config docs/in-flight-shaping.json|in-flight shaping"; rest=${rest#-in-flight-shaping} ;;
       -rest-shaping*) echo "--config docs/rest-shaping.json|rest shaping"; rest=${rest#-rest-shaping} ;;
+      -ours-shaping*) echo "--config docs/ours-shaping.json|ours shaping"; rest=${rest#-ours-shaping} ;;
       -still-shaping*) echo "--config docs/still-shaping.json|still shaping"; rest=${rest#-still-shaping} ;;
       *) if [[ $rest =~ ^-([0-9]+)m(.*)$ ]]; then
            echo "--steps ${BASH_REMATCH[1]}000000|${BASH_REMATCH[1]} M steps"; rest=${BASH_REMATCH[2]}

@@ -27,8 +27,9 @@ pub struct TrainConfig {
     pub mee_weight: f64,
     /// Episode horizon, policy actions. Default the task's (`codesign tasks`).
     pub horizon: u32,
-    /// The intrinsic reward's form: `"ours"` (the default, left out of `config.json`),
-    /// `"authors"`, the authors' code's, `"in-flight"`, ours while the object is in flight and
+    /// The intrinsic reward's form: the task's default (`"rest"` for Catch, `"ours"` for the
+    /// others), or one of `"ours"` (the task module's own form; left out of `config.json`, whose
+    /// silence means it, as in every run before 2026-12-24), `"authors"`, the authors' code's, `"in-flight"`, ours while the object is in flight and
     /// none while it lies in the basket, `"rest"`, ours in flight and, while the object lies in
     /// the basket, the basket's centre closing on it and the action approaching rest,
     /// `"authors-landed"`, ours in flight and the authors' while it lies in the basket, or
@@ -57,7 +58,7 @@ impl TrainConfig {
             sigma: spec.disturbance.train_sigma,
             mee_weight: spec.mee_reward_weight,
             horizon: spec.timing.horizon_actions,
-            shaping: Shaping::Ours,
+            shaping: own.shaping,
         }
     }
 
@@ -311,7 +312,7 @@ mod tests {
     }
 
     #[test]
-    fn the_authors_shaping_is_catchs_alone_and_the_default_stays_out_of_the_file() {
+    fn catchs_forms_are_its_alone_its_default_is_rest_and_ours_stays_out_of_the_file() {
         let c = TrainConfig::with_overrides(TaskId::Catch, r#"{"shaping": "authors"}"#).unwrap();
         assert_eq!(c.shaping, Shaping::Authors);
         assert!(
@@ -319,10 +320,22 @@ mod tests {
                 .unwrap()
                 .contains(r#""shaping":"authors""#)
         );
-        // Our form is the default and is not written: older runs' config.json stays the same.
-        let ours = TrainConfig::defaults(TaskId::Catch);
+        // Catch's default is the rest form, and it is written; ours is not, so older runs'
+        // config.json, which name no form, stay the same and still mean ours.
+        let default = TrainConfig::defaults(TaskId::Catch);
+        assert_eq!(default.shaping, Shaping::Rest);
+        assert!(
+            serde_json::to_string(&default)
+                .unwrap()
+                .contains(r#""shaping":"rest""#)
+        );
+        let ours = TrainConfig::with_overrides(TaskId::Catch, r#"{"shaping": "ours"}"#).unwrap();
         assert_eq!(ours.shaping, Shaping::Ours);
         assert!(!serde_json::to_string(&ours).unwrap().contains("shaping"));
+        let silent: TrainConfig =
+            serde_json::from_str(&serde_json::to_string(&ours).unwrap()).unwrap();
+        assert_eq!(silent.shaping, Shaping::Ours);
+        assert_eq!(TrainConfig::defaults(TaskId::VPush).shaping, Shaping::Ours);
         assert_eq!(refused(r#"{"shaping": "authors"}"#), Some("shaping"));
         assert_eq!(refused(r#"{"shaping": "ours"}"#), None);
         assert!(matches!(

@@ -22,11 +22,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "catch",
         [
-            "f07f90860b1ff71a164169dd28c53a2e8ed4fb5efbcb5e60ab4d731bcb30360d",
-            "ebd5a690355eda8da365de5c1a8ebc5fe7ab2b24a00a1eacc4631e1d07764ed1",
-            "fa2e0a5fcb8647bdd28fcd982bf4a88b2d56929b70be42ba11285b5a4377448a",
-            "8de458cfa0106cfece9b31fa805e9463128e980136d058b541f0eb16affe661a",
-            "d4d0f2d70140df1712d843b6b87c4ab069d81d2dfbf4f35aac33ee46482f724d",
+            "93137491df7d31c850797176bc8719f874367c1333038fd0c1cc02ba56687f8c",
+            "025bfa9e2e7a3f9df5c847c95e52df9793077f1e1514426f6cf5fb033a6c4872",
+            "8ea429314abadb54cdebf587ad6b074d7d9d52692ca1d7e2120e378a4d4db4d7",
+            "084cb932824dfa8998f75ea01303c81064ab3864f2315075ac4f6b86a4776c7f",
+            "352008eed7ed931adade64b7d024cdee90155bdf3c88a291960fffd5577702fe",
         ],
     ),
     (

@@ -59,7 +59,8 @@ pub struct TaskEnvConfig {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shaping {
-    /// The task module's own form.
+    /// The task module's own form. A file that names no form means this one: every run before
+    /// Catch's default became [`Shaping::Rest`] (2026-12-24) was trained on it, and wrote none.
     #[default]
     Ours,
     /// The authors' form.
@@ -94,7 +95,8 @@ impl Shaping {
         Shaping::Still,
     ];
 
-    /// The default (for `skip_serializing_if`, which keeps older runs' files byte for byte).
+    /// The form a file's silence means (for `skip_serializing_if`, which keeps older runs'
+    /// files byte for byte).
     pub fn is_ours(&self) -> bool {
         *self == Shaping::Ours
     }
@@ -130,7 +132,8 @@ impl TaskEnvConfig {
         }
     }
 
-    /// The task's defaults: training sigma, `w_E`, horizon, random designs, kinematic fidelity.
+    /// The task's defaults: training sigma, `w_E`, horizon, reward form, random designs,
+    /// kinematic fidelity.
     pub fn new(task: TaskId) -> Self {
         let spec = task.spec();
         TaskEnvConfig {
@@ -141,7 +144,7 @@ impl TaskEnvConfig {
             morphology: None,
             shape: None,
             fidelity: Fidelity::Kinematic,
-            shaping: Shaping::Ours,
+            shaping: rules(task).training().shaping,
         }
     }
 }
@@ -201,6 +204,8 @@ pub struct TrainingDefaults {
     pub normalize: bool,
     /// Which of a run's policies the paper comparison evaluates and searches with.
     pub evaluated: Evaluated,
+    /// The intrinsic reward's form a run trains on unless its config says another.
+    pub shaping: Shaping,
 }
 
 /// A training run's policy that stands for it: its end, or its best training success.

@@ -10,7 +10,7 @@ use shared::task::geometry::{SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip
 use shared::task::observation::scoop_relative;
 use shared::wire::RobotState;
 
-use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults};
+use super::{Episode, Evaluated, Progress, Rules, Shaping, TrainingDefaults};
 
 /// The reference's Scoop world is ours scaled by 10 (its gripper is loaded at `globalScaling`
 /// 10, its cube's half side is 0.1-0.2 and its lift goal 0.6, the paper's 0.01-0.02 m and
@@ -38,6 +38,8 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     // The final checkpoint stands for a run (ours: the authors' Scoop model files do not say which
     // of a run's models they are).
     evaluated: Evaluated::Final,
+    // The task has one form of its intrinsic reward.
+    shaping: Shaping::Ours,
 };
 
 /// Scoop.

@@ -8,7 +8,7 @@ use shared::wire::RobotState;
 
 use shared::task::geometry::UTool;
 
-use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults, dist, wrap};
+use super::{Episode, Evaluated, Progress, Rules, Shaping, TrainingDefaults, dist, wrap};
 
 /// The reference's weight of the push depth inside its caging term, per m *(ref)*.
 const DEPTH_WEIGHT: f64 = 10.0;
@@ -39,6 +39,8 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     // The best training success stands for a run, as the authors' Panda-UPush searches load the
     // model their `SaveBestModelCallback` kept.
     evaluated: Evaluated::Best,
+    // The task has one form of its intrinsic reward.
+    shaping: Shaping::Ours,
 };
 
 /// Panda-UPush.

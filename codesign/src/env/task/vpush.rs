@@ -6,7 +6,7 @@
 
 use shared::wire::RobotState;
 
-use super::{Episode, Evaluated, Progress, Rules, TrainingDefaults, dist, wrap};
+use super::{Episode, Evaluated, Progress, Rules, Shaping, TrainingDefaults, dist, wrap};
 
 /// Weight of the heading progress (term a), per rad *(ref)*.
 pub const HEADING_WEIGHT: f64 = 5.0;
@@ -27,6 +27,8 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     // The final checkpoint stands for a run (ours: the authors' test script loads a periodic
     // checkpoint at 1.833 M steps; which one the paper evaluated, their code does not say).
     evaluated: Evaluated::Final,
+    // The task has one form of its intrinsic reward.
+    shaping: Shaping::Ours,
 };
 
 /// VPush.
