@@ -27,14 +27,16 @@ pub struct TrainConfig {
     pub mee_weight: f64,
     /// Episode horizon, policy actions. Default the task's (`codesign tasks`).
     pub horizon: u32,
-    /// The intrinsic reward's form: the task's default (`"rest"` for Catch, `"ours"` for the
-    /// others), or one of `"ours"` (the task module's own form; left out of `config.json`, whose
-    /// silence means it, as in every run before 2026-12-24), `"authors"`, the authors' code's, `"in-flight"`, ours while the object is in flight and
-    /// none while it lies in the basket, `"rest"`, ours in flight and, while the object lies in
-    /// the basket, the basket's centre closing on it and the action approaching rest,
-    /// `"authors-landed"`, ours in flight and the authors' while it lies in the basket, or
-    /// `"still"`, the rest form with the basket's travel charged while the object lies in it
-    /// (all Catch only; `docs/tasks.md`, Catch, `r_int`).
+    /// The intrinsic reward's form: the task's default (`"rest"` for Catch, `"ours"` for
+    /// the others), or one of `"ours"` (the task module's own form; left out of
+    /// `config.json`, whose silence means it, as in every run before 2026-12-24),
+    /// `"authors"`, the authors' code's, `"in-flight"`, ours while the object is in flight
+    /// and none while it lies in the basket, `"rest"`, ours in flight and, while the object
+    /// lies in the basket, the basket's centre closing on it and the action approaching
+    /// rest, `"authors-landed"`, ours in flight and the authors' while it lies in the
+    /// basket, or `"still"`, the rest form with the basket's travel charged while the
+    /// object lies in it (every form but ours is Catch's alone; `docs/tasks.md`, Catch,
+    /// `r_int`).
     #[serde(default, skip_serializing_if = "Shaping::is_ours")]
     pub shaping: Shaping,
 }
