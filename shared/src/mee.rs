@@ -213,10 +213,10 @@ fn scoop_floor_and_rim(
 /// floor, their faces toward the cup (a cube higher in the cup is higher in the world too, the
 /// pitch being within a quarter turn), so its cost is the highest point of the floor on the
 /// way, in world terms: a ridge of the tips between the cube and the lower finger of a pitched
-/// gripper must be climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the cheapest exit so
-/// reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points. It is 0 when the
-/// cube is outside the fingers, or when the gap between the tips somewhere below its centre is
-/// at least its width (it can drop through).
+/// gripper must be climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the
+/// cheapest exit so reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points.
+/// It is 0 when the cube is outside the fingers, or when the gap between the tips somewhere
+/// below its centre is at least its width (it can drop through).
 ///
 /// `rel` is the cube's centre in the gripper frame, `opening` the distance between the fingers
 /// and `flex` the tips' flex angle (`docs/tasks.md`, Scoop, MEE, says where it misses the

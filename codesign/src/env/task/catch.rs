@@ -94,12 +94,10 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
     normalize: false,
     // The final checkpoint stands for a run, as the authors' Catch sweep loads their final model.
     evaluated: Evaluated::Final,
-    // The rest form: ours in flight; once the object lies in the basket, the basket's centre
-    // closing on it and the action approaching rest. Until 2026-12-24 ours throughout, whose
-    // landing prediction runs ahead of a ball already in the basket and pays for carrying it
-    // on: a defect of ours, not the authors' rule, which made the w/o MEE ablation harder
-    // (five seeds, 5 M steps: w/o MEE 0.490 with ours, 0.763 with the rest form; w/ MEE 0.698
-    // and 0.735. BENCHMARKS.md, "The caught phase taught to stop"; docs/tasks.md, Catch, r_int).
+    // The rest form. Until 2026-12-24 ours throughout, whose landing prediction runs ahead of a
+    // ball already in the basket and pays for carrying it on: a defect of ours, not the authors'
+    // rule, which made the w/o MEE ablation harder (docs/tasks.md, Catch, "`r_int`, the
+    // default", has the measurements).
     shaping: Shaping::Rest,
 };
 
