@@ -32,11 +32,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "vpush",
         [
-            "a085c02bbcca6443a3b3b0fb238576eaed66da52f3be2500b9a824440aabefd1",
+            "842fb3e4a36e6386f82ebeb6cfc732495a5954803b78fcb57ad9beacf41c2683",
             "c9d76bae33e09fa8ff014f9ef5c8cbaa0ee01a339140ec8e8e51864f0defed61",
-            "b2fb7117e6093c2df5f6b39de18fb258fc68d02a3635f059eda67a25f949431b",
-            "ef1bacb3174ec7e13eac1de64475ba18c09cba37dd018cec3ccf5d4e4ff642fa",
-            "4c3da469ce96e94076d89ee84924ee010946e9f1ba420045110cc638ca2c3be0",
+            "71ac0a4ce94127c390948b06e5c251758714eb2c62dd4ae4085b1332de6758c1",
+            "e6f15df3b2630bdb465c5da371f7013d141af88ba799e3c731c2afc3c0e42db2",
+            "a06adb937b3893413613f81c7564f30b14059e41196deb50b990a94725ea1808",
         ],
     ),
     (

@@ -35,11 +35,12 @@ pub const TRAINING: TrainingDefaults = TrainingDefaults {
 pub struct VPush;
 
 impl Rules for VPush {
-    /// a: |tool yaw - bearing to the goal|; b: tool-object distance while free, object-goal
-    /// distance while caged; c: 1 while caged (the phase).
+    /// a: |tool yaw - the object's bearing to the goal| *(ref)*, the direction the object must
+    /// be pushed in; b: tool-object distance while free, object-goal distance while caged; c: 1
+    /// while caged (the phase).
     fn progress(&self, _ep: &Episode, s: &RobotState, mee: f64, _last: f64) -> Progress {
         let (o, t, g) = (s.object_xy(), s.tool_xy(), s.goal_xy());
-        let bearing = (g[1] - t[1]).atan2(g[0] - t[0]);
+        let bearing = (g[1] - o[1]).atan2(g[0] - o[0]);
         Progress {
             a: wrap(s.tool_yaw() - bearing).abs(),
             b: if mee > 0.0 { dist(o, g) } else { dist(t, o) },
@@ -65,5 +66,44 @@ impl Rules for VPush {
 
     fn training(&self) -> TrainingDefaults {
         TRAINING
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use shared::task::{Morphology, ShapeId, TaskId};
+
+    use super::*;
+
+    /// A state with the object at `o`, the tool at `t` turned to `yaw`, the goal at `g`.
+    fn state(o: [f64; 2], t: [f64; 2], yaw: f64, g: [f64; 2]) -> RobotState {
+        let mut s = RobotState::ZERO;
+        (s.object_pose[0], s.object_pose[1]) = (o[0], o[1]);
+        (s.tool_pose[0], s.tool_pose[1]) = (t[0], t[1]);
+        s.tool_pose[shared::wire::pose::YAW] = yaw;
+        (s.goal[0], s.goal[1]) = (g[0], g[1]);
+        s
+    }
+
+    #[test]
+    fn the_heading_term_points_the_tool_along_the_objects_way_to_the_goal() {
+        let ep = Episode {
+            morphology: Morphology::midpoint(TaskId::VPush),
+            shape: ShapeId(0),
+            start: RobotState::ZERO,
+            shaping: Shaping::Ours,
+        };
+        // Beside the object, 1.5 m off the line from it to the goal: the push direction is +x
+        // (bearing 0), where the goal's bearing from the tool is atan(1.5 / 2) = 0.64 rad.
+        let (o, t, g) = ([2.5, 2.5], [2.5, 1.0], [4.5, 2.5]);
+        for yaw in [0.0, 0.3, -0.5, 2.0] {
+            let p = VPush.progress(&ep, &state(o, t, yaw, g), 0.0, 0.0);
+            assert!((p.a - f64::abs(yaw)).abs() < 1e-12, "yaw {yaw}: {p:?}");
+        }
+        // Turning toward the push direction pays 5 per rad.
+        let before = VPush.progress(&ep, &state(o, t, 0.5, g), 0.0, 0.0);
+        let after = VPush.progress(&ep, &state(o, t, 0.25, g), 0.0, 0.0);
+        let r = VPush.intrinsic(&ep, before, after);
+        assert!((r - HEADING_WEIGHT * 0.25).abs() < 1e-12, "{r}");
     }
 }
