@@ -1,8 +1,8 @@
-//! VPush's rules *(ref)*: the intrinsic reward rewards turning the tool toward the goal and,
-//! while the object is not caged, approaching it, once caged, pushing it to the goal; success
-//! is the object within 0.4 m of the goal, and lasts to the episode's end (holding the object
-//! caged keeps earning the MEE term, so ending the episode at success would make success cost
-//! income).
+//! VPush's rules *(ref)*: the intrinsic reward rewards turning the tool along the object's way
+//! to the goal and, while the object is not caged, approaching it, once caged, pushing it to the
+//! goal; success is the object within 0.4 m of the goal, and lasts to the episode's end (holding
+//! the object caged keeps earning the MEE term, so ending the episode at success would make
+//! success cost income).
 
 use shared::wire::RobotState;
 
