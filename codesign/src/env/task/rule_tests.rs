@@ -11,7 +11,7 @@ fn judge(task: TaskId, horizon: u32, start: &RobotState) -> Judge {
 }
 
 /// A planar state: object at `o`, tool at `t`, goal at `g`.
-fn planar(o: [f64; 2], t: [f64; 2], g: [f64; 2]) -> RobotState {
+pub(super) fn planar(o: [f64; 2], t: [f64; 2], g: [f64; 2]) -> RobotState {
     let mut s = RobotState::ZERO;
     (s.object_pose[0], s.object_pose[1]) = (o[0], o[1]);
     (s.tool_pose[0], s.tool_pose[1]) = (t[0], t[1]);

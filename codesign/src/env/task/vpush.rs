@@ -73,15 +73,13 @@ impl Rules for VPush {
 mod tests {
     use shared::task::{Morphology, ShapeId, TaskId};
 
+    use super::super::rule_tests::planar;
     use super::*;
 
     /// A state with the object at `o`, the tool at `t` turned to `yaw`, the goal at `g`.
     fn state(o: [f64; 2], t: [f64; 2], yaw: f64, g: [f64; 2]) -> RobotState {
-        let mut s = RobotState::ZERO;
-        (s.object_pose[0], s.object_pose[1]) = (o[0], o[1]);
-        (s.tool_pose[0], s.tool_pose[1]) = (t[0], t[1]);
+        let mut s = planar(o, t, g);
         s.tool_pose[shared::wire::pose::YAW] = yaw;
-        (s.goal[0], s.goal[1]) = (g[0], g[1]);
         s
     }
 
