@@ -41,6 +41,10 @@ pub struct EvaluateArgs {
     /// sigma).
     #[arg(long, allow_negative_numbers = true)]
     pub sigma: Option<f64>,
+    /// Episode length in actions (default: the policy's training horizon; a blob: the task's),
+    /// e.g. to ask what a longer episode than the training's would have reached.
+    #[arg(long)]
+    pub horizon: Option<u32>,
     /// Seed of the episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -82,6 +86,7 @@ impl EvaluateArgs {
             shape: self.shape.clone(),
             episodes: self.episodes,
             sigma: self.sigma,
+            horizon: self.horizon,
             seed: self.seed,
             fidelity: self.fidelity,
             controller: self.controller,

@@ -38,6 +38,8 @@ pub struct Evaluation {
     pub episodes: usize,
     /// Disturbance sigma; `None`: the policy's training sigma (a blob: the task's).
     pub sigma: Option<f64>,
+    /// Episode length in actions; `None`: the policy's training horizon (a blob: the task's).
+    pub horizon: Option<u32>,
     /// Seed of the episodes.
     pub seed: u64,
     /// World fidelity: the training world, or the HIL world in-process.
@@ -114,6 +116,9 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
     cfg.shape = crate::inputs::shape(a.task, a.shape.as_deref())?;
     cfg.fidelity = a.fidelity;
     let indices = shard_indices(a.episodes, a.shard)?;
+    if a.horizon == Some(0) {
+        return Err(Error::setting("--horizon", " must be at least 1 action"));
+    }
     let (outcomes, source) = match (&a.policy, &a.blob) {
         (Some(path), None) => {
             if a.controller {
@@ -124,6 +129,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
             }
             let (path, c) =
                 float_policy_world(path, a.task, a.sigma, a.morphology.as_deref(), &mut cfg)?;
+            cfg.horizon = a.horizon.unwrap_or(cfg.horizon);
             let policy = FloatPolicy::of(&c, a.sampling);
             (episodes(&policy, &cfg, &indices, a.seed, progress), path)
         }
@@ -158,6 +164,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
                 None => cfg.sigma,
             };
             cfg.morphology = Some(blob.morphology.clone());
+            cfg.horizon = a.horizon.unwrap_or(cfg.horizon);
             let r = if arm || a.controller {
                 controller_episodes(&blob, &cfg, &indices, a.seed, progress)?
             } else {
@@ -178,6 +185,7 @@ pub(crate) fn run_counted(a: &Evaluation, progress: &Progress) -> Result<Evaluat
         "policy": path_of,
         "int8": a.blob.is_some(),
         "sigma": cfg.sigma,
+        "horizon": cfg.horizon,
         "fidelity": a.fidelity.name(),
         "controller": a.blob.is_some() && (arm || a.controller),
         "morphology": cfg.morphology.as_ref().map(|m| m.values().to_vec()),
@@ -240,6 +248,7 @@ mod tests {
             shape: None,
             episodes: 10,
             sigma: None,
+            horizon: None,
             seed: 1,
             fidelity: Fidelity::Kinematic,
             controller,
@@ -289,6 +298,53 @@ mod tests {
         assert_eq!((cfg.sigma, cfg.morphology.clone()), (0.0, Some(midpoint)));
         let e = float_policy_world(&path, TaskId::Catch, None, None, &mut cfg).unwrap_err();
         assert!(e.to_string().contains("not catch"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_horizon_asked_for_cuts_the_episodes_there_and_is_in_the_header() {
+        // An untrained VPush policy (its real observation and action sizes) trained on 300.
+        let mut c = crate::ppo::checkpoint::tests::checkpoint();
+        let spec = TaskId::VPush.spec();
+        let (obs, act) = (spec.observation.len(), spec.actions.len());
+        c.state.agent =
+            crate::ppo::agent::Agent::new(obs, act, &[8], &mut shared::rng::Rng::new(4));
+        c.state.adam = crate::ppo::adam::Adam::new(c.state.agent.len());
+        c.state.obs_stats = crate::ppo::normalize::RunningStats::new(obs);
+        let dir = std::env::temp_dir().join(format!("codesign-horizon-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("checkpoint.bin");
+        std::fs::write(&path, c.encode()).unwrap();
+        let asked = |horizon| Evaluation {
+            policy: Some(path.clone()),
+            blob: None,
+            horizon,
+            episodes: 4,
+            ..asked(TaskId::VPush, false)
+        };
+        let cut = run_counted(&asked(Some(7)), &Progress::hidden()).unwrap();
+        assert_eq!(cut.header["horizon"], 7);
+        assert!(
+            cut.outcomes.iter().all(|o| o.actions <= 7),
+            "{:?}",
+            cut.outcomes
+        );
+        assert!(
+            cut.outcomes.iter().any(|o| o.actions == 7),
+            "{:?}",
+            cut.outcomes
+        );
+        let trained = run_counted(&asked(None), &Progress::hidden()).unwrap();
+        assert_eq!(trained.header["horizon"], 300);
+        assert!(
+            trained.outcomes.iter().any(|o| o.actions > 7),
+            "{:?}",
+            trained.outcomes
+        );
+        let e = run_counted(&asked(Some(0)), &Progress::hidden())
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("--horizon"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

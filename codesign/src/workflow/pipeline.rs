@@ -295,6 +295,7 @@ fn own_stages(a: &Pipeline, log: &mut impl Write) -> Result<Summary> {
         shape: None,
         episodes: final_episodes,
         sigma: None,
+        horizon: None,
         seed: 12345,
         fidelity: Fidelity::Kinematic,
         controller: false,

@@ -72,6 +72,7 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
                     shape: None,
                     episodes: a.episodes,
                     sigma: Some(sigma),
+                    horizon: None,
                     seed: a.seed,
                     fidelity: a.fidelity,
                     controller: false,
