@@ -39,7 +39,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
         floor: 40.0 / 77.0,
         tool: 0.47,
     },
-    // The reference truncates at 10,000 steps; we train on 1,000 for speed (`docs/tasks.md`).
+    // The reference truncates at 10,000 actions; we train on 1,000 for speed (`docs/tasks.md`).
     timing: Timing {
         physics_dt: 1.0 / 240.0,
         steps_per_action: 5,
