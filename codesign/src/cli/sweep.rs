@@ -34,6 +34,9 @@ pub struct SweepArgs {
     /// Episodes per sigma.
     #[arg(long, default_value_t = 250)]
     pub episodes: usize,
+    /// Episode length in actions (default: the policy's training horizon; a blob: the task's).
+    #[arg(long)]
+    pub horizon: Option<u32>,
     /// Seed of the episodes (the same episodes at every sigma).
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -72,6 +75,7 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
         morphology: a.morphology.clone(),
         sigmas: a.sigmas.clone(),
         episodes: a.episodes,
+        horizon: a.horizon,
         seed: a.seed,
         fidelity: a.fidelity,
         shard: a.shard,

@@ -148,6 +148,7 @@ fn sweep_one(a: &Pipeline, spend: &ComparisonSpend, p: &Planned) -> Result<()> {
         morphology: None,
         sigmas: None,
         episodes: spend.sweep_episodes,
+        horizon: None,
         seed: SWEEP_SEED,
         fidelity: firmware_sim::Fidelity::Kinematic,
         shard: None,

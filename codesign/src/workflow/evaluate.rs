@@ -236,7 +236,7 @@ pub(crate) fn float_policy_world(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn asked(task: TaskId, controller: bool) -> Evaluation {
@@ -301,9 +301,10 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    #[test]
-    fn a_horizon_asked_for_cuts_the_episodes_there_and_is_in_the_header() {
-        // An untrained VPush policy (its real observation and action sizes) trained on 300.
+    /// An untrained VPush policy (VPush's observation and action sizes, trained on a horizon of
+    /// 300 actions) written to `checkpoint.bin` in a new temporary folder named for `name`;
+    /// returns the file.
+    pub(crate) fn untrained_vpush(name: &str) -> PathBuf {
         let mut c = crate::ppo::checkpoint::tests::checkpoint();
         let spec = TaskId::VPush.spec();
         let (obs, act) = (spec.observation.len(), spec.actions.len());
@@ -311,10 +312,16 @@ mod tests {
             crate::ppo::agent::Agent::new(obs, act, &[8], &mut shared::rng::Rng::new(4));
         c.state.adam = crate::ppo::adam::Adam::new(c.state.agent.len());
         c.state.obs_stats = crate::ppo::normalize::RunningStats::new(obs);
-        let dir = std::env::temp_dir().join(format!("codesign-horizon-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("codesign-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("checkpoint.bin");
         std::fs::write(&path, c.encode()).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_horizon_asked_for_cuts_the_episodes_there_and_is_in_the_header() {
+        let path = untrained_vpush("horizon");
         let asked = |horizon| Evaluation {
             policy: Some(path.clone()),
             blob: None,
@@ -345,7 +352,7 @@ mod tests {
             .err()
             .unwrap();
         assert!(e.to_string().contains("--horizon"), "{e}");
-        let _ = std::fs::remove_dir_all(&dir);
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
     }
 
     #[test]

@@ -29,6 +29,8 @@ pub struct Sweep {
     pub sigmas: Option<Vec<f64>>,
     /// Episodes per sigma.
     pub episodes: usize,
+    /// Episode length in actions; `None`: the policy's training horizon (a blob: the task's).
+    pub horizon: Option<u32>,
     /// Seed of the episodes (the same episodes at every sigma).
     pub seed: u64,
     /// World fidelity.
@@ -72,7 +74,7 @@ pub fn run(a: &Sweep) -> Result<Vec<(f64, Evaluated)>> {
                     shape: None,
                     episodes: a.episodes,
                     sigma: Some(sigma),
-                    horizon: None,
+                    horizon: a.horizon,
                     seed: a.seed,
                     fidelity: a.fidelity,
                     controller: false,
@@ -98,4 +100,41 @@ pub fn points(evaluated: &[(f64, Evaluated)]) -> Vec<SweepPoint> {
             result: e.result,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_sigma_of_a_sweep_runs_at_the_horizon_asked_for() {
+        let path = crate::workflow::evaluate::tests::untrained_vpush("sweep-horizon");
+        let asked = |horizon| Sweep {
+            policy: Some(path.clone()),
+            blob: None,
+            task: TaskId::VPush,
+            morphology: None,
+            sigmas: Some(vec![0.0, 0.3]),
+            episodes: 3,
+            horizon,
+            seed: 2,
+            fidelity: Fidelity::Kinematic,
+            shard: None,
+            sampling: Sampling::Mean,
+            quiet: true,
+        };
+        for (horizon, header) in [(Some(6), 6), (None, 300)] {
+            let swept = run(&asked(horizon)).unwrap();
+            assert_eq!(swept.len(), 2);
+            for (_, e) in &swept {
+                assert_eq!(e.header["horizon"], header);
+                assert!(
+                    e.outcomes.iter().all(|o| o.actions <= header),
+                    "{:?}",
+                    e.outcomes
+                );
+            }
+        }
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    }
 }
