@@ -263,10 +263,7 @@ pub(crate) mod tests {
         let mut c = crate::ppo::checkpoint::tests::checkpoint();
         c.env.shaping = crate::env::task::Shaping::InFlight;
         (c.env.sigma, c.env.mee_weight, c.env.horizon) = (0.7, 0.3, 123);
-        let dir = std::env::temp_dir().join(format!("codesign-world-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("checkpoint.bin");
-        std::fs::write(&path, c.encode()).unwrap();
+        let path = written(&c, "world");
         let mut cfg = TaskEnvConfig::new(TaskId::VPush);
         cfg.fidelity = Fidelity::Arm;
         cfg.shape = Some(shared::task::ShapeId(1));
@@ -298,12 +295,11 @@ pub(crate) mod tests {
         assert_eq!((cfg.sigma, cfg.morphology.clone()), (0.0, Some(midpoint)));
         let e = float_policy_world(&path, TaskId::Catch, None, None, &mut cfg).unwrap_err();
         assert!(e.to_string().contains("not catch"), "{e}");
-        let _ = std::fs::remove_dir_all(&dir);
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
     }
 
     /// An untrained VPush policy (VPush's observation and action sizes, trained on a horizon of
-    /// 300 actions) written to `checkpoint.bin` in a new temporary folder named for `name`;
-    /// returns the file.
+    /// 300 actions), [`written`] for `name`.
     pub(crate) fn untrained_vpush(name: &str) -> PathBuf {
         let mut c = crate::ppo::checkpoint::tests::checkpoint();
         let spec = TaskId::VPush.spec();
@@ -312,6 +308,12 @@ pub(crate) mod tests {
             crate::ppo::agent::Agent::new(obs, act, &[8], &mut shared::rng::Rng::new(4));
         c.state.adam = crate::ppo::adam::Adam::new(c.state.agent.len());
         c.state.obs_stats = crate::ppo::normalize::RunningStats::new(obs);
+        written(&c, name)
+    }
+
+    /// `c` written to `checkpoint.bin` in a new temporary folder named for `name`; returns the
+    /// file.
+    fn written(c: &Checkpoint, name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("codesign-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("checkpoint.bin");
