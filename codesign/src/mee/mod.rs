@@ -20,6 +20,7 @@
 //! seed).
 
 mod grid;
+mod outline;
 mod problems;
 mod sampling;
 #[cfg(test)]
@@ -73,7 +74,7 @@ pub enum Goal {
 pub struct Problem {
     cage: CageGeometry,
     tool: SharedShape,
-    region: Option<SharedShape>,
+    kind: ShapeKind,
     /// The object's start `[u, v, angle]`.
     pub start: [f64; 3],
     /// The energy.
@@ -154,23 +155,17 @@ impl Problem {
             b[0] -= 2.0 * reach;
             b[1] += 2.0 * reach;
         }
-        let region = match &goal {
-            Goal::Outside(poly) if poly.len() >= 3 => {
-                let mut pts: Vec<_> = poly.iter().map(|p| cage.point(*p)).collect();
-                pts.push(pts[0]);
-                Some(SharedShape::polyline(pts, None))
-            }
-            Goal::Outside(_) => {
-                return Err(MeeError::Invalid(
-                    "the goal region needs at least 3 vertices".into(),
-                ));
-            }
-            Goal::Near { .. } => None,
-        };
+        if let Goal::Outside(poly) = &goal
+            && poly.len() < 3
+        {
+            return Err(MeeError::Invalid(
+                "the goal region needs at least 3 vertices".into(),
+            ));
+        }
         Ok(Problem {
             cage,
             tool,
-            region,
+            kind,
             start,
             energy,
             goal,
@@ -292,16 +287,9 @@ impl Problem {
         match &self.goal {
             Goal::Near { at, radius } => (q[0] - at[0]).hypot(q[1] - at[1]) <= *radius,
             Goal::Outside(poly) => {
-                if shared::mee::point_in_polygon([q[0], q[1]], poly) {
-                    return false;
-                }
-                let Some(region) = &self.region else {
-                    return false;
-                };
-                let (pose, shape) = self.cage.object_at(q);
-                query::distance(&Pose::IDENTITY, &**region, &pose, &**shape)
-                    .map(|d| d.distance > 0.0)
-                    .unwrap_or(false)
+                let centre = [q[0], q[1]];
+                !shared::mee::point_in_polygon(centre, poly)
+                    && outline::clear_of(poly, self.kind, centre, self.cage.planar_turn(q[2]))
             }
         }
     }

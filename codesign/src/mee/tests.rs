@@ -164,3 +164,66 @@ fn scoop_fast_mee_follows_the_reference_at_any_wrist_pitch() {
         "fast and reference differ by up to {worst} J"
     );
 }
+
+/// The goal test reads each object's outline from its `ShapeKind`, turned as the cage turns the
+/// object's 3-D shape: every corner (a disk: points of its rim) of that outline lies on the
+/// posed shape's surface, for every task's shapes, at angles both ways.
+#[test]
+fn the_goal_tests_outline_is_the_cage_objects_cross_section() {
+    for task in TaskId::ALL {
+        let m = Morphology::midpoint(task);
+        for (i, s) in (0u8..).zip(task.spec().shapes.iter()) {
+            let cage = CageGeometry::new(&m, ShapeId(i), [0.05, 0.3]).unwrap();
+            let reach = s.kind.bounding_radius();
+            for angle in [-2.0, -0.7, 0.0, 0.4, 1.3] {
+                let q = [0.3 * reach, -0.2 * reach, angle];
+                let turn = cage.planar_turn(angle);
+                let points: Vec<[f64; 2]> = match s.kind {
+                    ShapeKind::Disk { radius } => (0..8)
+                        .map(|k| {
+                            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+                            [radius * a.cos(), radius * a.sin()]
+                        })
+                        .collect(),
+                    _ => s.kind.outline_points(turn).collect(),
+                };
+                let (pose, shape) = cage.object_at(q);
+                for p in points {
+                    let at = cage.point([q[0] + p[0], q[1] + p[1]]);
+                    let on = shape.project_point(&pose, at, false).point;
+                    let off = f64::from((on - at).length());
+                    assert!(
+                        off < 1e-5 * reach,
+                        "{task:?} shape {i} at {angle} rad: outline point {p:?} is {off} m off the shape"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// A cube pinched between the fingers with its bottom 0.9-3.5 mm above the opening line, the
+/// tips crossed under it (a state of a trained policy's rollout, `codesign mee-validate`), is
+/// out of the cup: the lattice must find no cage. (Its goal test took parry3d's distance from the
+/// cup's outline, which read 0 for such gaps, and found 2.3 mJ at the lowest height.)
+#[test]
+fn a_cube_pinched_just_above_the_opening_line_is_out_of_the_cup() {
+    let m = Morphology::new(TaskId::Scoop, &[0.03829, 18.63]).unwrap();
+    let pitch: f64 = -0.252;
+    for v in [0.0119, 0.0125, 0.013, 0.0135, 0.014, 0.0145] {
+        let (c, s) = (pitch.cos(), pitch.sin());
+        let mut st = RobotState::ZERO;
+        st.tool_pose[2] = 0.2;
+        st.tool_pose[4] = pitch;
+        (st.joints[2], st.joints[3]) = (0.025, 0.997);
+        st.object_pose[0] = s * v;
+        st.object_pose[2] = 0.2 + c * v;
+        st.object_pose[4] = pitch;
+        let p = from_state(&m, ShapeId(1), &st).unwrap();
+        assert_eq!(
+            solve_grid(&p, &GridConfig::default()).energy,
+            Some(0.0),
+            "cube centre {v} m above the opening line"
+        );
+    }
+}

@@ -121,6 +121,16 @@ impl CageGeometry {
         }
     }
 
+    /// The counter-clockwise turn, in the `(u, v)` plane, of the object's outline at
+    /// configuration angle `angle`: the angle itself where it turns about z, its negative in
+    /// Scoop's gripper plane, where a turn about y takes x toward -z.
+    pub fn planar_turn(&self, angle: f64) -> f64 {
+        match self.plane {
+            Plane::Xy { .. } => angle,
+            Plane::Xz => -angle,
+        }
+    }
+
     /// The object's shape posed at `q`: its pose in the tool frame and the shape.
     pub fn object_at(&self, q: [f64; 3]) -> (Pose, &SharedShape) {
         (self.object_pose(q) * self.object.0, &self.object.1)
