@@ -118,7 +118,8 @@ pub enum MeeError {
 
 impl Problem {
     /// A problem over `cage`, searching the box around the tool (and start and goal) with a
-    /// margin of two object reaches; `kind`, the object's shape, gives its reach and symmetry.
+    /// margin of two object reaches; `kind`, the object's shape, gives its reach, its symmetry
+    /// and the outline the goal test reads.
     pub fn new(
         cage: CageGeometry,
         start: [f64; 3],

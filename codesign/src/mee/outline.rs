@@ -4,8 +4,8 @@
 //! The test used to ask parry3d for the distance between the region's boundary (a polyline) and
 //! the object's 3-D shape. parry3d 0.31 answers that, for a segment against a box, with GJK in
 //! `f32`, which reports 0 for separations below a few millimetres at metre scale: a Scoop cube
-//! 0.9-3 mm above a segment of the cup's outline was "touching" it (the same scene scaled ten
-//! times up gave the true distances). Every object cross-section in the plane is its
+//! 0.9 mm above the cup's opening line was "touching" it (`BENCHMARKS.md`, "The reference's goal
+//! test, exact"). Every object cross-section in the plane is its
 //! [`ShapeKind`] outline (the prisms and cubes cut through their centres, a cylinder or ball as
 //! its disk), so the test needs no 3-D query.
 
