@@ -246,17 +246,17 @@ impl Problem {
         }
     }
 
-    /// The shortest signed turn from angle `a` to `b` (0 for a rotation-invariant object).
+    /// The shortest signed turn from angle `a` to a pose of `b`'s (0 for a rotation-invariant
+    /// object): the object looks the same every symmetry period, so `b` less any whole number
+    /// of periods is the same pose. (Wrapped at a full turn instead, a step from the lattice's
+    /// first angle layer to its last, one step back, read as nearly a period forward: the
+    /// lattice could turn an object only one way from its start.)
     fn turn(&self, a: f64, b: f64) -> f64 {
         match self.period {
             None => 0.0,
-            Some(_) => {
-                let d = (b - a).rem_euclid(std::f64::consts::TAU);
-                if d > std::f64::consts::PI {
-                    d - std::f64::consts::TAU
-                } else {
-                    d
-                }
+            Some(period) => {
+                let d = (b - a).rem_euclid(period);
+                if d > 0.5 * period { d - period } else { d }
             }
         }
     }

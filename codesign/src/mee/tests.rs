@@ -227,3 +227,56 @@ fn a_cube_pinched_just_above_the_opening_line_is_out_of_the_cup() {
         );
     }
 }
+
+/// A turn is the shortest one to any pose the object's symmetry makes the same: a cube's step
+/// from the lattice's first angle layer back to its last is one step, not nearly a quarter turn.
+#[test]
+fn a_turn_is_the_shortest_to_a_symmetric_pose() {
+    let cube = ShapeKind::Cube { half: 0.017 };
+    let p = Problem::new(
+        CageGeometry::new(
+            &Morphology::midpoint(TaskId::Scoop),
+            ShapeId(7),
+            [0.045, 0.0],
+        )
+        .unwrap(),
+        [0.0, 0.02, 0.2],
+        Energy::Gravity {
+            weight: 1.0,
+            up: [0.0, 1.0],
+        },
+        Goal::Outside(vec![[-0.02, 0.0], [0.02, 0.0], [0.0, -0.02]]),
+        cube,
+    )
+    .unwrap();
+    let step = std::f64::consts::FRAC_PI_2 / 16.0;
+    let back = p.turn(0.2, 0.2 + 15.0 * step);
+    assert!((back + step).abs() < 1e-12, "{back}");
+    assert!((p.turn(0.2, 0.2 + step) - step).abs() < 1e-12);
+    assert!((p.turn(0.2, 0.2 - 2.0 * step) + 2.0 * step).abs() < 1e-12);
+}
+
+/// A cube tilted 0.2 rad between the fingers, touching one of them, over the crossed tips (a
+/// state of a trained policy's rollout, `codesign mee-validate`), turns back flat where it is,
+/// and flat it is out of the cup: the lattice must find no cage. (With turns wrapped at a full
+/// turn it could turn the cube only the other way, widening it against the fingers, and found
+/// 2.9 mJ, the rise of the tilted cube's lowest corner.)
+#[test]
+fn a_tilted_cube_touching_a_finger_turns_back_flat_and_is_free() {
+    let m = Morphology::new(TaskId::Scoop, &[0.043797, 21.7709]).unwrap();
+    let (pitch, tilt): (f64, f64) = (0.0283, 0.1976);
+    let (u, v) = (-0.0009, 0.01708);
+    let (c, s) = (pitch.cos(), pitch.sin());
+    let mut st = RobotState::ZERO;
+    st.tool_pose[2] = 0.3;
+    st.tool_pose[4] = pitch;
+    (st.joints[2], st.joints[3]) = (0.044995, 0.99493);
+    st.object_pose[0] = c * u + s * v;
+    st.object_pose[2] = 0.3 - s * u + c * v;
+    st.object_pose[4] = pitch + tilt;
+    let p = from_state(&m, ShapeId(7), &st).unwrap();
+    assert!(!p.in_goal(p.start), "the tilted cube starts in the cup");
+    let flat = [p.start[0], p.start[1], 0.0];
+    assert!(p.in_goal(flat) && p.signed_distance(flat) > 0.0);
+    assert_eq!(solve_grid(&p, &GridConfig::default()).energy, Some(0.0));
+}
