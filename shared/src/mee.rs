@@ -9,10 +9,10 @@
 use libm::fabs;
 
 use crate::task::geometry::{
-    Basket, SCOOP_FINGER_LENGTH, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, UTool, VTool,
+    Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, UTool, VTool,
 };
 use crate::task::observation::{scoop_relative, to_frame};
-use crate::task::{GRAVITY, Morphology, ShapeId, ShapeKind, ShapeSpec, TaskId};
+use crate::task::{GRAVITY, Morphology, ShapeId, ShapeSpec, TaskId};
 use crate::wire::RobotState;
 
 use core::f64::consts::{FRAC_PI_2, PI};
@@ -201,130 +201,32 @@ fn scoop_floor_and_rim(
     )
 }
 
-/// An overlap this deep, as a share of the object's bounding radius, still counts as contact,
-/// not as the object inside the tool: the fast formula's turning test and the reference's
-/// lattice (`codesign::mee`) allow the same.
-pub const CONTACT_TOLERANCE_PER_REACH: f64 = 0.02;
-
-/// Scoop: the largest turn between the poses at which [`scoop`] tests a turning cube, rad (a
-/// corner of the largest cube moves 2.8 mm, under a plate's thickness, so none passes through
-/// a plate between two poses).
-const SCOOP_TURN_STEP: f64 = PI / 32.0;
-
-/// Scoop: heights on the way up at which [`scoop`] tries to turn a wedged cube flat.
-const SCOOP_LIFT_SAMPLES: usize = 8;
-
-/// Scoop: the tool's plates in the gripper's plane as centre-line segments (both tips' and both
-/// fingers'), each `SCOOP_PLATE_THICKNESS` thick.
-struct ScoopPlates {
-    segs: [[[f64; 2]; 2]; 2 * SCOOP_TIP_SEGMENTS + 2],
-}
-
-impl ScoopPlates {
-    /// From the right tip's centre-line segments and the distance between the fingers.
-    fn new(tip: &TipSegments, opening: f64) -> Self {
-        let mut segs = [[[0.0; 2]; 2]; 2 * SCOOP_TIP_SEGMENTS + 2];
-        let mirror = |p: [f64; 2]| [-p[0], p[1]];
-        for (i, [a, b]) in tip.iter().enumerate() {
-            segs[2 * i] = [*a, *b];
-            segs[2 * i + 1] = [mirror(*a), mirror(*b)];
-        }
-        let x = 0.5 * opening;
-        segs[2 * SCOOP_TIP_SEGMENTS] = [[x, 0.0], [x, SCOOP_FINGER_LENGTH]];
-        segs[2 * SCOOP_TIP_SEGMENTS + 1] = [[-x, 0.0], [-x, SCOOP_FINGER_LENGTH]];
-        ScoopPlates { segs }
-    }
-
-    /// How deep the cube of `shape` with its centre at `c`, turned `turn` in the plane, is in
-    /// the plates, m: the deepest of its corners into a plate and of a plate's ends (the tips'
-    /// joints, a tip's end) into the cube. 0 when clear. Plates farther from the centre than
-    /// the cube's reach plus half a plate are skipped.
-    fn overlap(&self, shape: &ShapeKind, half: f64, c: [f64; 2], turn: f64) -> f64 {
-        let t = 0.5 * SCOOP_PLATE_THICKNESS;
-        let near = shape.bounding_radius() + t;
-        let (cs, sn) = (libm::cos(turn), libm::sin(turn));
-        let mut deepest: f64 = 0.0;
-        for [a, b] in &self.segs {
-            if distance_to_segment(c, *a, *b) > near {
-                continue;
-            }
-            for q in shape.outline_points(turn) {
-                let d = t - distance_to_segment([c[0] + q[0], c[1] + q[1]], *a, *b);
-                deepest = deepest.max(d);
-            }
-            for e in [a, b] {
-                // The end in the cube's own frame: inside when within `half` on both axes.
-                let (dx, dz) = (e[0] - c[0], e[1] - c[1]);
-                let (u, v) = (cs * dx + sn * dz, -sn * dx + cs * dz);
-                let inside = half - fabs(u).max(fabs(v));
-                if inside > 0.0 {
-                    deepest = deepest.max(inside + t);
-                }
-            }
-        }
-        deepest
-    }
-
-    /// Whether the cube with its centre at `c`, turned `tilt` in the plane, can turn onto a
-    /// face (either way round) about its centre without going deeper into the plates than
-    /// `allowed`.
-    fn turns_flat(
-        &self,
-        shape: &ShapeKind,
-        half: f64,
-        c: [f64; 2],
-        tilt: f64,
-        allowed: f64,
-    ) -> bool {
-        // The tilt within a quarter turn of a face, then the shorter and the longer way there.
-        let r = libm::fmod(tilt + 0.25 * PI, FRAC_PI_2);
-        let folded = if r < 0.0 { r + FRAC_PI_2 } else { r } - 0.25 * PI;
-        if fabs(folded) <= f64::EPSILON {
-            return true;
-        }
-        let long = if folded > 0.0 { FRAC_PI_2 } else { -FRAC_PI_2 } - folded;
-        [-folded, long].iter().any(|&by| {
-            let n = libm::ceil(fabs(by) / SCOOP_TURN_STEP).max(1.0) as usize;
-            (1..=n).all(|i| {
-                let turn = folded + by * i as f64 / n as f64;
-                self.overlap(shape, half, c, turn) <= allowed
-            })
-        })
-    }
-}
-
 /// Scoop (gravity), in the gripper's plane (x across, z up, pitched by `pitch` about y): the
 /// least rise of the cube's centre, along world up, that takes it out of the tips' cup.
 ///
 /// The cup is the outline of the tips, closed by the line between their ends and by the
 /// opening line between the fingers' lower ends. The cube leaves it the cheapest way: turned
-/// flat where it has room to turn, it slides across the cup on the tips to some point and is
-/// raised there until it is wholly above the outline (its bottom on the opening line, or on a
-/// hooked tip's end where that is higher; the outline runs on the plates' centre lines, as the
-/// reference's goal region). The way across follows the tips' floor, their faces toward the
-/// cup (a cube higher in the cup is higher in the world too, the pitch being within a quarter
-/// turn), so its cost is the highest point of the floor on the way, in world terms: a ridge of
-/// the tips between the cube and the lower finger of a pitched gripper must be climbed. A cube
-/// that cannot turn flat where it is (its corners would go deeper into the plates than they
-/// are, plus the contact tolerance: a tilted cube wedged between a finger and a tip) is lifted
-/// along the fingers, still tilted, until it can turn, and leaves flat from there, or until it
-/// is above the outline as it is, whichever is cheaper. MEE = `m g max(0, exit - start)`, the
-/// heights of the centre at the cheapest exit so reached and now, the cup's width sampled at
-/// [`SCOOP_PATH_SAMPLES`] points and the way up at [`SCOOP_LIFT_SAMPLES`]. It is 0 when the
-/// cube is outside the fingers, or when the gap between the tips somewhere below its centre is
-/// at least its width (it can drop through).
+/// flat (turning costs no work where there is room), it slides across the cup on the tips to
+/// some point and is raised there until it is wholly above the outline (its bottom on the
+/// opening line, or on a hooked tip's end where that is higher; the outline runs on the
+/// plates' centre lines, as the reference's goal region). The way across follows the tips'
+/// floor, their faces toward the cup (a cube higher in the cup is higher in the world too, the
+/// pitch being within a quarter turn), so its cost is the highest point of the floor on the
+/// way, in world terms: a ridge of the tips between the cube and the lower finger of a pitched
+/// gripper must be climbed. MEE = `m g max(0, exit - start)`, the heights of the centre at the
+/// cheapest exit so reached and now, the cup's width sampled at [`SCOOP_PATH_SAMPLES`] points.
+/// It is 0 when the cube is outside the fingers, or when the gap between the tips somewhere
+/// below its centre is at least its width (it can drop through).
 ///
-/// `rel` is the cube's centre in the gripper frame, `tilt` its pitch relative to the gripper
-/// (a pitch about y turns x toward -z: in the plane the cube is turned by `-tilt`), `opening`
-/// the distance between the fingers and `flex` the tips' flex angle (`docs/tasks.md`, Scoop,
-/// MEE, says where it misses the lattice reference).
+/// `rel` is the cube's centre in the gripper frame, `opening` the distance between the fingers
+/// and `flex` the tips' flex angle (`docs/tasks.md`, Scoop, MEE, says where it misses the
+/// lattice reference).
 pub fn scoop(
     tip: &ScoopTip,
     shape: &ShapeSpec,
     opening: f64,
     flex: f64,
     rel: [f64; 2],
-    tilt: f64,
     pitch: f64,
 ) -> f64 {
     let half_opening = 0.5 * opening;
@@ -347,64 +249,31 @@ pub fn scoop(
     let up = [-libm::sin(pitch), libm::cos(pitch)];
     let height = |x: f64, z: f64| up[0] * x + up[1] * z;
     let start = height(rel[0], rel[1]);
+    // Across the cup from the cube to each side: the highest floor passed (never above the
+    // rim, where the cube is out), and the cheapest exit from a point reached. A cube resting
+    // lower than this floor where it is (sampled tips, a cube tilted into a hollow) meets the
+    // floor as much lower everywhere (taking the floor as it is, the formula called many free
+    // states caged, the reference turning such a cube where there is room).
+    let (floor, rim) = scoop_floor_and_rim(&segs, rel[0], half);
+    let sunk = floor.map_or(0.0, |z| (z - rel[1]).max(0.0));
+    // Where the cube is, then each side's points out to the finger.
+    let start_pass = floor.map_or(f64::NEG_INFINITY, |z| height(rel[0], (z - sunk).min(rim)));
+    let mut exit = start_pass.max(height(rel[0], rim));
     // As far as the fingers' centre planes: the reference's contact tolerance is more than half
     // a plate, so it takes a cube into the fingers' faces (stopping at the faces, the formula
     // was further from it on a policy's states and on the cradles of `codesign`'s test).
     let reach = (half_opening - half).max(0.0);
-    // The cheapest exit of the cube turned flat with its centre at `c`. Across the cup from the
-    // cube to each side: the highest floor passed (never above the rim, where the cube is out),
-    // and the cheapest exit from a point reached. A cube resting lower than this floor where it
-    // is (sampled tips, a cube tilted into a hollow) meets the floor as much lower everywhere
-    // (taking the floor as it is, the formula called many free states caged, the reference
-    // turning such a cube where there is room).
-    let flat_exit = |c: [f64; 2]| {
-        let (floor, rim) = scoop_floor_and_rim(&segs, c[0], half);
-        let sunk = floor.map_or(0.0, |z| (z - c[1]).max(0.0));
-        // Where the cube is, then each side's points out to the finger.
-        let start_pass = floor.map_or(f64::NEG_INFINITY, |z| height(c[0], (z - sunk).min(rim)));
-        let mut exit = start_pass.max(height(c[0], rim));
-        for side in [1.0, -1.0] {
-            let mut pass = start_pass;
-            for i in 1..=SCOOP_PATH_SAMPLES {
-                let x = c[0] + side * (reach - side * c[0]) * i as f64 / SCOOP_PATH_SAMPLES as f64;
-                let (floor, rim) = scoop_floor_and_rim(&segs, x, half);
-                if let Some(z) = floor {
-                    pass = pass.max(height(x, (z - sunk).min(rim)));
-                }
-                exit = exit.min(pass.max(height(x, rim)));
+    for side in [1.0, -1.0] {
+        let mut pass = start_pass;
+        for i in 1..=SCOOP_PATH_SAMPLES {
+            let x = rel[0] + side * (reach - side * rel[0]) * i as f64 / SCOOP_PATH_SAMPLES as f64;
+            let (floor, rim) = scoop_floor_and_rim(&segs, x, half);
+            if let Some(z) = floor {
+                pass = pass.max(height(x, (z - sunk).min(rim)));
             }
+            exit = exit.min(pass.max(height(x, rim)));
         }
-        exit
-    };
-    let plates = ScoopPlates::new(&segs.0, opening);
-    let turn = -tilt;
-    let tolerance = CONTACT_TOLERANCE_PER_REACH * shape.kind.bounding_radius();
-    let turns_at = |c: [f64; 2]| {
-        let allowed = plates.overlap(&shape.kind, half, c, turn) + tolerance;
-        plates.turns_flat(&shape.kind, half, c, turn, allowed)
-    };
-    let exit = if turns_at(rel) {
-        flat_exit(rel)
-    } else {
-        // Wedged: lifted along the fingers as it is, until it turns or is above the outline
-        // (the outline's highest point over the tilted cube's width, plus its reach down).
-        let down = shape.kind.support(turn, -FRAC_PI_2);
-        let across = shape
-            .kind
-            .support(turn, 0.0)
-            .max(shape.kind.support(turn, PI));
-        let (_, rim) = scoop_floor_and_rim(&segs, rel[0], across);
-        let lift = (rim - across + down - rel[1]).max(0.0);
-        let mut exit = height(rel[0], rel[1] + lift);
-        for j in 1..SCOOP_LIFT_SAMPLES {
-            let c = [rel[0], rel[1] + lift * j as f64 / SCOOP_LIFT_SAMPLES as f64];
-            if turns_at(c) {
-                exit = exit.min(height(c[0], c[1]).max(flat_exit(c)));
-                break;
-            }
-        }
-        exit
-    };
+    }
     // A rise within rounding of the heights (a quarter-turned gripper) is no rise.
     let rise = exit - start;
     if rise > SCOOP_RISE_ROUNDING {
@@ -448,7 +317,6 @@ pub fn min_escape_energy(morphology: &Morphology, shape: ShapeId, state: &RobotS
             state.joints[2],
             state.joints[3],
             scoop_relative(state),
-            o[4] - t[4],
             t[4],
         ),
     };
@@ -582,23 +450,23 @@ mod tests {
         let lowest = pts.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
         // Cube resting with its bottom at the tips' lowest point.
         let rel = [0.0, lowest + 0.015];
-        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.0);
+        let e = scoop(&tip, cube, opening, 0.0, rel, 0.0);
         assert!((e - 0.1 * 9.81 * (rim - lowest)).abs() < EPS, "{e}");
         // Above the tips entirely: free.
-        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0, 0.0), 0.0);
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.05], 0.0), 0.0);
         // Outside the fingers: free.
         assert_eq!(
-            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0, 0.0),
+            scoop(&tip, cube, opening, 0.0, [0.05, lowest + 0.015], 0.0),
             0.0
         );
         // Resting a little into the tips (below their lowest sampled point): still cradled.
-        let sunk = scoop(&tip, cube, opening, 0.0, [0.0, lowest + 0.0145], 0.0, 0.0);
+        let sunk = scoop(&tip, cube, opening, 0.0, [0.0, lowest + 0.0145], 0.0);
         assert!(
             (sunk - 0.1 * 9.81 * (rim - lowest + 0.0005)).abs() < EPS,
             "{sunk}"
         );
         // Pitched, the gripper spills over its lower side: less energy than level.
-        let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.0, 0.3);
+        let tilted = scoop(&tip, cube, opening, 0.0, rel, 0.3);
         assert!(tilted > 0.0 && tilted < e, "{tilted} vs {e}");
         // It leaves against the lower finger (+x for a positive pitch), its bottom on the
         // opening line: the centre's rise along world up from where it is.
@@ -607,24 +475,21 @@ mod tests {
         let want = 0.1 * 9.81 * (exit - (up_x * rel[0] + up_z * rel[1]));
         assert!((tilted - want).abs() < EPS, "{tilted} vs {want}");
         // The same the other way: the pitch's sign picks the finger.
-        assert!((scoop(&tip, cube, opening, 0.0, rel, 0.0, -0.3) - tilted).abs() < EPS);
+        assert!((scoop(&tip, cube, opening, 0.0, rel, -0.3) - tilted).abs() < EPS);
         // Held on the high side of the pitched cup, off its balance, it starts higher above the
         // same exit: less work.
-        let high = scoop(&tip, cube, opening, 0.0, [-0.01, rel[1]], 0.0, 0.3);
+        let high = scoop(&tip, cube, opening, 0.0, [-0.01, rel[1]], 0.3);
         assert!(high > 0.0 && high < tilted, "{high} vs {tilted}");
         // A cube already in the channel above the opening line: free.
-        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.02], 0.0, 0.3), 0.0);
+        assert_eq!(scoop(&tip, cube, opening, 0.0, [0.0, 0.02], 0.3), 0.0);
         // Fingers wide open with straight tips: the cube drops through the gap.
         let straight = ScoopTip::from_values(&[0.03, 10.0]);
-        assert_eq!(
-            scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0, 0.0),
-            0.0
-        );
+        assert_eq!(scoop(&straight, cube, 0.1, 0.0, [0.0, -0.02], 0.0), 0.0);
         // A cube whose corner pokes between the tips' ends, narrower than it is wide: the tips
         // below its centre hold it, though none is below its bottom.
         let ends = *tip.polyline(opening, 0.0).last().unwrap();
         assert!(2.0 * ends[0] < 0.03);
-        let wedged = scoop(&tip, cube, opening, 0.0, [0.0, ends[1] - 0.002], 0.0, 0.0);
+        let wedged = scoop(&tip, cube, opening, 0.0, [0.0, ends[1] - 0.002], 0.0);
         assert!(wedged > 0.0, "{wedged}");
     }
 
@@ -642,12 +507,12 @@ mod tests {
         // The cube's bottom above the opening line, below the ends: caged, by no more than a
         // straight rise clear of the tips' highest point.
         let rel = [0.0, 0.016 + 0.002];
-        let e = scoop(&tip, cube, opening, flex, rel, 0.0, 0.0);
+        let e = scoop(&tip, cube, opening, flex, rel, 0.0);
         let straight_up = 0.1 * 9.81 * (top + 0.016 - rel[1]);
         assert!(e > 0.0 && e <= straight_up + EPS, "{e} vs {straight_up}");
         // Clear of the ends: free.
         assert_eq!(
-            scoop(&tip, cube, opening, flex, [0.0, top + 0.017], 0.0, 0.0),
+            scoop(&tip, cube, opening, flex, [0.0, top + 0.017], 0.0),
             0.0
         );
     }

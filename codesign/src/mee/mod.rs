@@ -173,7 +173,7 @@ impl Problem {
             bounds,
             period: symmetry_period(kind),
             reach,
-            tolerance: shared::mee::CONTACT_TOLERANCE_PER_REACH * reach,
+            tolerance: 0.02 * reach,
         })
     }
 
