@@ -457,12 +457,16 @@ pub struct EscapeScene {
     pub start: [f64; 3],
     /// The search box: [u range, v range].
     pub bounds: [[f64; 2]; 2],
+    /// The counter-clockwise turn in the (u, v) plane of the object's outline per unit of the
+    /// configuration's angle (`CageGeometry::planar_turn(1.0)`): 1, or -1 in Scoop's gripper
+    /// plane, where a turn about y takes x toward -z.
+    pub turn_per_angle: f64,
 }
 
-/// The object's outline at `q` in the (u, v) plane.
-fn object_outline(kind: ShapeKind, q: [f64; 3]) -> Vec<(f64, f64)> {
-    let (c, s) = (q[2].cos(), q[2].sin());
-    let at = |p: [f64; 2]| (q[0] + c * p[0] - s * p[1], q[1] + s * p[0] + c * p[1]);
+/// The object's outline at `q` in the (u, v) plane, turned `turn_per_angle` times its angle:
+/// the outline the reference's goal test uses (`ShapeKind::outline_points`), closed, or a
+/// disk's rim.
+fn object_outline(kind: ShapeKind, q: [f64; 3], turn_per_angle: f64) -> Vec<(f64, f64)> {
     let pts: Vec<[f64; 2]> = match kind {
         ShapeKind::Disk { radius } => (0..=48)
             .map(|k| {
@@ -470,16 +474,13 @@ fn object_outline(kind: ShapeKind, q: [f64; 3]) -> Vec<(f64, f64)> {
                 [radius * a.cos(), radius * a.sin()]
             })
             .collect(),
-        ShapeKind::Polygon { vertices } => vertices.iter().chain(&vertices[..1]).copied().collect(),
-        ShapeKind::Cube { half } => vec![
-            [-half, -half],
-            [half, -half],
-            [half, half],
-            [-half, half],
-            [-half, -half],
-        ],
+        _ => {
+            let mut pts: Vec<[f64; 2]> = kind.outline_points(turn_per_angle * q[2]).collect();
+            pts.push(pts[0]);
+            pts
+        }
     };
-    pts.into_iter().map(at).collect()
+    pts.into_iter().map(|p| (q[0] + p[0], q[1] + p[1])).collect()
 }
 
 /// Draws tool, object at start (and at the path's end) and the escape path into `file` (SVG,
@@ -507,7 +508,7 @@ pub fn draw_escape(
         .collect();
     series.push(Series {
         label: "object at the start".into(),
-        points: object_outline(kind, problem.start),
+        points: object_outline(kind, problem.start, problem.turn_per_angle),
         color: RGBColor(31, 119, 180),
         line: true,
         markers: false,
@@ -522,7 +523,7 @@ pub fn draw_escape(
         });
         series.push(Series {
             label: "object at the goal".into(),
-            points: object_outline(kind, *end),
+            points: object_outline(kind, *end, problem.turn_per_angle),
             color: RGBColor(255, 127, 14),
             line: true,
             markers: false,

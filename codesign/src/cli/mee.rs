@@ -156,6 +156,7 @@ pub fn run(a: MeeArgs, out: &mut impl Write) -> Result<(), String> {
             tool_outlines: problem.tool_outlines(),
             start: problem.start,
             bounds: problem.bounds,
+            turn_per_angle: problem.planar_turn(1.0),
         };
         draw_escape(&scene, &path, a.task, shape, file)?;
     }

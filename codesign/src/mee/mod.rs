@@ -215,6 +215,12 @@ impl Problem {
             .map_or(0.0, |c| (c.dist as f64).min(0.0))
     }
 
+    /// The counter-clockwise turn in the (u, v) plane of the object's outline at configuration
+    /// angle `angle` ([`CageGeometry::planar_turn`]).
+    pub fn planar_turn(&self, angle: f64) -> f64 {
+        self.cage.planar_turn(angle)
+    }
+
     /// Clearance at `q` with contact tolerance `tolerance`: free when positive.
     fn clearance(&self, q: [f64; 3], tolerance: f64) -> f64 {
         self.signed_distance(q) + tolerance
@@ -290,7 +296,7 @@ impl Problem {
             Goal::Outside(poly) => {
                 let centre = [q[0], q[1]];
                 !shared::mee::point_in_polygon(centre, poly)
-                    && outline::clear_of(poly, self.kind, centre, self.cage.planar_turn(q[2]))
+                    && outline::clear_of(poly, self.kind, centre, self.planar_turn(q[2]))
             }
         }
     }
