@@ -480,7 +480,9 @@ fn object_outline(kind: ShapeKind, q: [f64; 3], turn_per_angle: f64) -> Vec<(f64
             pts
         }
     };
-    pts.into_iter().map(|p| (q[0] + p[0], q[1] + p[1])).collect()
+    pts.into_iter()
+        .map(|p| (q[0] + p[0], q[1] + p[1]))
+        .collect()
 }
 
 /// Draws tool, object at start (and at the path's end) and the escape path into `file` (SVG,
