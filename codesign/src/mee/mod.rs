@@ -254,9 +254,7 @@ impl Problem {
 
     /// The shortest signed turn from angle `a` to a pose of `b`'s (0 for a rotation-invariant
     /// object): the object looks the same every symmetry period, so `b` less any whole number
-    /// of periods is the same pose. (Wrapped at a full turn instead, a step from the lattice's
-    /// first angle layer to its last, one step back, read as nearly a period forward: the
-    /// lattice could turn an object only one way from its start.)
+    /// of periods is the same pose, as the lattice's angle layers wrap.
     fn turn(&self, a: f64, b: f64) -> f64 {
         match self.period {
             None => 0.0,

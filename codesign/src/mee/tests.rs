@@ -124,6 +124,21 @@ fn a_disk_at_the_bottom_of_a_basket_needs_the_lower_rim() {
     assert!(rel_error(got.energy, want) < 0.02, "{got:?} vs {want}");
 }
 
+/// A Scoop scene: the gripper at height `height` pitched `pitch`, its fingers at `[opening,
+/// flex]`, the cube's centre at `rel` in the gripper frame (the inverse of
+/// `shared::task::observation::scoop_relative`) and pitched `tilt` relative to the gripper.
+fn scoop_state(height: f64, pitch: f64, gripper: [f64; 2], rel: [f64; 2], tilt: f64) -> RobotState {
+    let (c, s) = (pitch.cos(), pitch.sin());
+    let mut st = RobotState::ZERO;
+    st.tool_pose[2] = height;
+    st.tool_pose[4] = pitch;
+    (st.joints[2], st.joints[3]) = (gripper[0], gripper[1]);
+    st.object_pose[0] = c * rel[0] + s * rel[1];
+    st.object_pose[2] = height - s * rel[0] + c * rel[1];
+    st.object_pose[4] = pitch + tilt;
+    st
+}
+
 /// Scoop's fast MEE against the lattice solver with the cube cradled in hooked tips, the
 /// gripper pitched from -1.2 to 1.2 rad: within 6.5 mJ everywhere (the cradles hold 18 to 31 mJ
 /// level), where the formula that took each tip's highest point as the rim was up to 37 mJ off
@@ -141,14 +156,7 @@ fn scoop_fast_mee_follows_the_reference_at_any_wrist_pitch() {
             for dx in [0.0, 0.005] {
                 // The cube just above the tips' lowest point, turned with the gripper.
                 let rel = [dx, lowest + half + 0.002];
-                let (c, s) = (f64::cos(pitch), f64::sin(pitch));
-                let mut st = RobotState::ZERO;
-                st.tool_pose[2] = 0.2;
-                st.tool_pose[4] = pitch;
-                (st.joints[2], st.joints[3]) = (opening, flex);
-                st.object_pose[0] = c * rel[0] + s * rel[1];
-                st.object_pose[2] = 0.2 - s * rel[0] + c * rel[1];
-                st.object_pose[4] = pitch;
+                let st = scoop_state(0.2, pitch, [opening, flex], rel, 0.0);
                 let fast = shared::mee::min_escape_energy(&m, ShapeId(5), &st);
                 let p = from_state(&m, ShapeId(5), &st).unwrap();
                 let grid = solve_grid(&p, &GridConfig::default()).energy.unwrap();
@@ -211,14 +219,7 @@ fn a_cube_pinched_just_above_the_opening_line_is_out_of_the_cup() {
     let m = Morphology::new(TaskId::Scoop, &[0.03829, 18.63]).unwrap();
     let pitch: f64 = -0.252;
     for v in [0.0119, 0.0125, 0.013, 0.0135, 0.014, 0.0145] {
-        let (c, s) = (pitch.cos(), pitch.sin());
-        let mut st = RobotState::ZERO;
-        st.tool_pose[2] = 0.2;
-        st.tool_pose[4] = pitch;
-        (st.joints[2], st.joints[3]) = (0.025, 0.997);
-        st.object_pose[0] = s * v;
-        st.object_pose[2] = 0.2 + c * v;
-        st.object_pose[4] = pitch;
+        let st = scoop_state(0.2, pitch, [0.025, 0.997], [0.0, v], 0.0);
         let p = from_state(&m, ShapeId(1), &st).unwrap();
         assert_eq!(
             solve_grid(&p, &GridConfig::default()).energy,
@@ -264,16 +265,7 @@ fn a_turn_is_the_shortest_to_a_symmetric_pose() {
 #[test]
 fn a_tilted_cube_touching_a_finger_turns_back_flat_and_is_free() {
     let m = Morphology::new(TaskId::Scoop, &[0.043797, 21.7709]).unwrap();
-    let (pitch, tilt): (f64, f64) = (0.0283, 0.1976);
-    let (u, v) = (-0.0009, 0.01708);
-    let (c, s) = (pitch.cos(), pitch.sin());
-    let mut st = RobotState::ZERO;
-    st.tool_pose[2] = 0.3;
-    st.tool_pose[4] = pitch;
-    (st.joints[2], st.joints[3]) = (0.044995, 0.99493);
-    st.object_pose[0] = c * u + s * v;
-    st.object_pose[2] = 0.3 - s * u + c * v;
-    st.object_pose[4] = pitch + tilt;
+    let st = scoop_state(0.3, 0.0283, [0.044995, 0.99493], [-0.0009, 0.01708], 0.1976);
     let p = from_state(&m, ShapeId(7), &st).unwrap();
     assert!(!p.in_goal(p.start), "the tilted cube starts in the cup");
     let flat = [p.start[0], p.start[1], 0.0];
