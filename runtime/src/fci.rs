@@ -16,11 +16,13 @@
 //! the move to the start pose ramps that motion to rest and ends the run there). A reflex of the
 //! robot ends it with the reflex's names; the robot keeps the error until its operator clears it.
 //!
-//! Telemetry goes out every 100 cycles on `<--service>/telemetry`, as on the iceoryx2 path, so
-//! `runtime monitor` watches an FCI run too.
+//! Telemetry goes out every 100 cycles on `<--service>/telemetry`, as on the iceoryx2 path and
+//! from a thread of its own ([`crate::telemetry`]), so `runtime monitor` watches an FCI run too,
+//! started before it or during it.
 //!
 //! Nothing in the callback allocates: the controller, servo, histograms and ports are made
-//! before the motion starts (the binary counts the callback's allocations and reports them).
+//! before the motion starts (the binary counts the callback thread's allocations and reports
+//! them).
 
 use std::time::{Duration, Instant};
 
@@ -40,6 +42,7 @@ use shared::task::{CONTROL_PERIOD_NS, TaskId};
 use shared::wire::{Perception, RobotState, command_flags, state_flags};
 
 use crate::histogram::Histogram;
+use crate::telemetry::{TelemetryError, TelemetrySender, TelemetryThread};
 use crate::{Judged, Outcome};
 
 /// The collision thresholds set before moving, Nm (joints) and N / Nm (Cartesian): libfranka's
@@ -257,6 +260,9 @@ pub enum FciError {
     /// The controller refused the blob.
     #[error("{0}")]
     Controller(String),
+    /// Telemetry could not be published (reported once the arm is at rest).
+    #[error(transparent)]
+    Telemetry(#[from] TelemetryError),
 }
 
 /// The arm of an FCI version.
@@ -389,8 +395,8 @@ pub fn run(
         service: config.perception.clone(),
         source: Box::new(source),
     };
-    let perception =
-        FciPorts::open(&config.perception, &config.service).map_err(perception_error)?;
+    let perception = FciPorts::open(&config.perception).map_err(perception_error)?;
+    let (telemetry_out, publishing) = TelemetryThread::spawn(&config.service)?;
     let first = wait_for_perception(&perception, config)?;
     if first.shape != config.controller.shape.0 as u16 {
         return Err(FciError::ShapeMismatch {
@@ -464,7 +470,16 @@ pub fn run(
     }
 
     let start_state = robot.read_once().map_err(FciError::Robot)?;
-    let mut episode = Episode::new(blob, arm, config, &perception, first, &start_state)?;
+    perception.update_connections().map_err(perception_error)?;
+    let mut episode = Episode::new(
+        blob,
+        arm,
+        config,
+        &perception,
+        telemetry_out,
+        first,
+        &start_state,
+    )?;
     let result = robot.control_joint_velocities(
         |state, _| {
             count_allocations(true);
@@ -479,8 +494,9 @@ pub fn run(
         MAX_CUTOFF_FREQUENCY,
     );
     episode.finish(summary);
+    let published = publishing.finish();
     match result {
-        Ok(()) => Ok(()),
+        Ok(()) => published.map(|_| ()).map_err(FciError::from),
         Err(e) => reflex_or_error(e, summary),
     }
 }
@@ -549,6 +565,7 @@ struct Episode<'a> {
     k: u64,
     /// The controller is done: the servo's joint velocities ramp to zero.
     stopping: Option<JointRamp>,
+    telemetry_out: TelemetrySender,
     telemetry_seq: u64,
 }
 
@@ -558,6 +575,7 @@ impl<'a> Episode<'a> {
         arm: &'static ArmSpec,
         config: &FciConfig,
         perception: &'a FciPorts,
+        telemetry_out: TelemetrySender,
         first: Perception,
         start: &franka::RobotState,
     ) -> Result<Episode<'a>, FciError> {
@@ -599,6 +617,7 @@ impl<'a> Episode<'a> {
             first_ms,
             k: 0,
             stopping: None,
+            telemetry_out,
             telemetry_seq: 0,
         })
     }
@@ -648,16 +667,14 @@ impl<'a> Episode<'a> {
             let cmd = self.controller.step(Some(&s), s.stamp_ns);
             if self.k.is_multiple_of(TELEMETRY_EVERY) {
                 self.telemetry_seq += 1;
-                let t = crate::telemetry(
+                self.telemetry_out.send(crate::telemetry::message(
                     self.telemetry_seq,
                     now_ms.saturating_mul(CONTROL_PERIOD_NS),
                     &mut self.controller,
                     &cmd,
                     rate,
                     &summary.compute,
-                );
-                // Telemetry is for watching; a lost message does not stop the arm.
-                let _ = self.perception.publish_telemetry(&t);
+                ));
             }
             if cmd.flags & command_flags::FINISHING != 0 {
                 summary.ramp_cycles += 1;

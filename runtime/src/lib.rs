@@ -4,7 +4,9 @@
 //!
 //! The loop allocates nothing after setup: the blob's bytes, the controller and the histograms
 //! are created before the first cycle, and iceoryx2 0.9.3's `send_copy`/`receive` were measured
-//! allocation-free (`docs/realtime.md`); the binary counts allocations during the loop and reports them.
+//! allocation-free (`docs/realtime.md`). Telemetry goes out on a thread of its own
+//! ([`telemetry`]), so a monitor that joins mid-run costs the loop nothing. The binary counts
+//! the loop thread's allocations and reports them.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
@@ -12,6 +14,7 @@ pub mod fci;
 pub mod histogram;
 pub mod monitor;
 pub mod os;
+pub mod telemetry;
 
 use std::time::{Duration, Instant};
 
@@ -19,10 +22,11 @@ use shared::blob::PolicyBlob;
 use shared::control::{Controller, ControllerConfig};
 use shared::task::CONTROL_PERIOD_NS;
 use shared::task::success::Judge;
-use shared::wire::{Command, RobotState, Telemetry, command_flags, state_flags};
+use shared::wire::{Command, RobotState, command_flags, state_flags};
 
 use histogram::Histogram;
 use shared::ports::{PortError, RuntimePorts};
+use telemetry::{TelemetryError, TelemetrySender, TelemetryThread};
 
 /// How cycles are paced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,6 +148,9 @@ pub enum RunError {
     /// iceoryx2 failed.
     #[error(transparent)]
     Ipc(#[from] PortError),
+    /// Telemetry could not be published (reported once the run is over).
+    #[error(transparent)]
+    Telemetry(#[from] TelemetryError),
     /// The robot serves another task than the blob's.
     #[error(
         "the robot on '{service}' serves task code {robot} but the blob is for {blob}: refusing to run"
@@ -227,10 +234,21 @@ pub fn run(
         }
     };
     ports.update_connections()?;
+    let (mut telemetry_out, publishing) = TelemetryThread::spawn(&config.service)?;
     in_loop(true);
-    let result = cycles(blob, config, summary, &ports, &mut controller, first);
+    let result = cycles(
+        blob,
+        config,
+        summary,
+        &ports,
+        &mut telemetry_out,
+        &mut controller,
+        first,
+    );
     in_loop(false);
-    result
+    let published = publishing.finish();
+    result?;
+    published.map(|_| ()).map_err(RunError::from)
 }
 
 /// The loop itself; `first` is the robot's first state (the first cycle's input).
@@ -239,6 +257,7 @@ fn cycles(
     config: &RunConfig,
     summary: &mut RunSummary,
     ports: &RuntimePorts,
+    telemetry_out: &mut TelemetrySender,
     controller: &mut Controller<'_>,
     first: RobotState,
 ) -> Result<(), RunError> {
@@ -401,15 +420,14 @@ fn cycles(
         summary.cycles += 1;
         if summary.cycles.is_multiple_of(config.telemetry_every) {
             telemetry_seq += 1;
-            let t = telemetry(
+            telemetry_out.send(telemetry::message(
                 telemetry_seq,
                 start.elapsed().as_nanos() as u64,
                 controller,
                 &cmd,
                 window.rate(),
                 &summary.compute,
-            );
-            ports.publish_telemetry(&t)?;
+            ));
         }
         if cmd.flags & command_flags::EPISODE_DONE != 0 {
             break;
@@ -428,35 +446,6 @@ fn cycles(
     summary.objects_lost = c.objects_lost;
     summary.command_success_rate = window.rate();
     Ok(())
-}
-
-/// A telemetry message: the controller's mode, counters and events since the last message
-/// (taken from it), the last command's action, the command success rate and the compute times.
-pub(crate) fn telemetry(
-    seq: u64,
-    stamp_ns: u64,
-    controller: &mut Controller<'_>,
-    cmd: &Command,
-    command_success_rate: f64,
-    compute: &Histogram,
-) -> Telemetry {
-    let c = controller.counters();
-    Telemetry {
-        seq,
-        stamp_ns,
-        cycles: c.cycles,
-        state: controller.mode() as u32,
-        events: controller.take_events(),
-        min_escape_energy: controller.min_escape_energy(),
-        action: cmd.velocity,
-        stale_cycles: c.stale,
-        safe_stops: c.safe_stops,
-        command_success_rate: command_success_rate as f32,
-        compute_p50_ns: compute.quantile(0.5) as u32,
-        compute_p99_ns: compute.quantile(0.99) as u32,
-        compute_max_ns: compute.max() as u32,
-        reserved: 0,
-    }
 }
 
 /// The task's rules over the robot's states: the state reached by each policy period is

@@ -1,9 +1,10 @@
 //! `runtime`: runs a policy blob at 1 kHz against a robot over iceoryx2 or a Franka's FCI.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -11,15 +12,28 @@ use runtime::{Pacing, RunConfig, RunEnd, RunSummary};
 use shared::blob::{MAX_BLOB_LEN, decode};
 use shared::control::ControllerConfig;
 
-/// Counts heap allocations while `COUNTING` is set: the loop's, after setup.
+/// Counts heap allocations made by a thread while its `COUNTING` is set: the loop's (or the FCI
+/// callback's), after setup. Other threads (telemetry's) allocate uncounted.
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    // `const` and without a destructor: reading it never allocates.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// Counts (`true`) or stops counting (`false`) the calling thread's allocations.
+fn count_allocations(on: bool) {
+    COUNTING.with(|c| c.set(on));
+}
+
+fn counting() -> bool {
+    COUNTING.with(Cell::get)
+}
 
 // SAFETY: defers to the system allocator; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
         // SAFETY: the caller's contract is System's.
@@ -30,7 +44,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
         // SAFETY: as above.
@@ -383,10 +397,8 @@ fn run_fci(args: RunArgs, host: String) -> Result<(), String> {
         fault,
     };
     let mut summary = FciSummary::default();
-    let result = runtime::fci::run(&blob, &config, &mut summary, &|on| {
-        COUNTING.store(on, Ordering::SeqCst);
-    });
-    COUNTING.store(false, Ordering::SeqCst);
+    let result = runtime::fci::run(&blob, &config, &mut summary, &count_allocations);
+    count_allocations(false);
     let allocations = ALLOCATIONS.load(Ordering::SeqCst);
     result.map_err(|e| e.to_string())?;
     let text = fci_summary_text(&summary, allocations);
@@ -534,9 +546,9 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
         if start {
             started.store(ALLOCATIONS.load(Ordering::SeqCst), Ordering::SeqCst);
         }
-        COUNTING.store(start, Ordering::SeqCst);
+        count_allocations(start);
     });
-    COUNTING.store(false, Ordering::SeqCst);
+    count_allocations(false);
     let allocations = ALLOCATIONS
         .load(Ordering::SeqCst)
         .saturating_sub(started.load(Ordering::SeqCst));

@@ -1,13 +1,16 @@
 //! Which iceoryx2 calls of the real-time path allocate (docs/realtime.md: 0.9.3's send_copy and
-//! receive were measured allocation-free; this test keeps checking, and covers the idle paths).
+//! receive were measured allocation-free; this test keeps checking, and covers the idle paths),
+//! and that a monitor joining mid-run costs the real-time thread nothing (telemetry goes out on
+//! a thread of its own).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::time::Duration;
 
 use iceoryx2::prelude::*;
-use shared::ports::RuntimePorts;
-use shared::wire::{Command, RobotState, service};
+use runtime::telemetry::TelemetryThread;
+use shared::ports::{RuntimePorts, TelemetryPorts, TelemetryPublisher};
+use shared::wire::{Command, RobotState, Telemetry, service, telemetry_events};
 
 struct Counting;
 thread_local! {
@@ -118,4 +121,62 @@ fn the_real_time_paths_of_iceoryx2_allocate_nothing() {
         (0, 0, 0),
         "allocations: 10k state+command round trips, 10k empty receives, 10k node.wait(0)"
     );
+}
+
+#[test]
+fn a_monitor_that_joins_mid_run_costs_the_real_time_thread_nothing() {
+    let name = format!("cagecoopt-test/telemetry-{}", std::process::id());
+    // The premise: a publisher's first send after a subscriber joined connects to it, and
+    // allocates, on the sending thread.
+    let direct = TelemetryPublisher::open(&format!("{name}-direct")).unwrap();
+    direct.publish(&Telemetry::ZERO).unwrap();
+    let _joined = TelemetryPorts::open(&format!("{name}-direct")).unwrap();
+    let connecting = count(|| direct.publish(&Telemetry::ZERO).unwrap());
+    assert!(
+        connecting > 0,
+        "iceoryx2 connected a new subscriber without allocating"
+    );
+
+    // Through the telemetry thread: 20 messages with nobody listening, then a monitor joins for
+    // 20 more; one event is raised while it listens.
+    let (mut out, publishing) = TelemetryThread::spawn(&name).unwrap();
+    let mut monitor: Option<TelemetryPorts> = None;
+    let (mut sending, mut seen, mut events) = (0, Vec::new(), 0u32);
+    for seq in 1..=40u64 {
+        if seq == 21 {
+            monitor = Some(TelemetryPorts::open(&name).unwrap());
+        }
+        let t = Telemetry {
+            seq,
+            events: if seq == 30 {
+                telemetry_events::CAGE_BREAK
+            } else {
+                0
+            },
+            ..Telemetry::ZERO
+        };
+        sending += count(|| out.send(t));
+        // Time for the thread to take some messages; which ones it takes does not matter.
+        std::thread::sleep(Duration::from_millis(3));
+        if let Some(m) = &monitor {
+            m.drain(|t| {
+                seen.push(t.seq);
+                events |= t.events;
+            })
+            .unwrap();
+        }
+    }
+    let sent = publishing.finish().unwrap();
+    let m = monitor.unwrap();
+    m.drain(|t| {
+        seen.push(t.seq);
+        events |= t.events;
+    })
+    .unwrap();
+    assert_eq!(sending, 0, "allocations handing 40 messages over");
+    assert!(sent >= 1, "{sent} messages sent");
+    // The last message is always sent, and an event survives the messages the thread skipped.
+    assert_eq!(seen.last(), Some(&40), "{seen:?}");
+    assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
+    assert_eq!(events, telemetry_events::CAGE_BREAK, "{seen:?}");
 }

@@ -5,7 +5,8 @@
 //! `runtime` and `firmware-sim` (and a bridge to a real robot) alike.
 //!
 //! Setup (`open`, `update_connections`) may allocate inside iceoryx2; sending and receiving do
-//! not (iceoryx2 0.9.3, checked by `runtime/tests/ipc_allocations.rs`). Errors are values that
+//! not (iceoryx2 0.9.3, checked by `runtime/tests/ipc_allocations.rs`), except the first send
+//! or receive after a peer appeared, which connects to it and allocates. Errors are values that
 //! hold no heap memory: the step that failed and iceoryx2's own words, truncated to a fixed
 //! length. Opening a service tries again, for at most 2 s, while another process is creating or
 //! cleaning up the same one (`OPEN_RETRIES`).
@@ -410,20 +411,18 @@ impl PerceptionPorts {
     }
 }
 
-/// The runtime's ports on the FCI path, where the robot itself is reached through its own
-/// interface: perception in (the newest sample of the scene), telemetry out.
+/// The runtime's perception port on the FCI path, where the robot itself is reached through its
+/// own interface: the newest sample of the scene.
 pub struct FciPorts {
     /// The node (kept alive while the ports are).
     pub node: Node<ipc::Service>,
     samples: Subscriber<ipc::Service, Perception, ()>,
-    telemetry: Publisher<ipc::Service, Telemetry, ()>,
     stop: core::cell::Cell<u32>,
 }
 
 impl FciPorts {
-    /// Opens (or creates) perception `perception`'s service and robot `robot`'s telemetry
-    /// service (where `runtime monitor` reads it).
-    pub fn open(perception: &str, robot: &str) -> Result<FciPorts, PortError> {
+    /// Opens (or creates) perception `perception`'s service.
+    pub fn open(perception: &str) -> Result<FciPorts, PortError> {
         let node = node()?;
         let samples = subscriber(
             &node,
@@ -431,16 +430,9 @@ impl FciPorts {
             service::PERCEPTION_SUFFIX,
             ("open perception service", "create perception subscriber"),
         )?;
-        let telemetry = publisher(
-            &node,
-            robot,
-            service::TELEMETRY_SUFFIX,
-            ("open telemetry service", "create telemetry publisher"),
-        )?;
         Ok(FciPorts {
             node,
             samples,
-            telemetry,
             stop: core::cell::Cell::new(0),
         })
     }
@@ -450,13 +442,53 @@ impl FciPorts {
         stopped(&self.node, &self.stop, Duration::ZERO)
     }
 
+    /// Connects to the perception publishers that exist now (see
+    /// [`RuntimePorts::update_connections`]). Part of setup.
+    pub fn update_connections(&self) -> Result<(), PortError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.samples
+            .update_connections()
+            .map_err(failed("connect perception subscriber"))
+    }
+
     /// Drains the buffer and returns the newest perception sample (by sequence number) in it.
     pub fn newest_perception(&self) -> Result<Option<Perception>, PortError> {
         newest(&self.samples, |p| p.seq, "receive perception")
     }
+}
+
+/// Robot `prefix`'s telemetry service, the runtime's end (`runtime monitor` reads it). Its owner
+/// is a thread beside the real-time one (`runtime::telemetry`): iceoryx2 connects a subscriber
+/// that appears mid-run on the next send, and allocates doing it.
+pub struct TelemetryPublisher {
+    /// The node (kept alive while the port is).
+    pub node: Node<ipc::Service>,
+    telemetry: Publisher<ipc::Service, Telemetry, ()>,
+}
+
+impl TelemetryPublisher {
+    /// Opens (or creates) robot `prefix`'s telemetry service.
+    pub fn open(prefix: &str) -> Result<TelemetryPublisher, PortError> {
+        let node = node()?;
+        let telemetry = publisher(
+            &node,
+            prefix,
+            service::TELEMETRY_SUFFIX,
+            ("open telemetry service", "create telemetry publisher"),
+        )?;
+        Ok(TelemetryPublisher { node, telemetry })
+    }
+
+    /// Connects to the subscribers that exist now (a send does it too).
+    pub fn update_connections(&self) -> Result<(), PortError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.telemetry
+            .update_connections()
+            .map_err(failed("connect telemetry publisher"))
+    }
 
     /// Publishes telemetry.
-    pub fn publish_telemetry(&self, t: &Telemetry) -> Result<(), PortError> {
+    pub fn publish(&self, t: &Telemetry) -> Result<(), PortError> {
         self.telemetry
             .send_copy(*t)
             .map(|_| ())
@@ -464,18 +496,17 @@ impl FciPorts {
     }
 }
 
-/// The runtime's ports: states in, commands and telemetry out.
+/// The runtime's ports: states in, commands out (telemetry goes out on [`TelemetryPublisher`]).
 pub struct RuntimePorts {
     /// The node (kept alive while the ports are).
     pub node: Node<ipc::Service>,
     states: Subscriber<ipc::Service, RobotState, ()>,
     commands: Publisher<ipc::Service, Command, ()>,
-    telemetry: Publisher<ipc::Service, Telemetry, ()>,
     stop: core::cell::Cell<u32>,
 }
 
 impl RuntimePorts {
-    /// Opens (or creates) the state, command and telemetry services of robot `prefix`.
+    /// Opens (or creates) the state and command services of robot `prefix`.
     pub fn open(prefix: &str) -> Result<RuntimePorts, PortError> {
         let node = node()?;
         let states = state_subscriber(&node, prefix)?;
@@ -485,17 +516,10 @@ impl RuntimePorts {
             service::COMMAND_SUFFIX,
             ("open command service", "create command publisher"),
         )?;
-        let telemetry = publisher(
-            &node,
-            prefix,
-            service::TELEMETRY_SUFFIX,
-            ("open telemetry service", "create telemetry publisher"),
-        )?;
         Ok(RuntimePorts {
             node,
             states,
             commands,
-            telemetry,
             stop: core::cell::Cell::new(0),
         })
     }
@@ -521,10 +545,7 @@ impl RuntimePorts {
             .map_err(failed("connect state subscriber"))?;
         self.commands
             .update_connections()
-            .map_err(failed("connect command publisher"))?;
-        self.telemetry
-            .update_connections()
-            .map_err(failed("connect telemetry publisher"))
+            .map_err(failed("connect command publisher"))
     }
 
     /// Drains the state buffer and returns the newest state (by sequence number) in it.
@@ -538,14 +559,6 @@ impl RuntimePorts {
             .send_copy(*c)
             .map(|_| ())
             .map_err(failed("publish command"))
-    }
-
-    /// Publishes telemetry.
-    pub fn publish_telemetry(&self, t: &Telemetry) -> Result<(), PortError> {
-        self.telemetry
-            .send_copy(*t)
-            .map(|_| ())
-            .map_err(failed("publish telemetry"))
     }
 }
 

@@ -321,6 +321,26 @@ pub struct Telemetry {
     pub reserved: u32,
 }
 
+impl Telemetry {
+    /// All zeros: no cycles, no events.
+    pub const ZERO: Telemetry = Telemetry {
+        seq: 0,
+        stamp_ns: 0,
+        cycles: 0,
+        state: 0,
+        events: 0,
+        min_escape_energy: 0.0,
+        action: [0.0; MAX_ACTION],
+        stale_cycles: 0,
+        safe_stops: 0,
+        command_success_rate: 0.0,
+        compute_p50_ns: 0,
+        compute_p99_ns: 0,
+        compute_max_ns: 0,
+        reserved: 0,
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -665,7 +665,29 @@ fn runtime_monitor_prints_the_telemetry_of_a_run() {
         .expect("spawn runtime monitor");
     // The monitor subscribes before the runtime publishes its first message.
     std::thread::sleep(std::time::Duration::from_millis(500));
-    let rt = spawn_runtime(&blob, &service, &["--cycles", "3000"]);
+    let summary = dir.join("summary.json");
+    let mut rt = spawn_runtime(
+        &blob,
+        &service,
+        &[
+            "--cycles",
+            "4000",
+            "--summary-json",
+            summary.to_str().unwrap(),
+        ],
+    );
+    // A second monitor joins mid-run: iceoryx2 connects it on the telemetry thread, and the
+    // loop still allocates nothing.
+    wait_past_cycle(&service, 1000, &mut [&mut rt]);
+    let late = std::process::Command::new(binary("runtime"))
+        .args(["monitor", "--service", &service, "--count", "3", "--json"])
+        .output()
+        .expect("run a late runtime monitor");
+    assert!(
+        late.status.success(),
+        "{}",
+        String::from_utf8_lossy(&late.stderr)
+    );
     let out = monitor.wait_with_output().expect("monitor output");
     assert!(
         out.status.success(),
@@ -674,6 +696,8 @@ fn runtime_monitor_prints_the_telemetry_of_a_run() {
     );
     let (ok, err) = finish(rt);
     assert!(ok, "runtime failed: {err}");
+    let r = read_json(&summary);
+    assert_eq!(r["allocations_in_loop"], 0, "{r}");
     let (ok, err) = finish(sim);
     assert!(ok, "firmware-sim failed: {err}");
     let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
