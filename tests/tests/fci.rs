@@ -202,8 +202,21 @@ fn a_policy_drives_the_fr3_for_10_s_with_motion_limits_enforced_and_finishes_at_
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn runtime monitor");
-    let (ok, err, json) = runtime(sim, dir, service, &["--cycles", "10000"]);
+    let child = spawn_fci_runtime(sim, dir, service, &["--cycles", "10000"]);
     let out = monitor.wait_with_output().expect("monitor output");
+    // A second monitor joins once the first has read its five messages (500 cycles into the
+    // episode): it is connected off the callback's thread, which still allocates nothing.
+    let late = Command::new(binary("runtime"))
+        .args(["monitor", "--service", service, "--count", "3", "--json"])
+        .args(["--timeout", "20"])
+        .output()
+        .expect("run a late runtime monitor");
+    let (ok, err, json) = finish_runtime(child, dir);
+    assert!(
+        late.status.success(),
+        "late monitor: {}\nruntime (ok {ok}):\n{err}",
+        String::from_utf8_lossy(&late.stderr)
+    );
     // A monitor that heard nothing: the runtime's, perception's and franka-sim's words say why.
     assert!(
         out.status.success(),
