@@ -42,6 +42,24 @@ pub fn set_fifo(priority: i32) -> Result<(), String> {
     Ok(())
 }
 
+/// Runs the calling thread under the ordinary scheduler (SCHED_OTHER, nice as inherited), whatever
+/// it inherited: for a helper of the real-time thread (telemetry's), which a thread made after
+/// `--fifo` would otherwise share SCHED_FIFO with, at the same priority. Its CPU stays as
+/// inherited: with `--cpu` it shares the pinned CPU, and runs there only while the loop waits.
+pub fn ordinary_scheduling() -> Result<(), String> {
+    // SAFETY: sched_param is plain data passed by pointer.
+    unsafe {
+        let param = libc::sched_param { sched_priority: 0 };
+        if libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) != 0 {
+            return Err(format!(
+                "leaving SCHED_FIFO refused: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Locks all current and future pages in memory.
 pub fn lock_memory() -> Result<(), String> {
     // SAFETY: no pointers.

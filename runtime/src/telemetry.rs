@@ -3,7 +3,8 @@
 //! its own owns the iceoryx2 publisher and sends what it finds there. iceoryx2 connects a
 //! subscriber that appears mid-run (`runtime monitor`, started while the arm moves) on the next
 //! send, opening its shared memory and allocating: that now happens on this thread, never in a
-//! control cycle.
+//! control cycle. The thread runs under the ordinary scheduler even when the loop's is
+//! SCHED_FIFO (`--fifo`), so it only ever takes the time the loop leaves.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +31,9 @@ pub enum TelemetryError {
     /// The thread could not be started.
     #[error("telemetry: starting its thread: {0}")]
     Spawn(std::io::Error),
+    /// The thread could not leave the real-time scheduling it inherited.
+    #[error("telemetry: {0}")]
+    Scheduling(String),
     /// The thread panicked.
     #[error("telemetry: its thread panicked")]
     Panicked,
@@ -108,9 +112,14 @@ impl TelemetryThread {
         let handle = std::thread::Builder::new()
             .name("telemetry".into())
             .spawn(move || {
+                // Below the loop, never beside it: a thread inherits `--fifo`'s SCHED_FIFO.
+                if let Err(e) = crate::os::ordinary_scheduling() {
+                    let _ = opened_tx.send(Some(TelemetryError::Scheduling(e)));
+                    return Ok(0);
+                }
                 // The node is not `Send`: the port is made where it is used.
                 let port = TelemetryPublisher::open(&prefix);
-                let _ = opened_tx.send(port.as_ref().err().cloned());
+                let _ = opened_tx.send(port.as_ref().err().map(|e| e.clone().into()));
                 let port = port?;
                 let mut sent = 0u64;
                 loop {
@@ -143,7 +152,7 @@ impl TelemetryThread {
             )),
             Ok(Some(e)) => {
                 let _ = thread.finish();
-                Err(e.into())
+                Err(e)
             }
             Err(_) => Err(thread.finish().err().unwrap_or(TelemetryError::Panicked)),
         }
@@ -168,5 +177,45 @@ impl TelemetryThread {
 impl Drop for TelemetryThread {
     fn drop(&mut self) {
         let _ = self.end();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scheduling policies of this process's threads named `name`.
+    fn policies(name: &str) -> Vec<i32> {
+        let mut out = vec![];
+        for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            let tid: i32 = task.file_name().to_string_lossy().parse().unwrap();
+            if comm.trim_end() == name {
+                // SAFETY: no pointers.
+                out.push(unsafe { libc::sched_getscheduler(tid) });
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_telemetry_thread_runs_below_a_sched_fifo_loop() {
+        // A thread of its own plays the loop, so no other test inherits SCHED_FIFO.
+        std::thread::spawn(|| {
+            if let Err(e) = crate::os::set_fifo(1) {
+                eprintln!("skipped (the premise needs SCHED_FIFO): {e}");
+                return;
+            }
+            let name = format!("cagecoopt-test/telemetry-sched-{}", std::process::id());
+            let (_out, publishing) = TelemetryThread::spawn(&name).unwrap();
+            let seen = policies("telemetry");
+            publishing.finish().unwrap();
+            // SAFETY: no pointers.
+            assert_eq!(unsafe { libc::sched_getscheduler(0) }, libc::SCHED_FIFO);
+            assert!(!seen.is_empty(), "no thread named telemetry");
+            assert!(seen.iter().all(|&p| p == libc::SCHED_OTHER), "{seen:?}");
+        })
+        .join()
+        .unwrap();
     }
 }
