@@ -123,8 +123,8 @@ impl TelemetryThread {
                 let port = port?;
                 let mut sent = 0u64;
                 loop {
-                    // Read before the buffer: the last message handed over before `finish`
-                    // is sent.
+                    // The stop flag is read before the buffer, so the last message handed
+                    // over before `finish` is still sent.
                     let last = stopping.load(Ordering::Acquire);
                     port.update_connections()?;
                     if output.update() {
