@@ -7,8 +7,8 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` atomically (temporary file `.<name>.tmp.<pid>` beside it, then a
 /// rename); on failure the temporary file is removed and `path` is untouched. After a write,
-/// the temporaries of `path` that killed writers left behind are removed too
-/// ([`remove_stale_temporaries`]).
+/// the temporaries of `path` that killed writers left behind are removed too (those whose
+/// process no longer runs, read from `/proc`).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path
         .file_name()

@@ -121,7 +121,7 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
 const SCOOP_RISE_ROUNDING: f64 = 1e-12;
 
 /// Scoop: points across the cup at which [`scoop`] tests the cube's way out.
-const SCOOP_PATH_SAMPLES: usize = 24;
+pub const SCOOP_PATH_SAMPLES: usize = 24;
 
 /// The highest point of the segment `a`-`b` over `lo <= x <= hi`, if any of it is there.
 fn highest_over(a: [f64; 2], b: [f64; 2], lo: f64, hi: f64) -> Option<f64> {

@@ -32,9 +32,9 @@ const VPUSH_WORKSPACE: f64 = 5.0;
 pub const UPUSH_GOAL_RADIUS: f64 = 0.05;
 /// Panda-UPush: the workspace *(ref)*: x in [0.2, 0.75] m, y in [-0.4, 0.4] m for tool and
 /// object.
-const UPUSH_X_BOUNDS: (f64, f64) = (0.2, 0.75);
+pub const UPUSH_X_BOUNDS: (f64, f64) = (0.2, 0.75);
 /// See [`UPUSH_X_BOUNDS`].
-const UPUSH_Y_BOUNDS: (f64, f64) = (-0.4, 0.4);
+pub const UPUSH_Y_BOUNDS: (f64, f64) = (-0.4, 0.4);
 /// Scoop: the lift that counts as success *(paper)*, m.
 pub const SCOOP_LIFT: f64 = crate::task::scoop::SUCCESS_LIFT;
 /// Scoop: how far the cube may drift from the gripper's axis, m, before it counts as lost.
