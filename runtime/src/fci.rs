@@ -496,7 +496,10 @@ pub fn run(
     episode.finish(summary);
     let published = publishing.finish();
     match result {
-        Ok(()) => published.map(|_| ()).map_err(FciError::from),
+        Ok(()) => {
+            published?;
+            Ok(())
+        }
         Err(e) => reflex_or_error(e, summary),
     }
 }

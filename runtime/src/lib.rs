@@ -248,7 +248,8 @@ pub fn run(
     in_loop(false);
     let published = publishing.finish();
     result?;
-    published.map(|_| ()).map_err(RunError::from)
+    published?;
+    Ok(())
 }
 
 /// The loop itself; `first` is the robot's first state (the first cycle's input).

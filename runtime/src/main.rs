@@ -541,17 +541,9 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
         connect_timeout: Duration::from_secs_f64(args.connect_timeout.clamp(0.0, 1e6)),
     };
     let mut summary = RunSummary::default();
-    let started = AtomicU64::new(u64::MAX);
-    let result = runtime::run(&blob, &config, &mut summary, &|start| {
-        if start {
-            started.store(ALLOCATIONS.load(Ordering::SeqCst), Ordering::SeqCst);
-        }
-        count_allocations(start);
-    });
+    let result = runtime::run(&blob, &config, &mut summary, &count_allocations);
     count_allocations(false);
-    let allocations = ALLOCATIONS
-        .load(Ordering::SeqCst)
-        .saturating_sub(started.load(Ordering::SeqCst));
+    let allocations = ALLOCATIONS.load(Ordering::SeqCst);
     result.map_err(|e| e.to_string())?;
     eprintln!("{}", summary_text(&summary, allocations));
     if let Some(path) = &args.summary_json {

@@ -141,7 +141,7 @@ fn a_monitor_that_joins_mid_run_costs_the_real_time_thread_nothing() {
     // 20 more; one event is raised while it listens.
     let (mut out, publishing) = TelemetryThread::spawn(&name).unwrap();
     let mut monitor: Option<TelemetryPorts> = None;
-    let (mut sending, mut seen, mut events) = (0, Vec::new(), 0u32);
+    let (mut sending, mut heard) = (0, Vec::<Telemetry>::new());
     for seq in 1..=40u64 {
         if seq == 21 {
             monitor = Some(TelemetryPorts::open(&name).unwrap());
@@ -159,20 +159,13 @@ fn a_monitor_that_joins_mid_run_costs_the_real_time_thread_nothing() {
         // Time for the thread to take some messages; which ones it takes does not matter.
         std::thread::sleep(Duration::from_millis(3));
         if let Some(m) = &monitor {
-            m.drain(|t| {
-                seen.push(t.seq);
-                events |= t.events;
-            })
-            .unwrap();
+            m.drain(|t| heard.push(*t)).unwrap();
         }
     }
     let sent = publishing.finish().unwrap();
-    let m = monitor.unwrap();
-    m.drain(|t| {
-        seen.push(t.seq);
-        events |= t.events;
-    })
-    .unwrap();
+    monitor.unwrap().drain(|t| heard.push(*t)).unwrap();
+    let seen: Vec<u64> = heard.iter().map(|t| t.seq).collect();
+    let events = heard.iter().fold(0, |e, t| e | t.events);
     assert_eq!(sending, 0, "allocations handing 40 messages over");
     assert!(sent >= 1, "{sent} messages sent");
     // The last message is always sent, and an event survives the messages the thread skipped.
