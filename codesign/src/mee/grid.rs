@@ -1,10 +1,14 @@
 //! The lattice solver: exact on its lattice, converging as the lattice is refined.
 //!
 //! Nodes are a square lattice over the problem's (u, v) box times `angles` steps per symmetry
-//! period (one layer for a disk), the angle layers starting at the start's angle; each node links
-//! to its 8 (planar) or 26 neighbours, the angle wrapping around. A link is used only when the
-//! clearances of its ends certify it (see [`super`]). The start is its own node, linked to the
-//! corners of its cell. Gravity runs a minimax Dijkstra (a path's cost is its highest potential);
+//! period (one layer for a disk); each node links to its 8 (planar) or 26 neighbours, the angle
+//! wrapping around. Gravity's angle layers are laid from the tool frame (turning is free, and
+//! an exit often needs the object square to the tool's walls and goal lines: angle 0 is a
+//! layer); friction's from the start's angle (a turn costs work, and a straight slide out
+//! keeps the start's angle). A link is used only when the clearances of its ends certify it
+//! (see [`super`]). The start is its own node, linked to the corners of its cell in the angle
+//! layer nearest its angle; when those links turn the object (by up to half a step), they are
+//! traced (sphere tracing, as Theta*'s shortcuts) where their ends alone do not certify them. Gravity runs a minimax Dijkstra (a path's cost is its highest potential);
 //! friction runs Theta*, Dijkstra whose links may shortcut to a node's grandparent along a
 //! traced straight line, so that paths are not bent to the lattice's eight directions. Clearance
 //! is computed lazily, only at nodes the search reaches.
@@ -40,8 +44,15 @@ struct Lattice<'a> {
     n: [usize; 3],
     h: f64,
     lo: [f64; 2],
+    /// The angle of layer 0: the start's angle less its remainder in the symmetry period, so
+    /// layer 0 is a pose of angle 0 and the layers' angles lie within a period of the start's.
+    angle_base: f64,
     angle_step: f64,
+    /// The angle layer nearest the start's angle, whose cell corners the start links to.
+    start_layer: usize,
     tolerance: f64,
+    /// Sphere tracing gives up below this much travel (see [`Problem::segment_free`]).
+    min_step: f64,
     clearance: Vec<f32>,
     checks: usize,
 }
@@ -64,7 +75,7 @@ impl Lattice<'_> {
         [
             self.lo[0] + i as f64 * self.h,
             self.lo[1] + j as f64 * self.h,
-            self.p.start[2] + k as f64 * self.angle_step,
+            self.angle_base + k as f64 * self.angle_step,
         ]
     }
 
@@ -79,7 +90,7 @@ impl Lattice<'_> {
         c
     }
 
-    /// The neighbours of `id` (the start's: its cell's corners in layer 0).
+    /// The neighbours of `id` (the start's: its cell's corners in the layer nearest its angle).
     fn neighbours(&self, id: usize, out: &mut Vec<usize>) {
         out.clear();
         let [nu, nv, na] = self.n;
@@ -89,7 +100,7 @@ impl Lattice<'_> {
             for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                 let (i, j) = (fi + di, fj + dj);
                 if (0..nu as i64).contains(&i) && (0..nv as i64).contains(&j) {
-                    out.push(i as usize + nu * j as usize);
+                    out.push(i as usize + nu * (j as usize + nv * self.start_layer));
                 }
             }
             return;
@@ -129,10 +140,27 @@ impl Lattice<'_> {
         ai.abs_diff(bi) <= 1 && aj.abs_diff(bj) <= 1 && (dk <= 1 || dk == na as i64 - 1)
     }
 
-    /// Whether the link `a` - `b` is certified free by its ends' clearances.
+    /// Whether the link `a` - `b` is certified free: by its ends' clearances, or, for the
+    /// start's links (which also turn the object onto a layer), by tracing it.
     fn link(&mut self, a: usize, b: usize) -> bool {
         let (ca, cb) = (self.clearance(a), self.clearance(b));
-        ca > 0.0 && cb > 0.0 && ca + cb >= self.p.travel(self.config(a), self.config(b))
+        if ca <= 0.0 || cb <= 0.0 {
+            return false;
+        }
+        let (qa, qb) = (self.config(a), self.config(b));
+        if ca + cb >= self.p.travel(qa, qb) {
+            return true;
+        }
+        let start = self.count();
+        if a != start && b != start {
+            return false;
+        }
+        let mut checks = 0;
+        let free = self
+            .p
+            .segment_free(qa, qb, self.tolerance, self.min_step, &mut checks);
+        self.checks += checks;
+        free
     }
 }
 
@@ -143,11 +171,22 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
     let h = (bu[1] - bu[0]).max(bv[1] - bv[0]) / cells as f64;
     let nu = ((bu[1] - bu[0]) / h).ceil() as usize + 1;
     let nv = ((bv[1] - bv[0]) / h).ceil() as usize + 1;
-    let (na, angle_step) = match problem.period {
-        None => (1, 0.0),
+    let gravity = matches!(problem.energy, Energy::Gravity { .. });
+    let (na, angle_base, angle_step, start_layer) = match problem.period {
+        None => (1, problem.start[2], 0.0, 0),
         Some(period) => {
             let na = config.angles.max(1);
-            (na, period / na as f64)
+            let step = period / na as f64;
+            if gravity {
+                // Turning is free: the layers hold the object square to the tool frame.
+                let within = problem.start[2].rem_euclid(period);
+                let nearest = (within / step).round() as usize % na;
+                (na, problem.start[2] - within, step, nearest)
+            } else {
+                // A turn costs work: the layers hold the start's own angle, which a straight
+                // slide out keeps.
+                (na, problem.start[2], step, 0)
+            }
         }
     };
     // A squeezed start may move two cells: to its cell's corners and one step on.
@@ -157,8 +196,11 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
         n: [nu, nv, na],
         h,
         lo: [bu[0], bv[0]],
+        angle_base,
         angle_step,
+        start_layer,
         tolerance,
+        min_step: 0.125 * h,
         clearance: vec![f32::NAN; nu * nv * na + 1],
         checks: 0,
     };
@@ -175,7 +217,6 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
     if lat.clearance(start) <= 0.0 {
         return done(&lat, None, vec![]);
     }
-    let gravity = matches!(problem.energy, Energy::Gravity { .. });
     let u0 = problem.potential(problem.start);
     let mut cost = vec![f64::INFINITY; start + 1];
     let mut parent = vec![NONE; start + 1];
@@ -184,7 +225,7 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
     cost[start] = if gravity { u0 } else { 0.0 };
     heap.push(Reverse((Key(cost[start]), start as u32)));
     let mut next = Vec::with_capacity(26);
-    let min_step = 0.125 * h;
+    let min_step = lat.min_step;
     // Friction searches are A*: the heap is ordered by cost plus a lower bound of the rest.
     let key = |cost: f64, q: [f64; 3]| {
         if gravity {
@@ -240,6 +281,14 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
                 at = parent[at] as usize;
             }
             path.reverse();
+            // The last link ends where it enters the goal (its start is not in the goal: it
+            // was expanded before).
+            let before = parent[id] as usize;
+            let entry = problem.goal_entry(lat.config(before), q);
+            let c = problem.extend(cost[before], lat.config(before), entry);
+            *path
+                .last_mut()
+                .expect("a path to the goal has the start and the goal") = entry;
             let energy = if gravity { (c - u0).max(0.0) } else { c };
             return done(&lat, Some(energy), path);
         }

@@ -299,6 +299,41 @@ impl Problem {
         }
     }
 
+    /// The configuration a share `t` of the way along the straight move `a` -> `b` (turning the
+    /// shortest way to `b`'s pose, as [`Problem::turn`]).
+    fn along(&self, a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
+        [
+            a[0] + t * (b[0] - a[0]),
+            a[1] + t * (b[1] - a[1]),
+            a[2] + t * self.turn(a[2], b[2]),
+        ]
+    }
+
+    /// Where the straight move `a` -> `b`, from outside the goal (`a`) into it (`b`), crosses
+    /// into the goal, by bisection to 2^-24 of the move: a solver's path ends there rather than
+    /// at the node past the goal's edge, which would overstate the energy by up to a step.
+    fn goal_entry(&self, a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        let (mut out, mut inside) = (0.0, 1.0);
+        for _ in 0..24 {
+            let mid = 0.5 * (out + inside);
+            if self.in_goal(self.along(a, b, mid)) {
+                inside = mid;
+            } else {
+                out = mid;
+            }
+        }
+        self.along(a, b, inside)
+    }
+
+    /// The cost of a path that reached `a` at `cost` and goes straight on to `b`: its highest
+    /// potential (gravity) or its work (friction).
+    fn extend(&self, cost: f64, a: [f64; 3], b: [f64; 3]) -> f64 {
+        match self.energy {
+            Energy::Gravity { .. } => cost.max(self.potential(b)),
+            Energy::Friction { .. } => cost + self.work(a, b),
+        }
+    }
+
     /// Whether the straight move `a` -> `b` is collision-free, by sphere tracing: from each
     /// point the clearance says how far the object may travel before it can touch the tool.
     /// Counts the clearance queries in `checks`. Conservative: gives up (false) when the
@@ -315,18 +350,10 @@ impl Problem {
         if total <= 0.0 {
             return true;
         }
-        let turn = self.turn(a[2], b[2]);
-        let at = |t: f64| {
-            [
-                a[0] + t * (b[0] - a[0]),
-                a[1] + t * (b[1] - a[1]),
-                a[2] + t * turn,
-            ]
-        };
         let mut t = 0.0;
         while t < 1.0 {
             *checks += 1;
-            let c = self.clearance(at(t), tolerance);
+            let c = self.clearance(self.along(a, b, t), tolerance);
             if c < min_step {
                 return false;
             }

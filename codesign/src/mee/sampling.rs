@@ -119,6 +119,15 @@ impl Roadmap<'_> {
                     at = parent[at as usize];
                 }
                 path.reverse();
+                // The last link ends where it enters the goal (the start is not in the goal:
+                // the solver returns before the search when it is).
+                let before = parent[i] as usize;
+                let (a, b) = (self.nodes[before], self.nodes[i]);
+                let entry = self.p.goal_entry(a, b);
+                let c = self.p.extend(cost[before], a, entry);
+                *path
+                    .last_mut()
+                    .expect("a path to the goal has the start and the goal") = entry;
                 return Some((if gravity { (c - u0).max(0.0) } else { c }, path));
             }
             for li in 0..self.links[i].len() {

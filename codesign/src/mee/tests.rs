@@ -272,3 +272,44 @@ fn a_tilted_cube_touching_a_finger_turns_back_flat_and_is_free() {
     assert!(p.in_goal(flat) && p.signed_distance(flat) > 0.0);
     assert_eq!(solve_grid(&p, &GridConfig::default()).energy, Some(0.0));
 }
+
+/// A cube tilted 0.64 rad in a gripper pitched -0.82 rad (a state of a trained policy's rollout,
+/// `codesign mee-validate`) leaves the cup flat against the lower finger. With the angle layers
+/// laid from the start's angle no layer was flat at 16 a period, and the lattice found 10.59 mJ,
+/// 15 % above the 9.22 mJ it found at 64; laid from the tool frame, it finds 8.79 mJ at both.
+#[test]
+fn the_lattice_has_the_flat_pose_whatever_the_start_angle() {
+    let m = Morphology::new(TaskId::Scoop, &[0.056478, 12.0514]).unwrap();
+    let (rel, tilt) = ([0.0049634, -0.0210099], 0.635233);
+    let st = scoop_state(0.106203, -0.819876, [0.079265, 0.201395], rel, tilt);
+    let p = from_state(&m, ShapeId(9), &st).unwrap();
+    let solve = |angles| {
+        let config = GridConfig {
+            angles,
+            ..GridConfig::default()
+        };
+        solve_grid(&p, &config).energy.expect("an escape")
+    };
+    let (coarse, fine) = (solve(16), solve(64));
+    assert!(
+        (coarse - fine).abs() < 0.01 * fine,
+        "{coarse} J at 16 angles, {fine} J at 64"
+    );
+}
+
+/// An escape path ends where it enters the goal, not at the node past the goal's edge (which
+/// overstated the energy by up to a step: a Scoop cube's rise over the opening line by up to a
+/// cell).
+#[test]
+fn an_escape_path_ends_on_the_goals_edge() {
+    let p = u_cage_benchmark();
+    let grid = solve_grid(&p, &GridConfig::default());
+    let sampled = solve_sampling(&p, &SamplingConfig::default());
+    for s in [grid, sampled] {
+        let n = s.path.len();
+        let (before, last) = (s.path[n - 2], s.path[n - 1]);
+        assert!(p.in_goal(last), "{s:?}");
+        assert!(!p.in_goal(p.along(before, last, 1.0 - 1e-6)), "{s:?}");
+        assert!((path_energy(&p, &s.path) - s.energy.unwrap()).abs() < 1e-9);
+    }
+}
