@@ -8,10 +8,11 @@
 //! keeps the start's angle). A link is used only when the clearances of its ends certify it
 //! (see [`super`]). The start is its own node, linked to the corners of its cell in the angle
 //! layer nearest its angle; when those links turn the object (by up to half a step), they are
-//! traced (sphere tracing, as Theta*'s shortcuts) where their ends alone do not certify them. Gravity runs a minimax Dijkstra (a path's cost is its highest potential);
-//! friction runs Theta*, Dijkstra whose links may shortcut to a node's grandparent along a
-//! traced straight line, so that paths are not bent to the lattice's eight directions. Clearance
-//! is computed lazily, only at nodes the search reaches.
+//! traced (sphere tracing, as Theta*'s shortcuts) where their ends alone do not certify them.
+//! Gravity runs a minimax Dijkstra (a path's cost is its highest potential); friction runs
+//! Theta*, Dijkstra whose links may shortcut to a node's grandparent along a traced straight
+//! line, so that paths are not bent to the lattice's eight directions. A path ends where its
+//! last link enters the goal. Clearance is computed lazily, only at nodes the search reaches.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -44,8 +45,9 @@ struct Lattice<'a> {
     n: [usize; 3],
     h: f64,
     lo: [f64; 2],
-    /// The angle of layer 0: the start's angle less its remainder in the symmetry period, so
-    /// layer 0 is a pose of angle 0 and the layers' angles lie within a period of the start's.
+    /// The angle of layer 0. Gravity: the start's angle less its remainder in the symmetry
+    /// period, a pose of angle 0, so the layers' angles lie within a period of the start's.
+    /// Friction: the start's angle.
     angle_base: f64,
     angle_step: f64,
     /// The angle layer nearest the start's angle, whose cell corners the start links to.
@@ -141,7 +143,7 @@ impl Lattice<'_> {
     }
 
     /// Whether the link `a` - `b` is certified free: by its ends' clearances, or, for the
-    /// start's links (which also turn the object onto a layer), by tracing it.
+    /// start's links (which may also turn the object onto a layer), by tracing it.
     fn link(&mut self, a: usize, b: usize) -> bool {
         let (ca, cb) = (self.clearance(a), self.clearance(b));
         if ca <= 0.0 || cb <= 0.0 {
@@ -298,17 +300,13 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
                 continue;
             }
             let qn = lat.config(nb);
-            let (via, through) = if gravity {
-                (id, c.max(problem.potential(qn)))
-            } else {
-                // Straight from the grandparent, checked when `nb` is expanded.
-                match parent[id] {
-                    NONE => (id, c + problem.work(q, qn)),
-                    g => {
-                        let g = g as usize;
-                        (g, cost[g] + problem.work(lat.config(g), qn))
-                    }
+            let (via, through) = match parent[id] {
+                // Friction: straight from the grandparent, checked when `nb` is expanded.
+                g if !gravity && g != NONE => {
+                    let g = g as usize;
+                    (g, problem.extend(cost[g], lat.config(g), qn))
                 }
+                _ => (id, problem.extend(c, q, qn)),
             };
             if through < cost[nb] {
                 cost[nb] = through;
