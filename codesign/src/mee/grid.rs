@@ -256,7 +256,7 @@ pub fn solve_grid(problem: &Problem, config: &GridConfig) -> Solution {
                 let mut best = (NONE, f64::INFINITY);
                 for &nb in &next {
                     if closed[nb] && lat.link(nb, id) {
-                        let through = cost[nb] + problem.work(lat.config(nb), q);
+                        let through = problem.extend(cost[nb], lat.config(nb), q);
                         if through < best.1 {
                             best = (nb as u32, through);
                         }

@@ -136,11 +136,7 @@ impl Roadmap<'_> {
                 if closed[j] {
                     continue;
                 }
-                let through = if gravity {
-                    c.max(self.p.potential(self.nodes[j]))
-                } else {
-                    c + self.p.work(self.nodes[i], self.nodes[j])
-                };
+                let through = self.p.extend(c, self.nodes[i], self.nodes[j]);
                 if through < cost[j] && self.link_free(id, nb) {
                     cost[j] = through;
                     parent[j] = id;
