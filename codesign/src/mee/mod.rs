@@ -443,36 +443,6 @@ fn symmetry_period(kind: ShapeKind) -> Option<f64> {
     }
 }
 
-/// Mean distance of the shape's footprint from its centre, m (the lever of turning friction
-/// under uniform pressure): `2 r / 3` for a disk, numerically over a fine lattice otherwise.
-pub fn friction_lever(kind: ShapeKind) -> f64 {
-    let square;
-    let poly: &[[f64; 2]] = match kind {
-        ShapeKind::Disk { radius } => return 2.0 * radius / 3.0,
-        ShapeKind::Cube { half } => {
-            square = [[-half, -half], [half, -half], [half, half], [-half, half]];
-            &square
-        }
-        ShapeKind::Polygon { vertices } => vertices,
-    };
-    let r = kind.bounding_radius();
-    let n = 200;
-    let (mut sum, mut count) = (0.0, 0usize);
-    for i in 0..n {
-        for j in 0..n {
-            let p = [
-                -r + 2.0 * r * (i as f64 + 0.5) / n as f64,
-                -r + 2.0 * r * (j as f64 + 0.5) / n as f64,
-            ];
-            if shared::mee::point_in_polygon(p, poly) {
-                sum += p[0].hypot(p[1]);
-                count += 1;
-            }
-        }
-    }
-    if count == 0 { 0.0 } else { sum / count as f64 }
-}
-
 /// The escape energy of `path` (start first) under `problem`'s energy: the highest potential
 /// above the start's (gravity), or the work summed (friction).
 pub fn path_energy(problem: &Problem, path: &[[f64; 3]]) -> f64 {

@@ -9,7 +9,7 @@ use shared::task::observation::{scoop_relative, to_frame};
 use shared::task::{GRAVITY, Morphology, ShapeId, ShapeKind, TaskId};
 use shared::wire::RobotState;
 
-use super::{Energy, Goal, MeeError, Problem, friction_lever};
+use super::{Energy, Goal, MeeError, Problem};
 
 /// The escape problem of the object in `state` against the tool of `morphology`, in the same
 /// coordinates as [`shared::mee::min_escape_energy`] and with the same mass and friction, so
@@ -35,7 +35,7 @@ pub fn from_state(
     let weight = s.mass * GRAVITY;
     let friction = Energy::Friction {
         force: shared::mee::sliding_weight(task, s),
-        lever: friction_lever(s.kind),
+        lever: s.kind.mean_radius(),
     };
     let planar = |yaw_rel: f64| {
         let rel = to_frame([o[0], o[1]], [t[0], t[1]], t[5]);

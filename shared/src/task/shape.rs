@@ -88,6 +88,48 @@ impl ShapeKind {
         }
     }
 
+    /// Mean distance of the footprint's points from its centre, m: the lever of the friction
+    /// torque that turning it about its centre meets under uniform pressure (a planar shape's
+    /// turning work is `mu m g` times this times the angle). `2 r / 3` for a disk; for a convex
+    /// polygon around its centre, exactly, summed over the triangles from the centre to each edge
+    /// (in polar coordinates about the centre each is `h^3/3` times the integral of `sec^3`, `h`
+    /// the edge line's distance); a cube as its square face.
+    pub fn mean_radius(&self) -> f64 {
+        let square;
+        let vertices: &[[f64; 2]] = match *self {
+            ShapeKind::Disk { radius } => return 2.0 * radius / 3.0,
+            ShapeKind::Cube { half } => {
+                square = [[-half, -half], [half, -half], [half, half], [-half, half]];
+                &square
+            }
+            ShapeKind::Polygon { vertices } => vertices,
+        };
+        let n = vertices.len();
+        let (mut moment, mut area) = (0.0, 0.0);
+        for i in 0..n {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let len = libm::sqrt(ex * ex + ey * ey);
+            area += 0.5 * (a[0] * b[1] - a[1] * b[0]);
+            if len <= 0.0 {
+                continue;
+            }
+            let (ex, ey) = (ex / len, ey / len);
+            let h = libm::fabs(a[0] * ey - a[1] * ex);
+            if h <= 0.0 {
+                continue;
+            }
+            // t along the edge from the foot of the centre's perpendicular, rho the distance.
+            let primitive = |p: [f64; 2]| {
+                let t = p[0] * ex + p[1] * ey;
+                let rho = libm::sqrt(p[0] * p[0] + p[1] * p[1]);
+                h * rho * t / 6.0 + h * h * h / 6.0 * libm::asinh(t / h)
+            };
+            moment += primitive(b) - primitive(a);
+        }
+        if area > 0.0 { moment / area } else { 0.0 }
+    }
+
     /// The radius of the smallest centred circle holding the shape, m.
     pub fn bounding_radius(&self) -> f64 {
         match *self {
@@ -187,6 +229,49 @@ mod tests {
                 s.mass
             );
         }
+    }
+
+    #[test]
+    fn mean_radius_is_the_mean_distance_over_the_footprint() {
+        // Against a midpoint sum over a fine lattice (its cells, 1/500 of the shape's span, cut the
+        // outline, which bounds its own error), for every shape of every task.
+        for t in TaskId::ALL {
+            for s in t.spec().shapes {
+                let r = s.kind.bounding_radius();
+                let n = 1000;
+                let (mut sum, mut count) = (0.0, 0usize);
+                for i in 0..n {
+                    for j in 0..n {
+                        let p = [
+                            -r + 2.0 * r * (i as f64 + 0.5) / n as f64,
+                            -r + 2.0 * r * (j as f64 + 0.5) / n as f64,
+                        ];
+                        let inside = match s.kind {
+                            ShapeKind::Disk { radius } => p[0].hypot(p[1]) <= radius,
+                            ShapeKind::Cube { half } => p[0].abs() <= half && p[1].abs() <= half,
+                            ShapeKind::Polygon { vertices } => {
+                                crate::mee::point_in_polygon(p, vertices)
+                            }
+                        };
+                        if inside {
+                            sum += p[0].hypot(p[1]);
+                            count += 1;
+                        }
+                    }
+                }
+                let lattice = sum / count as f64;
+                let exact = s.kind.mean_radius();
+                assert!(
+                    (exact - lattice).abs() < 3e-3 * lattice,
+                    "{t} {}: {exact} vs {lattice}",
+                    s.name
+                );
+            }
+        }
+        // A square of half side 1: (sqrt 2 + asinh 1) / 3.
+        let square = ShapeKind::Cube { half: 1.0 };
+        let known = (2f64.sqrt() + 1f64.asinh()) / 3.0;
+        assert!((square.mean_radius() - known).abs() < 1e-12);
     }
 
     #[test]
