@@ -182,6 +182,9 @@ enum Command {
         /// Calls per measured function.
         #[arg(long, default_value_t = 100_000)]
         iterations: u64,
+        /// The object's shape: name or index in the blob task's set.
+        #[arg(long, default_value = "0")]
+        shape: String,
     },
     /// Free-run HIL benchmark: `run --mode free` for `--seconds`, then the same summary.
     Bench {
@@ -584,7 +587,7 @@ fn bench_state(task: shared::task::TaskId, k: u64) -> shared::wire::RobotState {
     s
 }
 
-fn kernel_bench(path: &std::path::Path, iterations: u64) -> Result<(), String> {
+fn kernel_bench(path: &std::path::Path, iterations: u64, shape: &str) -> Result<(), String> {
     use std::time::Instant;
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let blob = decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -592,7 +595,10 @@ fn kernel_bench(path: &std::path::Path, iterations: u64) -> Result<(), String> {
         return Err("--iterations must be at least 1".into());
     }
     let task = blob.task();
-    let shape = shared::task::ShapeId(0);
+    let shape = task
+        .spec()
+        .parse_shape(shape)
+        .ok_or_else(|| format!("--shape '{shape}' is not a shape of {task} (the blob's task)"))?;
     let mut obs = [0.0f32; shared::task::MAX_OBSERVATION];
     let mut out = [0.0f32; shared::task::MAX_ACTION];
     let mut infer = runtime::histogram::Histogram::default();
@@ -633,7 +639,8 @@ fn kernel_bench(path: &std::path::Path, iterations: u64) -> Result<(), String> {
         )
     };
     println!(
-        "{task}: {iterations} calls each ({} observations, {} layers; 100 ns histogram buckets)",
+        "{task}, shape {}: {iterations} calls each ({} observations, {} layers; 100 ns histogram buckets)",
+        shape.0,
         blob.network.input_width(),
         blob.network.layers().len()
     );
@@ -669,7 +676,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(a) => run(a, None),
         Command::Bench { run: a, seconds } => run(a, Some(seconds)),
-        Command::KernelBench { blob, iterations } => kernel_bench(&blob, iterations),
+        Command::KernelBench {
+            blob,
+            iterations,
+            shape,
+        } => kernel_bench(&blob, iterations, &shape),
         Command::Monitor {
             service,
             count,
