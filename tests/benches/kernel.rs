@@ -1,6 +1,8 @@
 //! The runtime's kernel under criterion: int8 inference, each task's fast MEE and one whole
-//! `Controller::step` per task, and the iceoryx2 round trip of our protocol (a `Command` out,
-//! the robot's `RobotState` answering it back) between two threads of one process.
+//! `Controller::step` per task, Panda-UPush's fast MEE over poses inside the U (where the
+//! simulated robot's state after 200 cycles may not put the object), and the iceoryx2 round trip
+//! of our protocol (a `Command` out, the robot's `RobotState` answering it back) between two
+//! threads of one process.
 //!
 //! `cargo bench -p hil-tests --bench kernel`. The blobs are untrained networks of the trained size
 //! (2 x 64, as `codesign export` writes them: the cost does not depend on the weights); the
@@ -103,5 +105,39 @@ fn round_trip(c: &mut Criterion) {
     robot.join().expect("robot thread");
 }
 
-criterion_group!(benches, kernel, round_trip);
+/// Panda-UPush's fast MEE where the object is in the U, so the formula does its whole work:
+/// each polygon at 300 poses across the U of the midpoint design (centres on a 10 x 5 grid,
+/// six yaws over a half turn), one pose per call in turn, so the mean is over the poses.
+fn upush_inside(c: &mut Criterion) {
+    let task = TaskId::PandaUPush;
+    let m = shared::task::Morphology::midpoint(task);
+    let u = shared::task::geometry::UTool::from_values(m.values());
+    let [_, knee, _] = u.upper_polyline();
+    let poses: Vec<([f64; 2], f64)> = (0..300)
+        .map(|k| {
+            let (i, j, l) = (k % 10, (k / 10) % 5, k / 50);
+            let x = u.depth() * (0.1 + 0.08 * i as f64);
+            let y = knee[1] * (j as f64 - 2.0) * 0.2;
+            ([x, y], std::f64::consts::PI * (l as f64 / 6.0 - 0.5))
+        })
+        .collect();
+    for (index, shape) in task.spec().shapes.iter().enumerate() {
+        if !matches!(shape.kind, shared::task::ShapeKind::Polygon { .. }) {
+            continue;
+        }
+        let mut k = 0;
+        c.bench_function(
+            &format!("fast MEE/panda-upush, shape {index} in the U"),
+            |b| {
+                b.iter(|| {
+                    k = (k + 1) % poses.len();
+                    let (rel, yaw) = poses[k];
+                    shared::mee::upush(&u, shape, black_box(rel), black_box(yaw))
+                })
+            },
+        );
+    }
+}
+
+criterion_group!(benches, kernel, upush_inside, round_trip);
 criterion_main!(benches);
