@@ -107,7 +107,7 @@ fn round_trip(c: &mut Criterion) {
 
 /// Panda-UPush's fast MEE where the object is in the U, so the formula does its whole work:
 /// each polygon at 300 poses across the U of the midpoint design (centres on a 10 x 5 grid,
-/// six yaws over a half turn), one pose per call in turn, so the mean is over the poses.
+/// six yaws a sixth of a half turn apart), one pose per call in turn, so the mean is over them.
 fn upush_inside(c: &mut Criterion) {
     let task = TaskId::PandaUPush;
     let m = shared::task::Morphology::midpoint(task);
