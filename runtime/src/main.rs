@@ -305,15 +305,15 @@ fn load<'b>(
     args: &RunArgs,
 ) -> Result<(shared::blob::PolicyBlob<'b>, shared::task::ShapeId), String> {
     let blob = decode(bytes).map_err(|e| format!("{}: {e}", args.blob.display()))?;
-    let spec = blob.task().spec();
-    let shape = spec.parse_shape(&args.shape).ok_or_else(|| {
-        format!(
-            "--shape '{}' is not a shape of {} (the blob's task)",
-            args.shape,
-            blob.task()
-        )
-    })?;
+    let shape = parse_shape(blob.task(), &args.shape)?;
     Ok((blob, shape))
+}
+
+/// The `--shape` argument `name` (a name or an index) as a shape of `task`.
+fn parse_shape(task: shared::task::TaskId, name: &str) -> Result<shared::task::ShapeId, String> {
+    task.spec()
+        .parse_shape(name)
+        .ok_or_else(|| format!("--shape '{name}' is not a shape of {task} (the blob's task)"))
 }
 
 /// The loop's real-time set-up: `--cpu`, `--fifo`, `--mlock`.
@@ -595,10 +595,7 @@ fn kernel_bench(path: &std::path::Path, iterations: u64, shape: &str) -> Result<
         return Err("--iterations must be at least 1".into());
     }
     let task = blob.task();
-    let shape = task
-        .spec()
-        .parse_shape(shape)
-        .ok_or_else(|| format!("--shape '{shape}' is not a shape of {task} (the blob's task)"))?;
+    let shape = parse_shape(task, shape)?;
     let mut obs = [0.0f32; shared::task::MAX_OBSERVATION];
     let mut out = [0.0f32; shared::task::MAX_ACTION];
     let mut infer = runtime::histogram::Histogram::default();

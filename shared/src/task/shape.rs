@@ -95,12 +95,12 @@ impl ShapeKind {
     /// (in polar coordinates about the centre each is `h^3/3` times the integral of `sec^3`, `h`
     /// the edge line's distance); a cube as its square face.
     pub fn mean_radius(&self) -> f64 {
-        let square;
+        let face;
         let vertices: &[[f64; 2]] = match *self {
             ShapeKind::Disk { radius } => return 2.0 * radius / 3.0,
             ShapeKind::Cube { half } => {
-                square = [[-half, -half], [half, -half], [half, half], [-half, half]];
-                &square
+                face = square(half);
+                &face
             }
             ShapeKind::Polygon { vertices } => vertices,
         };
@@ -233,7 +233,7 @@ mod tests {
 
     #[test]
     fn mean_radius_is_the_mean_distance_over_the_footprint() {
-        // Against a midpoint sum over a fine lattice (its cells, 1/500 of the shape's span, cut the
+        // Against a midpoint sum over a fine lattice (its cells, 1/1000 of the shape's span, cut the
         // outline, which bounds its own error), for every shape of every task.
         for t in TaskId::ALL {
             for s in t.spec().shapes {
