@@ -555,9 +555,15 @@ fn run(args: RunArgs, free_seconds: Option<f64>) -> Result<(), String> {
     Ok(())
 }
 
-/// A state of the blob's task whose object drifts each call, so nothing is constant-folded.
-fn bench_state(task: shared::task::TaskId, k: u64) -> shared::wire::RobotState {
+/// A state of the blob's task whose object, of `shape` (the controller refuses a state that names
+/// another shape), drifts each call, so nothing is constant-folded.
+fn bench_state(
+    task: shared::task::TaskId,
+    shape: shared::task::ShapeId,
+    k: u64,
+) -> shared::wire::RobotState {
     let mut s = shared::wire::RobotState::ZERO;
+    s.shape = shape.0 as u16;
     s.seq = k + 1;
     s.stamp_ns = k * 1_000_000;
     s.task = task as u16;
@@ -603,7 +609,7 @@ fn kernel_bench(path: &std::path::Path, iterations: u64, shape: &str) -> Result<
     let mut step = runtime::histogram::Histogram::default();
     let mut sink = 0.0f64;
     for k in 0..iterations {
-        let s = bench_state(task, k);
+        let s = bench_state(task, shape, k);
         let n = shared::task::observation::observe(&blob.morphology, shape, &s, &mut obs)
             .map_err(|e| e.to_string())?;
         let t = Instant::now();
@@ -620,7 +626,7 @@ fn kernel_bench(path: &std::path::Path, iterations: u64, shape: &str) -> Result<
     let mut controller = shared::control::Controller::new(&blob, ControllerConfig::new(shape))
         .map_err(|e| e.to_string())?;
     for k in 0..iterations {
-        let s = bench_state(task, k);
+        let s = bench_state(task, shape, k);
         let t = Instant::now();
         let cmd = controller.step(Some(&s), s.stamp_ns);
         step.record(t.elapsed().as_nanos() as u64);
