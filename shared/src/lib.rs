@@ -12,6 +12,7 @@
 //! - [`blob`]: the checksummed policy blob that `codesign export` writes and `runtime` loads.
 //! - [`policy`]: integer-only int8 MLP inference into caller-owned buffers.
 //! - [`mee`]: the fast, closed-form Minimum Escape Energy of each task, in joules.
+//! - [`planar`]: points, segments and objects' outlines in a plane, for the MEE on both sides.
 //! - `ports` (feature `ipc`): both ends of the iceoryx2 protocol, with one typed error.
 //! - [`rng`]: the seeded generator and seed derivation everything random is drawn from.
 //!
@@ -30,6 +31,7 @@ pub mod blob;
 pub mod control;
 pub mod limits;
 pub mod mee;
+pub mod planar;
 pub mod policy;
 #[cfg(feature = "ipc")]
 pub mod ports;

@@ -8,44 +8,22 @@
 
 use libm::fabs;
 
+use crate::planar::{Placed, distance_to_segment, point_in_polygon, wholly_outside};
+
 use crate::task::geometry::{
-    Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, UTool, VTool,
+    Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, U_THICKNESS, UTool, VTool,
 };
 use crate::task::observation::{scoop_relative, to_frame};
-use crate::task::{GRAVITY, Morphology, ShapeId, ShapeSpec, TaskId};
+use crate::task::{GRAVITY, Morphology, ShapeId, ShapeKind, ShapeSpec, TaskId};
 use crate::wire::RobotState;
 
 use core::f64::consts::{FRAC_PI_2, PI};
 
-/// Whether `p` lies inside the simple polygon `poly` (crossing-number test; points on an edge may
-/// fall either way).
-pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + n - 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
-/// Distance from `p` to the segment `a`-`b`.
-pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = abx * abx + aby * aby;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (dx, dy) = (p[0] - a[0] - t * abx, p[1] - a[1] - t * aby);
-    libm::sqrt(dx * dx + dy * dy)
-}
+/// Resting contact: an object overlapping the tool by no more than this share of its bounding
+/// radius still counts as free to move there, in the formulas that check collisions and in
+/// `codesign`'s reference planner alike (the simulator's contacts sink by about a millimetre
+/// under load: 1.3 mm for the largest Panda-UPush object).
+pub const CONTACT_TOLERANCE: f64 = 0.02;
 
 /// Catch (gravity): while the object's centre or its lowest point is inside the basket's
 /// polygon, `m g max(0, min(y_left_tip, y_right_tip) + s - y)`, the energy to lift the centre
@@ -101,20 +79,198 @@ pub fn sliding_weight(task: TaskId, shape: &ShapeSpec) -> f64 {
     task.spec().floor_friction(shape) * shape.mass * GRAVITY
 }
 
-/// Panda-UPush (friction): when the object's centre or its rear point is inside the U (the
-/// polygon of apex, knees and tips), `mu m g max(0, D - x + r)`: the friction work to slide the
-/// rear of the object out past the mouth, `D = l1 cos(v_angle/2) + l2 cos(a2)` the U's depth,
-/// `mu` the object's friction on the table. (The reference's caging reward adds a term for a
-/// mouth only slightly wider than the object; it is not escape work, so it is not here: the
-/// task's reward keeps it as its own term, `codesign`'s Panda-UPush rules.)
+/// Panda-UPush: the least travel of the object's points between two collision checks of a
+/// turning way out, m (half the plates' thickness, so no corner passes through one unseen; a way
+/// advances further where the object is clear of the plates by more).
+const UPUSH_CHECK_TRAVEL: f64 = 0.5 * U_THICKNESS;
+/// Panda-UPush: halvings of the step in which a turning way out leaves the U, to find where.
+const UPUSH_GOAL_BISECTIONS: usize = 10;
+/// Panda-UPush: the most steps along one turning way out (a bound on the time).
+const UPUSH_MAX_CHECKS: usize = 32;
+
+/// Panda-UPush (friction): when the object's centre or one of its corners is inside the U (the
+/// polygon of apex, knees and tips), `mu m g` times the least work of the ways out tried, 0
+/// otherwise. `mu` is the object's friction on the table.
+///
+/// - **The straight slide**, always: `max(0, D - x + r)`, the slide that takes the object's rear
+///   (`r` its reach toward the apex at its yaw) out past the mouth, `D = l1 cos(v_angle/2) +
+///   l2 cos(a2)` the U's depth.
+/// - **Turning ways** (polygons), toward each yaw within a quarter turn that squares one of the
+///   object's edges across the axis, facing the apex (the rear reach `r` is least at those yaws
+///   and concave between them). A way turns toward that yaw as soon and as fast as the plates let
+///   it, slides on where a turn is blocked, and once turned all the way slides straight out. Its
+///   work is its slide plus `lever` times its turn (`lever` the footprint's
+///   [`ShapeKind::mean_radius`], the friction torque's arm), as the reference planner charges
+///   both; for a way that only slides and turns forward, that work does not depend on the order,
+///   so only the plates decide it. The way ends where the object is first wholly outside the U.
+///   Collisions are checked by conservative advancement: each step is as long as the clearance
+///   allows, at least half a plate's thickness of any point's travel, and a step counts only if
+///   the outline ends it no deeper in the plates than the start's own overlap plus resting
+///   contact ([`CONTACT_TOLERANCE`]). A way is not walked, or stops, once a lower bound of its
+///   work (the slide its least rear reach needs) is no better than the best found.
+///
+/// (The reference's caging reward adds a term for a mouth only slightly wider than the object;
+/// it is not escape work, so it is not here: the task's reward keeps it as its own term,
+/// `codesign`'s Panda-UPush rules.)
+///
+/// [`ShapeKind::mean_radius`]: crate::task::ShapeKind::mean_radius
 pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     let [apex, knee, tip] = u.upper_polyline();
     let poly = [apex, [knee[0], -knee[1]], [tip[0], -tip[1]], tip, knee];
     if !reaches_into(&poly, shape, rel, rel_yaw) {
         return 0.0;
     }
-    let r = shape.kind.support(rel_yaw, PI);
-    sliding_weight(TaskId::PandaUPush, shape) * (u.depth() - rel[0] + r).max(0.0)
+    let slide = |yaw: f64| (u.depth() - rel[0] + shape.kind.support(yaw, PI)).max(0.0);
+    let mut best = slide(rel_yaw);
+    let ShapeKind::Polygon { vertices } = shape.kind else {
+        // A disk's reach is the same at any yaw: turning only adds work.
+        return sliding_weight(TaskId::PandaUPush, shape) * best;
+    };
+    let lower = |p: [f64; 2]| [p[0], -p[1]];
+    let plates = [
+        [apex, knee],
+        [knee, tip],
+        [apex, lower(knee)],
+        [lower(knee), lower(tip)],
+    ];
+    let reach = shape.kind.bounding_radius();
+    // A margin on the circle around the object, for the rounding of its turned corners.
+    let reach = reach * (1.0 + 1e-9) + 1e-12;
+    // The object slid `slid` along the axis and turned by `turn`.
+    let at = |slid: f64, turn: f64| {
+        let centre = [rel[0] + slid, rel[1]];
+        (centre, Placed::new(shape.kind, centre, rel_yaw + turn))
+    };
+    // A lower bound on the object's clearance from the plates (their distance less half their
+    // thickness): exact for a plate within the circle around the object, that circle's clearance
+    // for one beyond it.
+    let clearance = |(centre, object): &([f64; 2], Placed)| {
+        plates
+            .iter()
+            .map(|p| {
+                let around = distance_to_segment(*centre, p[0], p[1]) - 0.5 * U_THICKNESS - reach;
+                if around > 0.0 {
+                    around
+                } else {
+                    object.distance_to(p[0], p[1]) - 0.5 * U_THICKNESS
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let outside = |(centre, object): &([f64; 2], Placed)| {
+        if point_in_polygon(*centre, &poly) {
+            return false;
+        }
+        let k = poly.len();
+        (0..k).all(|i| distance_to_segment(*centre, poly[i], poly[(i + 1) % k]) > reach)
+            || wholly_outside(&poly, object)
+    };
+    let start = clearance(&at(0.0, 0.0));
+    // Free as the reference planner counts it: no deeper than the start's own overlap, and
+    // resting contact on top.
+    let floor = start.min(0.0) - CONTACT_TOLERANCE * shape.kind.bounding_radius();
+    let lever = shape.kind.mean_radius();
+    // The turns that set an edge square across the axis, facing the apex: the rear reach is
+    // least there (between them it is concave, so they hold its minima).
+    let n = vertices.len();
+    let squares = (0..n).map(|i| {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        let normal = libm::atan2(a[0] - b[0], b[1] - a[1]);
+        wrap_angle(PI - normal - rel_yaw)
+    });
+    // The least work a way turning toward `target` can take. It leaves once its rear is past
+    // the mouth, turned by no more than the target. Between two squares on the way the slide
+    // still needed is concave in the yaw, so its least is at a square (or the start), unless it
+    // reaches none within an interval: then the least is the turn to that interval's start.
+    let bound = |target: f64| {
+        let on_the_way = squares
+            .clone()
+            .filter(|s| *s * target > 0.0 && fabs(*s) <= fabs(target));
+        let out_at = on_the_way
+            .clone()
+            .filter(|s| slide(rel_yaw + s) == 0.0)
+            .map(fabs)
+            .fold(f64::INFINITY, f64::min);
+        let turn_to_it = on_the_way
+            .clone()
+            .map(fabs)
+            .filter(|s| *s < out_at)
+            .fold(0.0, f64::max);
+        on_the_way
+            .map(|s| slide(rel_yaw + s) + lever * fabs(s))
+            .fold(lever * turn_to_it, f64::min)
+    };
+    // However it turns, the rear reach is at least the shape's least support.
+    let least_slide = |slid: f64| (u.depth() - rel[0] - slid + shape.kind.min_support()).max(0.0);
+    for target in squares
+        .clone()
+        .filter(|t| fabs(*t) <= FRAC_PI_2 && *t != 0.0)
+    {
+        if bound(target) >= best {
+            continue;
+        }
+        // Turn toward the target as far as the plates let it, the sooner the better (the rear
+        // reach falls as it turns, so less slide is left); where a turn is blocked, slide on.
+        // The work is the same for any order of the two, so only the collisions choose it.
+        let sign = if target < 0.0 { -1.0 } else { 1.0 };
+        let (mut slid, mut turned, mut clear) = (0.0, 0.0, start);
+        for _ in 0..UPUSH_MAX_CHECKS {
+            if slid + lever * turned + least_slide(slid) >= best {
+                break;
+            }
+            let step = (clear - floor).max(UPUSH_CHECK_TRAVEL);
+            let left = fabs(target) - turned;
+            let turning = (left > 0.0)
+                .then(|| {
+                    let to = (slid, turned + (step / reach).min(left));
+                    let pose = at(to.0, sign * to.1);
+                    (to, clearance(&pose), pose)
+                })
+                .filter(|(_, c, _)| *c >= floor);
+            let Some((to, next_clear, pose)) = turning.or_else(|| {
+                let to = (slid + step, turned);
+                let pose = at(to.0, sign * to.1);
+                Some((to, clearance(&pose), pose)).filter(|(_, c, _)| *c >= floor)
+            }) else {
+                break;
+            };
+            if outside(&pose) {
+                // Where on this step the object is first wholly outside.
+                let along = |k: f64| (slid + k * (to.0 - slid), turned + k * (to.1 - turned));
+                let (mut within, mut past) = (0.0, 1.0);
+                for _ in 0..UPUSH_GOAL_BISECTIONS {
+                    let mid = 0.5 * (within + past);
+                    let (s, t) = along(mid);
+                    if outside(&at(s, sign * t)) {
+                        past = mid;
+                    } else {
+                        within = mid;
+                    }
+                }
+                let (s, t) = along(past);
+                best = best.min(s + lever * t);
+                break;
+            }
+            (slid, turned, clear) = (to.0, to.1, next_clear);
+            if turned >= fabs(target) {
+                // Turned all the way: the rest is the straight slide from here, as above.
+                let rest = (slide(rel_yaw + target) - slid).max(0.0);
+                best = best.min(slid + rest + lever * turned);
+                break;
+            }
+        }
+    }
+    sliding_weight(TaskId::PandaUPush, shape) * best
+}
+
+/// `a` wrapped into `(-pi, pi]`.
+fn wrap_angle(a: f64) -> f64 {
+    let w = a - core::f64::consts::TAU * libm::floor((a + PI) / core::f64::consts::TAU);
+    if w <= -PI {
+        w + core::f64::consts::TAU
+    } else {
+        w
+    }
 }
 
 /// Scoop: a rise of the cube's centre this small, m, is rounding in the heights, not a cage.
@@ -418,6 +574,42 @@ mod tests {
         let x = wide.depth() + 0.01;
         let e = upush(&wide, rect, [x, 0.0], 0.0);
         assert!((e - mu_mg * 0.05).abs() < 1e-9, "{e}");
+    }
+
+    #[test]
+    fn upush_turns_a_long_object_out_where_its_plates_allow_and_not_through_them() {
+        let spec = TaskId::PandaUPush.spec();
+        let rect = &spec.shapes[2]; // 0.12 x 0.06
+        let mu_mg = (40.0 / 77.0) * (40.0 / 77.0) * rect.mass * 9.81;
+        let quarter = PI / 4.0;
+        // Turned by pi/4, its rear reach toward the apex is 0.06 cos + 0.03 sin = 0.0636; turned
+        // on to pi/2, 0.03. Its half extent across the axis is 0.0636 at pi/4, 0.067 at
+        // atan(2) on the way and 0.06 at pi/2.
+        let (reach, across) = (0.09 * quarter.cos(), 0.03);
+        // Parallel distal plates at +-w from the axis, their inner faces at w - 5 mm.
+        let channel = |w: f64| {
+            let l1 = w / 1.0f64.sin();
+            UTool::from_values(&[2.0, l1, 0.0, 0.15])
+        };
+        let rel = [0.12, 0.0];
+        // Faces at +-0.085: the turn is free and saves more slide than its friction torque costs.
+        let wide = channel(0.09);
+        let straight = mu_mg * (wide.depth() - rel[0] + reach);
+        let turned = mu_mg * (wide.depth() - rel[0] + across + rect.kind.mean_radius() * quarter);
+        let e = upush(&wide, rect, rel, quarter);
+        // It turns first and then slides; where it leaves is found by bisecting the last step,
+        // here to well within 0.1 mm of slide.
+        assert!(
+            e < straight - 1e-4 * mu_mg && e <= turned + 1e-4 * mu_mg,
+            "{e} {straight} {turned}"
+        );
+        // Faces at +-0.0655: clear of the object at pi/4, in the way of the corners at atan(2)
+        // (by 1.5 mm, more than the resting contact of 1.3 mm), so it slides until those corners
+        // are past the tips and turns there: the same work as turning at once.
+        let narrow = channel(0.0705);
+        let e = upush(&narrow, rect, rel, quarter);
+        let turned = mu_mg * (narrow.depth() - rel[0] + across + rect.kind.mean_radius() * quarter);
+        assert!((e - turned).abs() <= 1e-4 * mu_mg, "{e} {turned}");
     }
 
     #[test]

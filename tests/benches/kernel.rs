@@ -1,8 +1,7 @@
 //! The runtime's kernel under criterion: int8 inference, each task's fast MEE and one whole
-//! `Controller::step` per task, Panda-UPush's fast MEE over poses inside the U (where the
-//! simulated robot's state after 200 cycles may not put the object), and the iceoryx2 round trip
-//! of our protocol (a `Command` out, the robot's `RobotState` answering it back) between two
-//! threads of one process.
+//! `Controller::step` per task, Panda-UPush's fast MEE over poses inside the U (where it searches
+//! turning ways out), and the iceoryx2 round trip of our protocol (a `Command` out,
+//! the robot's `RobotState` answering it back) between two threads of one process.
 //!
 //! `cargo bench -p hil-tests --bench kernel`. The blobs are untrained networks of the trained size
 //! (2 x 64, as `codesign export` writes them: the cost does not depend on the weights); the
@@ -105,9 +104,9 @@ fn round_trip(c: &mut Criterion) {
     robot.join().expect("robot thread");
 }
 
-/// Panda-UPush's fast MEE where the object is in the U, so the formula does its whole work:
-/// each polygon at 300 poses across the U of the midpoint design (centres on a 10 x 5 grid,
-/// six yaws a sixth of a half turn apart), one pose per call in turn, so the mean is over them.
+/// Panda-UPush's fast MEE where it searches turning ways out: each polygon at 300 poses inside
+/// the U of the midpoint design (centres on a 10 x 5 grid across it, six yaws over a half turn), one pose
+/// per call in turn, so the mean is over the poses.
 fn upush_inside(c: &mut Criterion) {
     let task = TaskId::PandaUPush;
     let m = shared::task::Morphology::midpoint(task);

@@ -42,11 +42,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "f2bf14de2bac2aacc32d3aea937164afbaa744c20b4e14606ff459912b767fde",
+            "01435f4429ece11c7aed7589808721e5899a8352009f5983ce9cc9ba6d4c4b8f",
             "e37431d2a699a70a1a484ab2a1b6753b10f8204599fd5789964f7c02287ff924",
-            "2fc894f1751c0754d04443322ab0f9a32945d18a9aae7cbe42b1bfef5eec033e",
-            "7b3554595046985bd209b7eadb870d61202b662d8f59671cfc75af7dc5c32816",
-            "34b96f18c3609174c45047b1b8853c2b54ec9cd806cf1c50fe9bfa3b73a1af4c",
+            "6f2187f2daab9a9774b1ec508d44f74ec927f0fc229aa0abde5c9e5573d996ed",
+            "f6ad408223d555a975c8d5dae65570ce5ac4037893256725c257925d2a213f5a",
+            "fee411882ae5f6ebb6e6e8672a24af220e816b75a496a455f3c3480cd47e32d4",
         ],
     ),
     (

@@ -20,7 +20,6 @@
 //! seed).
 
 mod grid;
-mod outline;
 mod problems;
 mod sampling;
 #[cfg(test)]
@@ -35,6 +34,7 @@ use firmware_sim::scene::geometry::CageGeometry;
 use parry3d::math::Pose;
 use parry3d::query;
 use parry3d::shape::{Compound, SharedShape};
+use shared::planar::Placed;
 use shared::task::ShapeKind;
 
 /// What an escape costs.
@@ -173,7 +173,7 @@ impl Problem {
             bounds,
             period: symmetry_period(kind),
             reach,
-            tolerance: 0.02 * reach,
+            tolerance: shared::mee::CONTACT_TOLERANCE * reach,
         })
     }
 
@@ -279,8 +279,10 @@ impl Problem {
         let p = [q[0], q[1]];
         let d = match &self.goal {
             Goal::Near { at, radius } => ((p[0] - at[0]).hypot(p[1] - at[1]) - radius).max(0.0),
-            Goal::Outside(poly) if shared::mee::point_in_polygon(p, poly) => (0..poly.len())
-                .map(|i| shared::mee::distance_to_segment(p, poly[i], poly[(i + 1) % poly.len()]))
+            Goal::Outside(poly) if shared::planar::point_in_polygon(p, poly) => (0..poly.len())
+                .map(|i| {
+                    shared::planar::distance_to_segment(p, poly[i], poly[(i + 1) % poly.len()])
+                })
                 .fold(f64::INFINITY, f64::min),
             Goal::Outside(_) => 0.0,
         };
@@ -292,9 +294,8 @@ impl Problem {
         match &self.goal {
             Goal::Near { at, radius } => (q[0] - at[0]).hypot(q[1] - at[1]) <= *radius,
             Goal::Outside(poly) => {
-                let centre = [q[0], q[1]];
-                !shared::mee::point_in_polygon(centre, poly)
-                    && outline::clear_of(poly, self.kind, centre, self.planar_turn(q[2]))
+                let object = Placed::new(self.kind, [q[0], q[1]], self.planar_turn(q[2]));
+                shared::planar::wholly_outside(poly, &object)
             }
         }
     }

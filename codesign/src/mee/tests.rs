@@ -313,3 +313,44 @@ fn an_escape_path_ends_on_the_goals_edge() {
         assert!((path_energy(&p, &s.path) - s.energy.unwrap()).abs() < 1e-9);
     }
 }
+
+#[test]
+fn upush_fast_mee_turns_the_rectangle_out_as_the_reference_does() {
+    // A state a trained policy reached (state 190 of `codesign mee-validate --task panda-upush
+    // --policy <seed-1 run> --states 300 --seed 0`): the large rectangle across a small U's
+    // mouth, one corner in. Turning it on is cheaper than sliding it out.
+    let m = Morphology::new(
+        TaskId::PandaUPush,
+        &[
+            1.8298105648098222,
+            0.08010118849443053,
+            -0.16640046865765323,
+            0.059014380669635415,
+        ],
+    )
+    .unwrap();
+    let mut s = RobotState::ZERO;
+    s.object_pose[0] = 0.1282320630416587;
+    s.object_pose[1] = 0.013687931318416093;
+    s.object_pose[5] = 0.8770796060562134;
+    let p = from_state(&m, ShapeId(2), &s).unwrap();
+    let reference = solve_grid(
+        &p,
+        &GridConfig {
+            cells: 240,
+            angles: 64,
+        },
+    )
+    .energy
+    .expect("an escape was found");
+    let fast = shared::mee::min_escape_energy(&m, ShapeId(2), &s);
+    let u = shared::task::geometry::UTool::from_values(m.values());
+    let rect = &TaskId::PandaUPush.spec().shapes[2];
+    let straight = shared::mee::sliding_weight(TaskId::PandaUPush, rect)
+        * (u.depth() - s.object_pose[0]
+            + rect.kind.support(s.object_pose[5], std::f64::consts::PI));
+    assert!(
+        (fast - reference).abs() <= 0.1 * reference && straight > 1.1 * reference,
+        "fast {fast}, straight slide {straight}, reference {reference}"
+    );
+}

@@ -250,7 +250,7 @@ mod tests {
                             ShapeKind::Disk { radius } => p[0].hypot(p[1]) <= radius,
                             ShapeKind::Cube { half } => p[0].abs() <= half && p[1].abs() <= half,
                             ShapeKind::Polygon { vertices } => {
-                                crate::mee::point_in_polygon(p, vertices)
+                                crate::planar::point_in_polygon(p, vertices)
                             }
                         };
                         if inside {

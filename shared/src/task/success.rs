@@ -5,7 +5,7 @@
 
 use core::f64::consts::PI;
 
-use crate::mee::{distance_to_segment, point_in_polygon};
+use crate::planar::{distance_to_segment, point_in_polygon};
 use crate::task::geometry::Basket;
 use crate::task::{Morphology, ShapeId, TaskId};
 use crate::wire::RobotState;

@@ -87,7 +87,7 @@ fn catch_succeeds_after_exactly_its_hold_count_in_the_basket_counted_over_the_ep
     let rel = [d0 / 2.0, 1.0];
     let poly = Basket::from_values(m.values()).polygon();
     assert!(
-        shared::mee::point_in_polygon(rel, &poly),
+        shared::planar::point_in_polygon(rel, &poly),
         "the test's state is in the basket"
     );
     let away = planar([0.0, 40.0], basket, [0.0, 0.0]);

@@ -5,7 +5,7 @@
 //! not end at the lift: holding the cube caged keeps earning the MEE term, and the hold is part
 //! of the rule.
 
-use shared::mee::{distance_to_segment, point_in_polygon};
+use shared::planar::{distance_to_segment, point_in_polygon};
 use shared::task::geometry::{SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip};
 use shared::task::observation::scoop_relative;
 use shared::wire::RobotState;
