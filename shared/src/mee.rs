@@ -21,8 +21,8 @@ use core::f64::consts::{FRAC_PI_2, PI};
 
 /// Resting contact: an object overlapping the tool by no more than this share of its bounding
 /// radius still counts as free to move there, in the formulas that check collisions and in
-/// `codesign`'s reference planner alike (the simulator's contacts sink by about a millimetre
-/// under load: 1.3 mm for the largest Panda-UPush object).
+/// `codesign`'s reference planner alike (its default contact tolerance; 1.3 mm for the largest
+/// Panda-UPush object).
 pub const CONTACT_TOLERANCE: f64 = 0.02;
 
 /// Catch (gravity): while the object's centre or its lowest point is inside the basket's
