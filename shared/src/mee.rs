@@ -87,6 +87,9 @@ const UPUSH_CHECK_TRAVEL: f64 = 0.5 * U_THICKNESS;
 const UPUSH_GOAL_BISECTIONS: usize = 10;
 /// Panda-UPush: the most steps along one turning way out (a bound on the time).
 const UPUSH_MAX_CHECKS: usize = 32;
+/// Panda-UPush: the most edges whose squared yaws are tried (a bound on the time and on the
+/// stack; the task's polygons have at most 12, a test checks it).
+const UPUSH_MAX_SQUARES: usize = 16;
 
 /// Panda-UPush (friction): when the object's centre or one of its corners is inside the U (the
 /// polygon of apex, knees and tips), `mu m g` times the least work of the ways out tried, 0
@@ -157,13 +160,15 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
             })
             .fold(f64::INFINITY, f64::min)
     };
+    // Wholly outside the U; farther from its edges than the object reaches, only its centre
+    // needs testing.
     let outside = |(centre, object): &([f64; 2], Placed)| {
-        if point_in_polygon(*centre, &poly) {
-            return false;
-        }
         let k = poly.len();
-        (0..k).all(|i| distance_to_segment(*centre, poly[i], poly[(i + 1) % k]) > reach)
-            || wholly_outside(&poly, object)
+        if (0..k).all(|i| distance_to_segment(*centre, poly[i], poly[(i + 1) % k]) > reach) {
+            !point_in_polygon(*centre, &poly)
+        } else {
+            wholly_outside(&poly, object)
+        }
     };
     let start = clearance(&at(0.0, 0.0));
     // Free as the reference planner counts it: no deeper than the start's own overlap, and
@@ -172,39 +177,44 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     let lever = shape.kind.mean_radius();
     // The turns that set an edge square across the axis, facing the apex: the rear reach is
     // least there (between them it is concave, so they hold its minima).
+    // Each with the slide it leaves, worked out once (the walks and their bounds read them).
     let n = vertices.len();
-    let squares = (0..n).map(|i| {
-        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-        let normal = libm::atan2(a[0] - b[0], b[1] - a[1]);
-        wrap_angle(PI - normal - rel_yaw)
-    });
+    let squares: heapless::Vec<(f64, f64), UPUSH_MAX_SQUARES> = (0..n)
+        .map(|i| {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let normal = libm::atan2(a[0] - b[0], b[1] - a[1]);
+            let turn = wrap_angle(PI - normal - rel_yaw);
+            (turn, slide(rel_yaw + turn))
+        })
+        .take(UPUSH_MAX_SQUARES)
+        .collect();
     // The least work a way turning toward `target` can take. It leaves once its rear is past
     // the mouth, turned by no more than the target. Between two squares on the way the slide
     // still needed is concave in the yaw, so its least is at a square (or the start), unless it
     // reaches none within an interval: then the least is the turn to that interval's start.
     let bound = |target: f64| {
         let on_the_way = squares
-            .clone()
-            .filter(|s| *s * target > 0.0 && fabs(*s) <= fabs(target));
+            .iter()
+            .filter(|(s, _)| *s * target > 0.0 && fabs(*s) <= fabs(target));
         let out_at = on_the_way
             .clone()
-            .filter(|s| slide(rel_yaw + s) == 0.0)
-            .map(fabs)
+            .filter(|(_, left)| *left == 0.0)
+            .map(|(s, _)| fabs(*s))
             .fold(f64::INFINITY, f64::min);
         let turn_to_it = on_the_way
             .clone()
-            .map(fabs)
+            .map(|(s, _)| fabs(*s))
             .filter(|s| *s < out_at)
             .fold(0.0, f64::max);
         on_the_way
-            .map(|s| slide(rel_yaw + s) + lever * fabs(s))
+            .map(|(s, left)| left + lever * fabs(*s))
             .fold(lever * turn_to_it, f64::min)
     };
     // However it turns, the rear reach is at least the shape's least support.
     let least_slide = |slid: f64| (u.depth() - rel[0] - slid + shape.kind.min_support()).max(0.0);
-    for target in squares
-        .clone()
-        .filter(|t| fabs(*t) <= FRAC_PI_2 && *t != 0.0)
+    for &(target, target_slide) in squares
+        .iter()
+        .filter(|(t, _)| fabs(*t) <= FRAC_PI_2 && *t != 0.0)
     {
         if bound(target) >= best {
             continue;
@@ -254,7 +264,7 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
             (slid, turned, clear) = (to.0, to.1, next_clear);
             if turned >= fabs(target) {
                 // Turned all the way: the rest is the straight slide from here, as above.
-                let rest = (slide(rel_yaw + target) - slid).max(0.0);
+                let rest = (target_slide - slid).max(0.0);
                 best = best.min(slid + rest + lever * turned);
                 break;
             }
@@ -707,6 +717,15 @@ mod tests {
             scoop(&tip, cube, opening, flex, [0.0, top + 0.017], 0.0),
             0.0
         );
+    }
+
+    #[test]
+    fn every_upush_polygon_has_its_squared_yaws_tried() {
+        for shape in TaskId::PandaUPush.spec().shapes {
+            if let ShapeKind::Polygon { vertices } = shape.kind {
+                assert!(vertices.len() <= UPUSH_MAX_SQUARES, "{}", shape.name);
+            }
+        }
     }
 
     #[test]

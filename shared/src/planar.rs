@@ -47,7 +47,7 @@ fn cross(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
 }
 
 /// Whether the closed segments `a`-`b` and `p`-`q` have a point in common.
-pub fn segments_meet(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> bool {
+fn segments_meet(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> bool {
     let (d1, d2) = (cross(a, b, p), cross(a, b, q));
     let (d3, d4) = (cross(p, q, a), cross(p, q, b));
     if d1 == 0.0 && d2 == 0.0 {
@@ -64,7 +64,7 @@ pub fn segments_meet(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> bool
 }
 
 /// The distance between the segments `a`-`b` and `p`-`q`, 0 where they meet.
-pub fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> f64 {
+fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> f64 {
     if segments_meet(a, b, p, q) {
         return 0.0;
     }
@@ -127,7 +127,7 @@ impl Placed {
     }
 
     /// Whether `p` is inside the outline or on its boundary.
-    fn holds(&self, p: [f64; 2]) -> bool {
+    pub(crate) fn holds(&self, p: [f64; 2]) -> bool {
         match self.kind {
             ShapeKind::Disk { radius } => {
                 libm::hypot(p[0] - self.centre[0], p[1] - self.centre[1]) <= radius
@@ -138,7 +138,7 @@ impl Placed {
 
     /// Whether the segment `a`-`b` meets the outline: an end inside it or on its boundary, or a
     /// crossing of one of its edges.
-    pub fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+    fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         match self.kind {
             ShapeKind::Disk { radius } => distance_to_segment(self.centre, a, b) <= radius,
             _ => {
@@ -166,7 +166,7 @@ impl Placed {
 
 /// Whether no point of the outline `object` lies on or across an edge of the closed polygon
 /// `poly`. With the object's centre outside the polygon, that is the object wholly outside it.
-pub fn clear_of(poly: &[[f64; 2]], object: &Placed) -> bool {
+fn clear_of(poly: &[[f64; 2]], object: &Placed) -> bool {
     let n = poly.len();
     (0..n).all(|i| !object.touches(poly[i], poly[(i + 1) % n]))
 }

@@ -238,6 +238,7 @@ mod tests {
         for t in TaskId::ALL {
             for s in t.spec().shapes {
                 let r = s.kind.bounding_radius();
+                let footprint = crate::planar::Placed::new(s.kind, [0.0, 0.0], 0.0);
                 let n = 1000;
                 let (mut sum, mut count) = (0.0, 0usize);
                 for i in 0..n {
@@ -246,14 +247,7 @@ mod tests {
                             -r + 2.0 * r * (i as f64 + 0.5) / n as f64,
                             -r + 2.0 * r * (j as f64 + 0.5) / n as f64,
                         ];
-                        let inside = match s.kind {
-                            ShapeKind::Disk { radius } => p[0].hypot(p[1]) <= radius,
-                            ShapeKind::Cube { half } => p[0].abs() <= half && p[1].abs() <= half,
-                            ShapeKind::Polygon { vertices } => {
-                                crate::planar::point_in_polygon(p, vertices)
-                            }
-                        };
-                        if inside {
+                        if footprint.holds(p) {
                             sum += p[0].hypot(p[1]);
                             count += 1;
                         }
