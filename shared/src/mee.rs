@@ -8,7 +8,7 @@
 
 use libm::fabs;
 
-use crate::planar::{Placed, distance_to_segment, point_in_polygon, wholly_outside};
+use crate::planar::{Placed, distance_to_segment, point_in_polygon};
 
 use crate::task::geometry::{
     Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, U_THICKNESS, UTool, VTool,
@@ -147,7 +147,9 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     // A lower bound on the object's clearance from the plates (their distance less half their
     // thickness): exact for a plate within the circle around the object, that circle's clearance
     // for one beyond it.
+    // The outline's corners are placed once, for the first plate within that circle.
     let clearance = |(centre, object): &([f64; 2], Placed)| {
+        let mut outline = None;
         plates
             .iter()
             .map(|p| {
@@ -155,20 +157,27 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
                 if around > 0.0 {
                     around
                 } else {
-                    object.distance_to(p[0], p[1]) - 0.5 * U_THICKNESS
+                    let outline = outline.get_or_insert_with(|| object.outline());
+                    outline.distance_to(p[0], p[1]) - 0.5 * U_THICKNESS
                 }
             })
             .fold(f64::INFINITY, f64::min)
     };
-    // Wholly outside the U; farther from its edges than the object reaches, only its centre
-    // needs testing.
+    // Wholly outside the U: its centre outside and no edge touched (`planar::wholly_outside`,
+    // with an edge farther from the centre than the object reaches taken as untouched).
     let outside = |(centre, object): &([f64; 2], Placed)| {
         let k = poly.len();
-        if (0..k).all(|i| distance_to_segment(*centre, poly[i], poly[(i + 1) % k]) > reach) {
-            !point_in_polygon(*centre, &poly)
-        } else {
-            wholly_outside(&poly, object)
+        if point_in_polygon(*centre, &poly) {
+            return false;
         }
+        let mut outline = None;
+        (0..k).all(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % k]);
+            distance_to_segment(*centre, a, b) > reach
+                || !outline
+                    .get_or_insert_with(|| object.outline())
+                    .touches(a, b)
+        })
     };
     let start = clearance(&at(0.0, 0.0));
     // Free as the reference planner counts it: no deeper than the start's own overlap, and

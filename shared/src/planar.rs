@@ -30,6 +30,12 @@ pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
 
 /// Distance from `p` to the segment `a`-`b`.
 pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    libm::sqrt(squared_distance_to_segment(p, a, b))
+}
+
+/// The square of [`distance_to_segment`]. The square root is correctly rounded, so it keeps
+/// order: the root of the least square is the least distance, bit for bit, with one root taken.
+fn squared_distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
     let len2 = abx * abx + aby * aby;
     let t = if len2 > 0.0 {
@@ -38,7 +44,7 @@ pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
         0.0
     };
     let (dx, dy) = (p[0] - a[0] - t * abx, p[1] - a[1] - t * aby);
-    libm::sqrt(dx * dx + dy * dy)
+    dx * dx + dy * dy
 }
 
 /// `(b - a) x (p - a)`: positive when `p` is to the left of the line from `a` to `b`.
@@ -63,16 +69,9 @@ fn segments_meet(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> bool {
     d1 * d2 <= 0.0 && d3 * d4 <= 0.0
 }
 
-/// The distance between the segments `a`-`b` and `p`-`q`, 0 where they meet.
-fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2], q: [f64; 2]) -> f64 {
-    if segments_meet(a, b, p, q) {
-        return 0.0;
-    }
-    distance_to_segment(a, p, q)
-        .min(distance_to_segment(b, p, q))
-        .min(distance_to_segment(p, a, b))
-        .min(distance_to_segment(q, a, b))
-}
+/// The most corners an [`Outline`] keeps placed; a polygon with more has the rest placed where
+/// they are read (the same values, more slowly).
+const KEPT_CORNERS: usize = 16;
 
 /// An object's outline placed in the plane: shape `kind`, centre `centre`, turned
 /// counter-clockwise by `turn` (a disk is its centre and radius).
@@ -120,17 +119,59 @@ impl Placed {
         [self.centre[0] + turned[0], self.centre[1] + turned[1]]
     }
 
-    /// The edges of the outline, counter-clockwise.
+    /// The corners placed once, for a geometric test that reads each of them several times.
+    pub(crate) fn outline(&self) -> Outline {
+        let mut kept = [[0.0; 2]; KEPT_CORNERS];
+        for (i, k) in kept.iter_mut().enumerate().take(self.corners()) {
+            *k = self.corner(i);
+        }
+        Outline {
+            placed: *self,
+            kept,
+        }
+    }
+
+    /// Whether `p` is inside the outline or on its boundary (for the unit tests).
+    #[cfg(test)]
+    pub(crate) fn holds(&self, p: [f64; 2]) -> bool {
+        self.outline().holds(p)
+    }
+
+    /// The distance from the outline to the segment `a`-`b`, 0 where they meet.
+    pub fn distance_to(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        self.outline().distance_to(a, b)
+    }
+}
+
+/// A [`Placed`] outline with its corners placed.
+pub(crate) struct Outline {
+    placed: Placed,
+    /// The first [`KEPT_CORNERS`] corners.
+    kept: [[f64; 2]; KEPT_CORNERS],
+}
+
+impl Outline {
+    /// Corner `i`.
+    fn corner(&self, i: usize) -> [f64; 2] {
+        if i < KEPT_CORNERS {
+            self.kept[i]
+        } else {
+            self.placed.corner(i)
+        }
+    }
+
+    /// The edges, counter-clockwise.
     fn edges(&self) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
-        let n = self.corners();
+        let n = self.placed.corners();
         (0..n).map(move |i| (self.corner(i), self.corner((i + 1) % n)))
     }
 
     /// Whether `p` is inside the outline or on its boundary.
-    pub(crate) fn holds(&self, p: [f64; 2]) -> bool {
-        match self.kind {
+    fn holds(&self, p: [f64; 2]) -> bool {
+        match self.placed.kind {
             ShapeKind::Disk { radius } => {
-                libm::hypot(p[0] - self.centre[0], p[1] - self.centre[1]) <= radius
+                let c = self.placed.centre;
+                libm::hypot(p[0] - c[0], p[1] - c[1]) <= radius
             }
             _ => self.edges().all(|(a, b)| cross(a, b, p) >= 0.0),
         }
@@ -138,9 +179,9 @@ impl Placed {
 
     /// Whether the segment `a`-`b` meets the outline: an end inside it or on its boundary, or a
     /// crossing of one of its edges.
-    fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        match self.kind {
-            ShapeKind::Disk { radius } => distance_to_segment(self.centre, a, b) <= radius,
+    pub(crate) fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        match self.placed.kind {
+            ShapeKind::Disk { radius } => distance_to_segment(self.placed.centre, a, b) <= radius,
             _ => {
                 self.holds(a)
                     || self.holds(b)
@@ -149,18 +190,25 @@ impl Placed {
         }
     }
 
-    /// The distance from the outline to the segment `a`-`b`, 0 where they meet.
-    pub fn distance_to(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
-        match self.kind {
-            ShapeKind::Disk { radius } => {
-                (distance_to_segment(self.centre, a, b) - radius).max(0.0)
-            }
-            _ if self.touches(a, b) => 0.0,
-            _ => self
-                .edges()
-                .map(|(p, q)| segment_distance(a, b, p, q))
-                .fold(f64::INFINITY, f64::min),
+    /// [`Placed::distance_to`].
+    pub(crate) fn distance_to(&self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        if let ShapeKind::Disk { radius } = self.placed.kind {
+            return (distance_to_segment(self.placed.centre, a, b) - radius).max(0.0);
         }
+        if self.touches(a, b) {
+            return 0.0;
+        }
+        // Apart: the least distance between an end of the segment and an edge, or a corner and
+        // the segment (each corner once, though it ends two edges).
+        let squared = self
+            .edges()
+            .map(|(p, q)| {
+                squared_distance_to_segment(a, p, q)
+                    .min(squared_distance_to_segment(b, p, q))
+                    .min(squared_distance_to_segment(p, a, b))
+            })
+            .fold(f64::INFINITY, f64::min);
+        libm::sqrt(squared)
     }
 }
 
@@ -168,7 +216,8 @@ impl Placed {
 /// `poly`. With the object's centre outside the polygon, that is the object wholly outside it.
 fn clear_of(poly: &[[f64; 2]], object: &Placed) -> bool {
     let n = poly.len();
-    (0..n).all(|i| !object.touches(poly[i], poly[(i + 1) % n]))
+    let outline = object.outline();
+    (0..n).all(|i| !outline.touches(poly[i], poly[(i + 1) % n]))
 }
 
 /// Whether the outline `object` is wholly outside the closed polygon `poly`: its centre outside
@@ -249,6 +298,66 @@ mod tests {
             [0.0, 2.0],
             [0.0, 3.0]
         ));
+    }
+
+    /// A regular polygon of `N` corners, radius 1, counter-clockwise.
+    fn regular<const N: usize>() -> [[f64; 2]; N] {
+        core::array::from_fn(|i| {
+            let a = core::f64::consts::TAU * i as f64 / N as f64;
+            [libm::cos(a), libm::sin(a)]
+        })
+    }
+
+    #[test]
+    fn an_outline_is_as_far_from_a_segment_as_its_edges_say_bit_for_bit() {
+        // Kept corners and, past KEPT_CORNERS, corners worked out where read.
+        static PENTAGON: std::sync::LazyLock<[[f64; 2]; 5]> = std::sync::LazyLock::new(regular);
+        static MANY: std::sync::LazyLock<[[f64; 2]; 21]> = std::sync::LazyLock::new(regular);
+        let kinds = [
+            ShapeKind::Cube { half: 0.3 },
+            ShapeKind::Polygon {
+                vertices: &*PENTAGON,
+            },
+            ShapeKind::Polygon { vertices: &*MANY },
+        ];
+        // Each edge against the segment, every end against the other side, each a root.
+        let by_edges = |o: &Placed, a: [f64; 2], b: [f64; 2]| {
+            let n = o.corners();
+            (0..n)
+                .map(|i| {
+                    let (p, q) = (o.corner(i), o.corner((i + 1) % n));
+                    if segments_meet(a, b, p, q) {
+                        return 0.0;
+                    }
+                    distance_to_segment(a, p, q)
+                        .min(distance_to_segment(b, p, q))
+                        .min(distance_to_segment(p, a, b))
+                        .min(distance_to_segment(q, a, b))
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut rng = crate::rng::Rng::new(7);
+        let mut apart = 0;
+        for kind in kinds {
+            for _ in 0..500 {
+                let centre = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+                let o = Placed::new(kind, centre, rng.uniform(-4.0, 4.0));
+                let a = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+                let b = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+                let d = o.distance_to(a, b);
+                let expected = if o.holds(a) || o.holds(b) {
+                    0.0
+                } else {
+                    by_edges(&o, a, b)
+                };
+                assert_eq!(d.to_bits(), expected.to_bits(), "{kind:?} at {centre:?}");
+                apart += usize::from(d > 0.0);
+            }
+        }
+        assert!(
+            apart > 300,
+            "only {apart} of the segments clear of the outline"
+        );
     }
 
     #[test]
