@@ -8,7 +8,7 @@
 
 use libm::fabs;
 
-use crate::planar::{Placed, distance_to_segment, point_in_polygon};
+use crate::planar::{Placed, distance_to_segment, point_in_polygon, wholly_outside_within};
 
 use crate::task::geometry::{
     Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, U_THICKNESS, UTool, VTool,
@@ -163,22 +163,8 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    // Wholly outside the U: its centre outside and no edge touched (`planar::wholly_outside`,
-    // with an edge farther from the centre than the object reaches taken as untouched).
-    let outside = |(centre, object): &([f64; 2], Placed)| {
-        let k = poly.len();
-        if point_in_polygon(*centre, &poly) {
-            return false;
-        }
-        let mut outline = None;
-        (0..k).all(|i| {
-            let (a, b) = (poly[i], poly[(i + 1) % k]);
-            distance_to_segment(*centre, a, b) > reach
-                || !outline
-                    .get_or_insert_with(|| object.outline())
-                    .touches(a, b)
-        })
-    };
+    // Wholly outside the U.
+    let outside = |(_, object): &([f64; 2], Placed)| wholly_outside_within(&poly, object, reach);
     let start = clearance(&at(0.0, 0.0));
     // Free as the reference planner counts it: no deeper than the start's own overlap, and
     // resting contact on top.

@@ -214,16 +214,30 @@ impl Outline {
 
 /// Whether no point of the outline `object` lies on or across an edge of the closed polygon
 /// `poly`. With the object's centre outside the polygon, that is the object wholly outside it.
-fn clear_of(poly: &[[f64; 2]], object: &Placed) -> bool {
+/// An edge farther from the object's centre than `reach` (the radius of a circle about the
+/// centre that holds the whole outline; infinite for none known) is clear without a test.
+fn clear_of(poly: &[[f64; 2]], object: &Placed, reach: f64) -> bool {
     let n = poly.len();
-    let outline = object.outline();
-    (0..n).all(|i| !outline.touches(poly[i], poly[(i + 1) % n]))
+    let mut outline = None;
+    (0..n).all(|i| {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        (reach < f64::INFINITY && distance_to_segment(object.centre, a, b) > reach)
+            || !outline
+                .get_or_insert_with(|| object.outline())
+                .touches(a, b)
+    })
 }
 
 /// Whether the outline `object` is wholly outside the closed polygon `poly`: its centre outside
 /// and none of it on or across an edge.
 pub fn wholly_outside(poly: &[[f64; 2]], object: &Placed) -> bool {
-    !point_in_polygon(object.centre, poly) && clear_of(poly, object)
+    wholly_outside_within(poly, object, f64::INFINITY)
+}
+
+/// [`wholly_outside`] for an outline held by the circle of radius `reach` about its centre,
+/// which spares the edge tests beyond it.
+pub(crate) fn wholly_outside_within(poly: &[[f64; 2]], object: &Placed, reach: f64) -> bool {
+    !point_in_polygon(object.centre, poly) && clear_of(poly, object, reach)
 }
 
 #[cfg(test)]
@@ -239,30 +253,54 @@ mod tests {
         for (lift, clear) in [(0.001, true), (0.0, false), (-0.001, false)] {
             let centre = [0.0, 1.0 + 0.011 + lift];
             assert_eq!(
-                clear_of(&SQUARE, &Placed::new(cube, centre, 0.0)),
+                clear_of(&SQUARE, &Placed::new(cube, centre, 0.0), f64::INFINITY),
                 clear,
                 "lift {lift}"
             );
         }
         // Turned an eighth, its corner reaches 0.011 sqrt 2 down.
         let eighth = core::f64::consts::FRAC_PI_4;
-        assert!(!clear_of(&SQUARE, &Placed::new(cube, [0.0, 1.012], eighth)));
-        assert!(clear_of(&SQUARE, &Placed::new(cube, [0.0, 1.0156], eighth)));
+        assert!(!clear_of(
+            &SQUARE,
+            &Placed::new(cube, [0.0, 1.012], eighth),
+            f64::INFINITY
+        ));
+        assert!(clear_of(
+            &SQUARE,
+            &Placed::new(cube, [0.0, 1.0156], eighth),
+            f64::INFINITY
+        ));
     }
 
     #[test]
     fn an_object_around_the_whole_region_is_not_clear_of_it() {
         let big = ShapeKind::Cube { half: 5.0 };
-        assert!(!clear_of(&SQUARE, &Placed::new(big, [0.5, 0.0], 0.3)));
+        assert!(!clear_of(
+            &SQUARE,
+            &Placed::new(big, [0.5, 0.0], 0.3),
+            f64::INFINITY
+        ));
         let disk = ShapeKind::Disk { radius: 5.0 };
-        assert!(!clear_of(&SQUARE, &Placed::new(disk, [0.5, 0.0], 0.0)));
+        assert!(!clear_of(
+            &SQUARE,
+            &Placed::new(disk, [0.5, 0.0], 0.0),
+            f64::INFINITY
+        ));
     }
 
     #[test]
     fn a_disk_is_clear_beyond_its_radius() {
         let disk = ShapeKind::Disk { radius: 0.5 };
-        assert!(clear_of(&SQUARE, &Placed::new(disk, [1.51, 0.0], 0.0)));
-        assert!(!clear_of(&SQUARE, &Placed::new(disk, [1.49, 0.0], 0.0)));
+        assert!(clear_of(
+            &SQUARE,
+            &Placed::new(disk, [1.51, 0.0], 0.0),
+            f64::INFINITY
+        ));
+        assert!(!clear_of(
+            &SQUARE,
+            &Placed::new(disk, [1.49, 0.0], 0.0),
+            f64::INFINITY
+        ));
     }
 
     #[test]
@@ -357,6 +395,38 @@ mod tests {
         assert!(
             apart > 300,
             "only {apart} of the segments clear of the outline"
+        );
+    }
+
+    #[test]
+    fn the_edges_beyond_the_reach_change_no_answer() {
+        static PENTAGON: std::sync::LazyLock<[[f64; 2]; 5]> = std::sync::LazyLock::new(regular);
+        let kinds = [
+            ShapeKind::Cube { half: 0.3 },
+            ShapeKind::Disk { radius: 0.4 },
+            ShapeKind::Polygon {
+                vertices: &*PENTAGON,
+            },
+        ];
+        let mut rng = crate::rng::Rng::new(11);
+        let (mut outside, mut spared) = (0, 0);
+        for kind in kinds {
+            let reach = kind.bounding_radius() * (1.0 + 1e-9) + 1e-12;
+            for _ in 0..2000 {
+                let centre = [rng.uniform(-2.5, 2.5), rng.uniform(-2.5, 2.5)];
+                let o = Placed::new(kind, centre, rng.uniform(-4.0, 4.0));
+                let whole = wholly_outside(&SQUARE, &o);
+                assert_eq!(wholly_outside_within(&SQUARE, &o, reach), whole, "{kind:?}");
+                outside += usize::from(whole);
+                spared +=
+                    usize::from((0..4).any(|i| {
+                        distance_to_segment(centre, SQUARE[i], SQUARE[(i + 1) % 4]) > reach
+                    }));
+            }
+        }
+        assert!(
+            outside > 1000 && spared > 3000,
+            "{outside} outside, {spared} with an edge spared"
         );
     }
 
