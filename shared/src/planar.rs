@@ -179,7 +179,7 @@ impl Outline {
 
     /// Whether the segment `a`-`b` meets the outline: an end inside it or on its boundary, or a
     /// crossing of one of its edges.
-    pub(crate) fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+    fn touches(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         match self.placed.kind {
             ShapeKind::Disk { radius } => distance_to_segment(self.placed.centre, a, b) <= radius,
             _ => {
