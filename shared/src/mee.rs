@@ -140,20 +140,19 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
     // A margin on the circle around the object, for the rounding of its turned corners.
     let reach = reach * (1.0 + 1e-9) + 1e-12;
     // The object slid `slid` along the axis and turned by `turn`.
-    let at = |slid: f64, turn: f64| {
-        let centre = [rel[0] + slid, rel[1]];
-        (centre, Placed::new(shape.kind, centre, rel_yaw + turn))
-    };
+    let at =
+        |slid: f64, turn: f64| Placed::new(shape.kind, [rel[0] + slid, rel[1]], rel_yaw + turn);
     // A lower bound on the object's clearance from the plates (their distance less half their
     // thickness): exact for a plate within the circle around the object, that circle's clearance
-    // for one beyond it.
-    // The outline's corners are placed once, for the first plate within that circle.
-    let clearance = |(centre, object): &([f64; 2], Placed)| {
+    // for one beyond it. The outline's corners are placed once, for the first plate within that
+    // circle.
+    let clearance = |object: &Placed| {
         let mut outline = None;
         plates
             .iter()
             .map(|p| {
-                let around = distance_to_segment(*centre, p[0], p[1]) - 0.5 * U_THICKNESS - reach;
+                let around =
+                    distance_to_segment(object.centre(), p[0], p[1]) - 0.5 * U_THICKNESS - reach;
                 if around > 0.0 {
                     around
                 } else {
@@ -164,7 +163,7 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
             .fold(f64::INFINITY, f64::min)
     };
     // Wholly outside the U.
-    let outside = |(_, object): &([f64; 2], Placed)| wholly_outside_within(&poly, object, reach);
+    let outside = |object: &Placed| wholly_outside_within(&poly, object, reach);
     let start = clearance(&at(0.0, 0.0));
     // Free as the reference planner counts it: no deeper than the start's own overlap, and
     // resting contact on top.

@@ -94,6 +94,11 @@ impl Placed {
         }
     }
 
+    /// The centre.
+    pub fn centre(&self) -> [f64; 2] {
+        self.centre
+    }
+
     /// Corners of the outline (0 for a disk).
     fn corners(&self) -> usize {
         match self.kind {
@@ -246,61 +251,49 @@ mod tests {
 
     const SQUARE: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
 
+    /// Whether `kind` at `centre`, turned by `turn`, is clear of [`SQUARE`]'s edges, every edge
+    /// tested.
+    fn clear(kind: ShapeKind, centre: [f64; 2], turn: f64) -> bool {
+        clear_of(&SQUARE, &Placed::new(kind, centre, turn), f64::INFINITY)
+    }
+
+    /// A regular polygon of `N` corners, radius 1, counter-clockwise.
+    fn regular<const N: usize>() -> [[f64; 2]; N] {
+        core::array::from_fn(|i| {
+            let a = core::f64::consts::TAU * i as f64 / N as f64;
+            [libm::cos(a), libm::sin(a)]
+        })
+    }
+
+    static PENTAGON: std::sync::LazyLock<[[f64; 2]; 5]> = std::sync::LazyLock::new(regular);
+
     #[test]
     fn a_cube_a_hair_above_an_edge_is_clear_and_on_it_is_not() {
         let cube = ShapeKind::Cube { half: 0.011 };
         // The cup's top edge at v = 1, the cube's half side 0.011 above it and a millimetre more.
-        for (lift, clear) in [(0.001, true), (0.0, false), (-0.001, false)] {
+        for (lift, expected) in [(0.001, true), (0.0, false), (-0.001, false)] {
             let centre = [0.0, 1.0 + 0.011 + lift];
-            assert_eq!(
-                clear_of(&SQUARE, &Placed::new(cube, centre, 0.0), f64::INFINITY),
-                clear,
-                "lift {lift}"
-            );
+            assert_eq!(clear(cube, centre, 0.0), expected, "lift {lift}");
         }
         // Turned an eighth, its corner reaches 0.011 sqrt 2 down.
         let eighth = core::f64::consts::FRAC_PI_4;
-        assert!(!clear_of(
-            &SQUARE,
-            &Placed::new(cube, [0.0, 1.012], eighth),
-            f64::INFINITY
-        ));
-        assert!(clear_of(
-            &SQUARE,
-            &Placed::new(cube, [0.0, 1.0156], eighth),
-            f64::INFINITY
-        ));
+        assert!(!clear(cube, [0.0, 1.012], eighth));
+        assert!(clear(cube, [0.0, 1.0156], eighth));
     }
 
     #[test]
     fn an_object_around_the_whole_region_is_not_clear_of_it() {
         let big = ShapeKind::Cube { half: 5.0 };
-        assert!(!clear_of(
-            &SQUARE,
-            &Placed::new(big, [0.5, 0.0], 0.3),
-            f64::INFINITY
-        ));
+        assert!(!clear(big, [0.5, 0.0], 0.3));
         let disk = ShapeKind::Disk { radius: 5.0 };
-        assert!(!clear_of(
-            &SQUARE,
-            &Placed::new(disk, [0.5, 0.0], 0.0),
-            f64::INFINITY
-        ));
+        assert!(!clear(disk, [0.5, 0.0], 0.0));
     }
 
     #[test]
     fn a_disk_is_clear_beyond_its_radius() {
         let disk = ShapeKind::Disk { radius: 0.5 };
-        assert!(clear_of(
-            &SQUARE,
-            &Placed::new(disk, [1.51, 0.0], 0.0),
-            f64::INFINITY
-        ));
-        assert!(!clear_of(
-            &SQUARE,
-            &Placed::new(disk, [1.49, 0.0], 0.0),
-            f64::INFINITY
-        ));
+        assert!(clear(disk, [1.51, 0.0], 0.0));
+        assert!(!clear(disk, [1.49, 0.0], 0.0));
     }
 
     #[test]
@@ -338,18 +331,9 @@ mod tests {
         ));
     }
 
-    /// A regular polygon of `N` corners, radius 1, counter-clockwise.
-    fn regular<const N: usize>() -> [[f64; 2]; N] {
-        core::array::from_fn(|i| {
-            let a = core::f64::consts::TAU * i as f64 / N as f64;
-            [libm::cos(a), libm::sin(a)]
-        })
-    }
-
     #[test]
     fn an_outline_is_as_far_from_a_segment_as_its_edges_say_bit_for_bit() {
         // Kept corners and, past KEPT_CORNERS, corners worked out where read.
-        static PENTAGON: std::sync::LazyLock<[[f64; 2]; 5]> = std::sync::LazyLock::new(regular);
         static MANY: std::sync::LazyLock<[[f64; 2]; 21]> = std::sync::LazyLock::new(regular);
         let kinds = [
             ShapeKind::Cube { half: 0.3 },
@@ -400,7 +384,6 @@ mod tests {
 
     #[test]
     fn the_edges_beyond_the_reach_change_no_answer() {
-        static PENTAGON: std::sync::LazyLock<[[f64; 2]; 5]> = std::sync::LazyLock::new(regular);
         let kinds = [
             ShapeKind::Cube { half: 0.3 },
             ShapeKind::Disk { radius: 0.4 },
