@@ -8,6 +8,15 @@ use shared::task::franka::{JOINTS, PANDA, READY_POSE};
 
 pub use shared::arm::Transform;
 
+/// The first yaw step of [`Panda::yaw_reach`], rad: small enough that `place` continues from
+/// one solution to the next along the same branch of the arm's redundancy, as the servo does.
+const YAW_REACH_STEP: f64 = 0.05;
+/// Where [`Panda::yaw_reach`] stops halving its step, rad.
+const YAW_REACH_TOLERANCE: f64 = 1e-3;
+/// The most [`Panda::yaw_reach`] looks each way, rad: two turns, more than the joints allow
+/// (joint 7 alone spans 5.8 rad).
+const YAW_REACH_MAX: f64 = 4.0 * core::f64::consts::PI;
+
 /// The simulated arm: joint positions, and the servo whose commanded velocities it follows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Panda {
@@ -53,6 +62,32 @@ impl Panda {
         }
     }
 
+    /// How far the flange can turn about the vertical from here, holding its position, height
+    /// and pointing down, before a joint limit stops it: `[least, most]` yaw, rad, the
+    /// current yaw plus the reach each way (unwrapped, so a reach can exceed half a turn). Found
+    /// by continuing [`Panda::place`] in yaw steps of [`YAW_REACH_STEP`], halved at each failure
+    /// down to [`YAW_REACH_TOLERANCE`]; the servo turns the arm through the same range to within
+    /// a tenth of a radian (the joint-limited servo lets the position slip a centimetre).
+    pub fn yaw_reach(&self) -> [f64; 2] {
+        let f = self.flange();
+        let p = f.translation.vector;
+        let yaw = arm::yaw_of(&f);
+        [-1.0, 1.0].map(|way| {
+            let (mut q, mut reach, mut step) = (self.q, 0.0, YAW_REACH_STEP);
+            while step >= YAW_REACH_TOLERANCE && reach < YAW_REACH_MAX {
+                let next = yaw + way * (reach + step);
+                match arm::place(&PANDA, q, p.x, p.y, p.z, next) {
+                    Some(at) => {
+                        q = at;
+                        reach += step;
+                    }
+                    None => step /= 2.0,
+                }
+            }
+            yaw + way * reach
+        })
+    }
+
     /// The flange pose.
     pub fn flange(&self) -> Transform {
         arm::forward(&self.q)
@@ -77,5 +112,43 @@ impl Panda {
     /// The flange twist `J dq`.
     pub fn twist(&self) -> nalgebra::Vector6<f64> {
         arm::twist(&self.q, &self.servo.dq)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::{PI, TAU};
+    use shared::task::geometry::U_TIP_HEIGHT;
+    use shared::task::upush::{START_RANGE, START_YAW};
+
+    /// The servo, commanded to turn at 0.5 rad/s for 20 s each way from Panda-UPush's start
+    /// corners, stops where `yaw_reach` says, to within 0.15 rad (the servo's joint-limited
+    /// steps let the flange slip a little and turn on).
+    #[test]
+    fn the_servo_turns_as_far_as_the_yaw_reach_says() {
+        let [(x0, x1), (y0, y1)] = START_RANGE;
+        for (x, y) in [(x0, y0), (x1, y1), ((x0 + x1) / 2.0, y1)] {
+            let mut start = Panda::ready();
+            assert!(start.place(x, y, U_TIP_HEIGHT, START_YAW));
+            let [least, most] = start.yaw_reach();
+            assert!(
+                least < START_YAW - 1.0 && most > START_YAW + 4.0,
+                "{least} {most}"
+            );
+            for (way, reach) in [(-1.0, least), (1.0, most)] {
+                let mut arm = start.clone();
+                let mut yaw = START_YAW;
+                for _ in 0..20_000 {
+                    arm.step(0.001, [0.0, 0.0, 0.5 * way]);
+                    let now = arm::yaw_of(&arm.flange());
+                    yaw += (now - yaw + PI).rem_euclid(TAU) - PI;
+                }
+                assert!(
+                    (yaw - reach).abs() < 0.15,
+                    "start ({x}, {y}), way {way}: the servo turned to {yaw}, the reach says {reach}"
+                );
+            }
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! Scene behaviour: determinism, geometry against the formulas of docs/tasks.md, physics sanity.
 
 use super::*;
+use core::f64::consts::{PI, TAU};
 use shared::task::geometry::{Basket, VTool};
 use shared::wire::state_flags;
 
@@ -585,6 +586,40 @@ fn the_scoop_fingers_stall_at_the_grip_force_limit_instead_of_passing_into_the_c
         assert!(
             unlimited_deepest > 10.0 * deepest,
             "shape {shape}: {unlimited_deepest} m"
+        );
+    }
+}
+
+/// Panda-UPush's training tool, turned at full speed each way for 20 s, stops where the arm
+/// stops from the same start (to within 0.15 rad, what the servo slips at its joint limits), and
+/// flags the stop; a tool free to turn once learned to wind round where no wrist could follow.
+#[test]
+fn the_training_tool_turns_no_further_than_the_arm() {
+    for wz in [-0.5, 0.5] {
+        let turned = [Fidelity::Kinematic, Fidelity::Arm].map(|fidelity| {
+            let mut config =
+                SceneConfig::new(Morphology::midpoint(TaskId::PandaUPush), ShapeId(0), 3)
+                    .sigma(0.0);
+            config.fidelity = fidelity;
+            let mut scene = Scene::new(config).unwrap();
+            scene.set_command(&[0.0, 0.0, wz]);
+            let mut yaw = scene.state().tool_pose[5];
+            let (mut turned, mut clipped) = (0.0, false);
+            while scene.time() < 20.0 {
+                scene.step();
+                let s = scene.state();
+                let step = s.tool_pose[5] - yaw;
+                turned += (step + PI).rem_euclid(TAU) - PI;
+                yaw = s.tool_pose[5];
+                clipped |= s.flags & state_flags::JOINT_LIMIT_CLIPPED != 0;
+            }
+            assert!(clipped, "{fidelity:?}, wz {wz}: never stopped");
+            turned
+        });
+        let [free, arm] = turned;
+        assert!(
+            free.abs() > 1.0 && (free - arm).abs() < 0.15,
+            "wz {wz}: the training tool turned {free} rad, the arm {arm} rad"
         );
     }
 }

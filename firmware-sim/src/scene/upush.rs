@@ -5,7 +5,7 @@
 use rapier3d::prelude::*;
 use shared::task::geometry::{U_HEIGHT, U_THICKNESS, U_TIP_HEIGHT, UTool};
 use shared::task::upush::{START_RANGE, START_YAW};
-use shared::wire::RobotState;
+use shared::wire::{RobotState, state_flags};
 
 use super::{Bodies, Fidelity, SceneConfig, SceneError};
 use crate::arm::panda::{self, Panda};
@@ -36,11 +36,37 @@ enum Drive {
 /// The training world's tool: its origin (the flange axis) follows the commanded planar twist,
 /// as the arm's end effector does (the authors' Panda moves its end-effector target and turns
 /// it about itself). A velocity-driven kinematic body would turn about its centre of mass
-/// instead, which in the U lies centimetres in front of the flange.
+/// instead, which in the U lies centimetres in front of the flange. Its yaw stops where the
+/// arm's joints would stop it from the start pose ([`Panda::yaw_reach`]): the authors' arm
+/// clips every joint target to its limits, and a tool free to turn learns to wind round and
+/// round, which no arm can follow.
 #[derive(Debug)]
 struct FreeTool {
+    /// `(x, y, yaw)`, the yaw unwrapped.
     pose: [f64; 3],
+    /// The twist it moved with in the last step.
     twist: [f64; 3],
+    /// The least and the most yaw the arm reaches from the start pose.
+    yaw_range: [f64; 2],
+}
+
+impl FreeTool {
+    /// Moves by the commanded twist for `dt` seconds, the yaw stopped at the arm's reach.
+    /// Returns [`state_flags::JOINT_LIMIT_CLIPPED`] when the reach stopped it.
+    fn step(&mut self, dt: f64, [vx, vy, wz]: [f64; 3]) -> u32 {
+        let [x, y, yaw] = self.pose;
+        let [least, most] = self.yaw_range;
+        let turned = yaw + wz * dt;
+        let (yaw_next, wz, flags) = if turned < least || turned > most {
+            let stop = turned.clamp(least, most);
+            (stop, (stop - yaw) / dt, state_flags::JOINT_LIMIT_CLIPPED)
+        } else {
+            (turned, wz, 0)
+        };
+        self.pose = [x + vx * dt, y + vy * dt, yaw_next];
+        self.twist = [vx, vy, wz];
+        flags
+    }
 }
 
 /// The tool's plates in the tool frame (x along the U's axis, z up, origin at the flange).
@@ -130,21 +156,22 @@ impl UPush {
         };
 
         let u = UTool::from_values(config.morphology.values());
+        let mut arm = Panda::ready();
+        // The tool's yaw is the flange's (the tool is the flange turned about its own x).
+        if !arm.place(ee[0], ee[1], U_TIP_HEIGHT, START_YAW) {
+            return Err(SceneError::Unreachable { x: ee[0], y: ee[1] });
+        }
         let (drive, tool_builder) = match config.fidelity {
             Fidelity::Kinematic | Fidelity::KinematicFine => (
                 Drive::Free(FreeTool {
                     pose: [ee[0], ee[1], START_YAW],
                     twist: [0.0; 3],
+                    yaw_range: arm.yaw_reach(),
                 }),
                 RigidBodyBuilder::kinematic_position_based()
                     .pose(free_pose([ee[0], ee[1], START_YAW])),
             ),
             Fidelity::Arm => {
-                let mut arm = Panda::ready();
-                // The tool's yaw is the flange's (the tool is the flange turned about its own x).
-                if !arm.place(ee[0], ee[1], U_TIP_HEIGHT, START_YAW) {
-                    return Err(SceneError::Unreachable { x: ee[0], y: ee[1] });
-                }
                 let pose = tool_pose_from_flange(&arm.flange());
                 (
                     Drive::Arm(arm),
@@ -197,10 +224,7 @@ impl UPush {
                 follow(tool, tool_pose_from_flange(&arm.flange()));
             }
             Drive::Free(free) => {
-                free.twist = [command[0], command[1], command[2]];
-                for (p, v) in free.pose.iter_mut().zip(free.twist) {
-                    *p += v * dt;
-                }
+                flags |= free.step(dt, [command[0], command[1], command[2]]);
                 follow(tool, free_pose(free.pose));
             }
         }
