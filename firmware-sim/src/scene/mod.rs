@@ -180,7 +180,7 @@ pub enum SceneError {
     /// The design is invalid.
     #[error(transparent)]
     Morphology(#[from] MorphologyError),
-    /// The arm cannot reach the reset pose (Panda-UPush, arm fidelity).
+    /// The arm cannot reach the reset pose (Panda-UPush, where every fidelity places the arm).
     #[error("the Panda cannot reach the reset pose ({x:.3}, {y:.3})")]
     Unreachable {
         /// Flange x, m.
