@@ -65,12 +65,13 @@ fn physics_dt(config: &SceneConfig) -> f64 {
 /// How the tool is driven. On the command line: `kinematic`, `kinematic-fine` or `arm`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Fidelity {
-    /// The tool is a velocity-driven kinematic body at the task's training step: fast, for
-    /// training.
+    /// The tool is a kinematic body that follows the command at the task's training step,
+    /// within the world's bounds only (Panda-UPush's also turns no further than the arm would):
+    /// fast, for training.
     Kinematic,
-    /// The training world's tool (a velocity-driven kinematic body, no limits) at the arm
-    /// fidelity's 1 ms physics step and policy period: a diagnostic world between the two,
-    /// which tells what of a gap between them is the step and what the robot.
+    /// The training world's tool (a kinematic body, none of the robot's speed or acceleration
+    /// limits) at the arm fidelity's 1 ms physics step and policy period: a diagnostic world
+    /// between the two, which tells what of a gap between them is the step and what the robot.
     KinematicFine,
     /// The tool rides on the simulated robot (Panda joints, scoop gripper joints), with its
     /// limits, at the 1 ms control cycle: for hardware-in-the-loop runs.
