@@ -42,11 +42,11 @@ const GOLDEN: [(&str, [&str; 5]); 4] = [
     (
         "panda-upush",
         [
-            "01435f4429ece11c7aed7589808721e5899a8352009f5983ce9cc9ba6d4c4b8f",
+            "b3dad17f17ea6dc40ff175aa195871939d3abbf5f3e1c89fddf63db57f28ae2c",
             "e37431d2a699a70a1a484ab2a1b6753b10f8204599fd5789964f7c02287ff924",
-            "6f2187f2daab9a9774b1ec508d44f74ec927f0fc229aa0abde5c9e5573d996ed",
-            "a46a9182aac8f4af6c6291b802c84da8c8518dd8436874a476a037cdcfa8d903",
-            "fee411882ae5f6ebb6e6e8672a24af220e816b75a496a455f3c3480cd47e32d4",
+            "3b04fc4d77d97aa063f37791f7f4825e8e929e64997f42fdc6f82fa799efc91f",
+            "4da79a32713c6d8c8b6415cabb29db9ac47540ccdcf471da14a775bd2c868e6c",
+            "b48df9d36084f28e7b9362bc3dab1c4ffd500ddfaf2779eaae43fd2c8226ba01",
         ],
     ),
     (

@@ -189,6 +189,12 @@ pub enum SceneError {
         /// Flange y, m.
         y: f64,
     },
+    /// No start of the object clear of the tool was drawn (Panda-UPush).
+    #[error("no start of the object clear of the tool in {draws} draws")]
+    NoClearStart {
+        /// Draws made.
+        draws: u32,
+    },
 }
 
 /// The handles every world has: the tool (its collider stands for the tool in contact checks)

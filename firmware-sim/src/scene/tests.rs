@@ -623,3 +623,38 @@ fn the_training_tool_turns_no_further_than_the_arm() {
         );
     }
 }
+
+/// No Panda-UPush episode starts with the object inside the tool: the reset draws the object
+/// again where it would (about one draw in six of the authors' ranges falls there, and rapier
+/// kept a plate inside the object for whole episodes). The deepest overlap of the first five
+/// steps stays under a millimetre (resting contact).
+#[test]
+fn no_upush_start_has_the_object_inside_the_tool() {
+    let mut rng = Rng::new(5);
+    for seed in 0..200u64 {
+        let m = random_morphology(TaskId::PandaUPush, &mut rng);
+        let mut scene = Scene::new(SceneConfig::new(m, ShapeId((seed % 5) as u8), seed)).unwrap();
+        for step in 0..5 {
+            let w = &scene.world;
+            let b = each_task!(&scene.task, t => t.bodies);
+            let (tool, object) = (
+                &w.colliders[b.tool_collider],
+                &w.colliders[b.object_collider],
+            );
+            let depth = rapier3d::parry::query::contact(
+                tool.position(),
+                tool.shape(),
+                object.position(),
+                object.shape(),
+                0.0,
+            )
+            .unwrap()
+            .map_or(0.0, |c| -c.dist);
+            assert!(
+                depth < 1e-3,
+                "seed {seed}, step {step}: the object is {depth} m inside the tool"
+            );
+            scene.step();
+        }
+    }
+}

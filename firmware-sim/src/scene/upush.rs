@@ -15,6 +15,9 @@ use super::disturbance::Applied;
 
 /// Gap between the plates' lower edge and the table, m.
 const PLATE_CLEARANCE: f64 = 0.002;
+/// Draws of the object's start before a reset gives up on finding it clear of the tool (about
+/// one draw in six falls inside it).
+const MAX_OBJECT_DRAWS: u32 = 1000;
 /// Shortest distance between goal and object at reset *(ref)*.
 const MIN_GOAL_DISTANCE: f64 = 0.1;
 
@@ -144,10 +147,59 @@ impl UPush {
             RigidBodyBuilder::fixed().translation(Vector::new(0.5, 0.0, -0.05)),
             ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(contact.floor as f32),
         );
+        let spec = config.task().spec();
+        let shape = spec.shapes[config.shape.0 as usize];
+        let h = (shape.height / 2.0) as f32;
+        let u = UTool::from_values(config.morphology.values());
+        let tool_shape = SharedShape::compound(plates(&u));
+
         // Resets *(ref)*.
         let [(x0, x1), (y0, y1)] = START_RANGE;
         let ee = [rng.uniform(x0, x1), rng.uniform(y0, y1)];
-        let obj = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
+        let mut arm = Panda::ready();
+        // The tool's yaw is the flange's (the tool is the flange turned about its own x).
+        if !arm.place(ee[0], ee[1], U_TIP_HEIGHT, START_YAW) {
+            return Err(SceneError::Unreachable { x: ee[0], y: ee[1] });
+        }
+        let (drive, tool_pose) = match config.fidelity {
+            Fidelity::Kinematic | Fidelity::KinematicFine => (
+                Drive::Free(FreeTool {
+                    pose: [ee[0], ee[1], START_YAW],
+                    twist: [0.0; 3],
+                    yaw_range: arm.yaw_reach(),
+                }),
+                free_pose([ee[0], ee[1], START_YAW]),
+            ),
+            Fidelity::Arm => {
+                let pose = tool_pose_from_flange(&arm.flange());
+                (Drive::Arm(arm), pose)
+            }
+        };
+        // The object is drawn again while it would start inside the tool (a divergence: the
+        // authors place it wherever the draw falls, and Bullet then throws it out of the plates;
+        // rapier can keep a plate inside it for the whole episode).
+        let (object_offset, object_shape) = super::standing_object(&shape, h);
+        let mut draws = 0;
+        let obj = loop {
+            draws += 1;
+            if draws > MAX_OBJECT_DRAWS {
+                return Err(SceneError::NoClearStart {
+                    draws: MAX_OBJECT_DRAWS,
+                });
+            }
+            let o = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
+            let at = Pose::translation(o[0] as f32, o[1] as f32, h) * object_offset;
+            let inside = rapier3d::parry::query::intersection_test(
+                &tool_pose,
+                tool_shape.as_ref(),
+                &at,
+                object_shape.as_ref(),
+            )
+            .is_ok_and(|i| i.intersecting);
+            if !inside {
+                break o;
+            }
+        };
         let goal = loop {
             let g = [rng.uniform(0.35, 0.55), rng.uniform(-0.3, obj[1] - 0.08)];
             if libm::hypot(g[0] - obj[0], g[1] - obj[1]) >= MIN_GOAL_DISTANCE {
@@ -155,38 +207,11 @@ impl UPush {
             }
         };
 
-        let u = UTool::from_values(config.morphology.values());
-        let mut arm = Panda::ready();
-        // The tool's yaw is the flange's (the tool is the flange turned about its own x).
-        if !arm.place(ee[0], ee[1], U_TIP_HEIGHT, START_YAW) {
-            return Err(SceneError::Unreachable { x: ee[0], y: ee[1] });
-        }
-        let (drive, tool_builder) = match config.fidelity {
-            Fidelity::Kinematic | Fidelity::KinematicFine => (
-                Drive::Free(FreeTool {
-                    pose: [ee[0], ee[1], START_YAW],
-                    twist: [0.0; 3],
-                    yaw_range: arm.yaw_reach(),
-                }),
-                RigidBodyBuilder::kinematic_position_based()
-                    .pose(free_pose([ee[0], ee[1], START_YAW])),
-            ),
-            Fidelity::Arm => {
-                let pose = tool_pose_from_flange(&arm.flange());
-                (
-                    Drive::Arm(arm),
-                    RigidBodyBuilder::kinematic_position_based().pose(pose),
-                )
-            }
-        };
         let (tool, tool_collider) = world.insert(
-            tool_builder,
-            ColliderBuilder::compound(plates(&u)).friction(contact.tool as f32),
+            RigidBodyBuilder::kinematic_position_based().pose(tool_pose),
+            ColliderBuilder::new(tool_shape).friction(contact.tool as f32),
         );
 
-        let spec = config.task().spec();
-        let shape = spec.shapes[config.shape.0 as usize];
-        let h = (shape.height / 2.0) as f32;
         let collider = super::object_collider(&shape, h);
         // The object starts unrotated *(ref)*.
         let (object, object_collider) = world.insert(
