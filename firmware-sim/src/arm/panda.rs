@@ -65,9 +65,9 @@ impl Panda {
     /// How far the flange can turn about the vertical from here, holding its position, height
     /// and pointing down, before a joint limit stops it: `[least, most]` yaw, rad, the
     /// current yaw plus the reach each way (unwrapped, so a reach can exceed half a turn). Found
-    /// by continuing [`Panda::place`] in yaw steps of [`YAW_REACH_STEP`], halved at each failure
-    /// down to [`YAW_REACH_TOLERANCE`]; the servo turns the arm through the same range to within
-    /// a tenth of a radian (the joint-limited servo lets the position slip a centimetre).
+    /// by continuing [`Panda::place`] in yaw steps of 0.05 rad, halved at each failure down to
+    /// 1 mrad; the servo turns the arm through the same range to within 0.15 rad (its
+    /// joint-limited steps let the flange slip a little and turn on).
     pub fn yaw_reach(&self) -> [f64; 2] {
         let f = self.flange();
         let p = f.translation.vector;
