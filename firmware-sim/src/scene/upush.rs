@@ -195,7 +195,8 @@ impl UPush {
                 &at,
                 object_shape.as_ref(),
             )
-            .is_ok_and(|i| i.intersecting);
+            .expect("parry tests a compound against every task shape")
+            .intersecting;
             if !inside {
                 break o;
             }
