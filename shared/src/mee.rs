@@ -8,7 +8,9 @@
 
 use libm::fabs;
 
-use crate::planar::{Placed, distance_to_segment, point_in_polygon, wholly_outside_within};
+use crate::planar::{
+    Placed, distance_to_segment, point_in_polygon, wholly_outside_within, wrap_angle,
+};
 
 use crate::task::geometry::{
     Basket, SCOOP_PLATE_THICKNESS, SCOOP_TIP_SEGMENTS, ScoopTip, U_THICKNESS, UTool, VTool,
@@ -265,16 +267,6 @@ pub fn upush(u: &UTool, shape: &ShapeSpec, rel: [f64; 2], rel_yaw: f64) -> f64 {
         }
     }
     sliding_weight(TaskId::PandaUPush, shape) * best
-}
-
-/// `a` wrapped into `(-pi, pi]`.
-fn wrap_angle(a: f64) -> f64 {
-    let w = a - core::f64::consts::TAU * libm::floor((a + PI) / core::f64::consts::TAU);
-    if w <= -PI {
-        w + core::f64::consts::TAU
-    } else {
-        w
-    }
 }
 
 /// Scoop: a rise of the cube's centre this small, m, is rounding in the heights, not a cage.

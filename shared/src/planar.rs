@@ -28,6 +28,13 @@ pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
     inside
 }
 
+/// `a` wrapped into `(-pi, pi]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    let w = a - TAU * libm::floor((a + PI) / TAU);
+    if w <= -PI { w + TAU } else { w }
+}
+
 /// Distance from `p` to the segment `a`-`b`.
 pub fn distance_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     libm::sqrt(squared_distance_to_segment(p, a, b))

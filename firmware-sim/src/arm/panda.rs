@@ -118,7 +118,6 @@ impl Panda {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use core::f64::consts::{PI, TAU};
     use shared::task::geometry::U_TIP_HEIGHT;
     use shared::task::upush::{START_RANGE, START_YAW};
 
@@ -142,7 +141,7 @@ mod tests {
                 for _ in 0..20_000 {
                     arm.step(0.001, [0.0, 0.0, 0.5 * way]);
                     let now = arm::yaw_of(&arm.flange());
-                    yaw += (now - yaw + PI).rem_euclid(TAU) - PI;
+                    yaw += shared::planar::wrap_angle(now - yaw);
                 }
                 assert!(
                     (yaw - reach).abs() < 0.15,

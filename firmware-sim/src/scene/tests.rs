@@ -1,7 +1,6 @@
 //! Scene behaviour: determinism, geometry against the formulas of docs/tasks.md, physics sanity.
 
 use super::*;
-use core::f64::consts::{PI, TAU};
 use shared::task::geometry::{Basket, VTool};
 use shared::wire::state_flags;
 
@@ -609,7 +608,7 @@ fn the_training_tool_turns_no_further_than_the_arm() {
                 scene.step();
                 let s = scene.state();
                 let step = s.tool_pose[5] - yaw;
-                turned += (step + PI).rem_euclid(TAU) - PI;
+                turned += shared::planar::wrap_angle(step);
                 yaw = s.tool_pose[5];
                 clipped |= s.flags & state_flags::JOINT_LIMIT_CLIPPED != 0;
             }
@@ -625,7 +624,7 @@ fn the_training_tool_turns_no_further_than_the_arm() {
 }
 
 /// No Panda-UPush episode starts with the object inside the tool: the reset draws the object
-/// again where it would (about one draw in six of the authors' ranges falls there, and rapier
+/// again where it would (the authors' ranges often put it there, and rapier
 /// kept a plate inside the object for whole episodes). The deepest overlap of the first five
 /// steps stays under a millimetre (resting contact).
 #[test]

@@ -15,8 +15,7 @@ use super::disturbance::Applied;
 
 /// Gap between the plates' lower edge and the table, m.
 const PLATE_CLEARANCE: f64 = 0.002;
-/// Draws of the object's start before a reset gives up on finding it clear of the tool (about
-/// one draw in six falls inside it).
+/// Draws of the object's start before a reset gives up on finding it clear of the tool.
 const MAX_OBJECT_DRAWS: u32 = 1000;
 /// Shortest distance between goal and object at reset *(ref)*.
 const MIN_GOAL_DISTANCE: f64 = 0.1;
@@ -142,12 +141,11 @@ impl UPush {
         rng: &mut Rng,
     ) -> Result<UPush, SceneError> {
         world.gravity = Vector::new(0.0, 0.0, -shared::task::GRAVITY as f32);
-        let contact = config.task().spec().contact;
+        let spec = config.task().spec();
         world.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(0.5, 0.0, -0.05)),
-            ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(contact.floor as f32),
+            ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(spec.contact.floor as f32),
         );
-        let spec = config.task().spec();
         let shape = spec.shapes[config.shape.0 as usize];
         let h = (shape.height / 2.0) as f32;
         let u = UTool::from_values(config.morphology.values());
@@ -178,7 +176,7 @@ impl UPush {
         // The object is drawn again while it would start inside the tool (a divergence: the
         // authors place it wherever the draw falls, and Bullet then throws it out of the plates;
         // rapier can keep a plate inside it for the whole episode).
-        let (object_offset, object_shape) = super::standing_object(&shape, h);
+        let collider = super::object_collider(&shape, h);
         let mut draws = 0;
         let obj = loop {
             draws += 1;
@@ -188,12 +186,12 @@ impl UPush {
                 });
             }
             let o = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
-            let at = Pose::translation(o[0] as f32, o[1] as f32, h) * object_offset;
+            let at = Pose::translation(o[0] as f32, o[1] as f32, h) * collider.position;
             let inside = rapier3d::parry::query::intersection_test(
                 &tool_pose,
                 tool_shape.as_ref(),
                 &at,
-                object_shape.as_ref(),
+                collider.shape.as_ref(),
             )
             .expect("parry tests a compound against every task shape")
             .intersecting;
@@ -210,10 +208,9 @@ impl UPush {
 
         let (tool, tool_collider) = world.insert(
             RigidBodyBuilder::kinematic_position_based().pose(tool_pose),
-            ColliderBuilder::new(tool_shape).friction(contact.tool as f32),
+            ColliderBuilder::new(tool_shape).friction(spec.contact.tool as f32),
         );
 
-        let collider = super::object_collider(&shape, h);
         // The object starts unrotated *(ref)*.
         let (object, object_collider) = world.insert(
             RigidBodyBuilder::dynamic()
