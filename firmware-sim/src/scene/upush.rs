@@ -177,28 +177,23 @@ impl UPush {
         // authors place it wherever the draw falls, and Bullet then throws it out of the plates;
         // rapier can keep a plate inside it for the whole episode).
         let collider = super::object_collider(&shape, h);
-        let mut draws = 0;
-        let obj = loop {
-            draws += 1;
-            if draws > MAX_OBJECT_DRAWS {
-                return Err(SceneError::NoClearStart {
-                    draws: MAX_OBJECT_DRAWS,
-                });
-            }
-            let o = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
-            let at = Pose::translation(o[0] as f32, o[1] as f32, h) * collider.position;
-            let inside = rapier3d::parry::query::intersection_test(
-                &tool_pose,
-                tool_shape.as_ref(),
-                &at,
-                collider.shape.as_ref(),
-            )
-            .expect("parry tests a compound against every task shape")
-            .intersecting;
-            if !inside {
-                break o;
-            }
-        };
+        let obj = (0..MAX_OBJECT_DRAWS)
+            .find_map(|_| {
+                let o = [rng.uniform(0.35, 0.55), rng.uniform(-0.1, ee[1] - 0.05)];
+                let at = Pose::translation(o[0] as f32, o[1] as f32, h) * collider.position;
+                let inside = rapier3d::parry::query::intersection_test(
+                    &tool_pose,
+                    tool_shape.as_ref(),
+                    &at,
+                    collider.shape.as_ref(),
+                )
+                .expect("parry tests a compound against every task shape")
+                .intersecting;
+                (!inside).then_some(o)
+            })
+            .ok_or(SceneError::NoClearStart {
+                draws: MAX_OBJECT_DRAWS,
+            })?;
         let goal = loop {
             let g = [rng.uniform(0.35, 0.55), rng.uniform(-0.3, obj[1] - 0.08)];
             if libm::hypot(g[0] - obj[0], g[1] - obj[1]) >= MIN_GOAL_DISTANCE {
