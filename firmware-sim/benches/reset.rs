@@ -70,9 +70,12 @@ fn upush_arm(c: &mut Criterion) {
                     k = (k + 1) % placed.len();
                     placed[k].clone()
                 },
-                |arm| match unlimited {
-                    true => arm.step_unlimited(dt, black_box(command)),
-                    false => arm.step(dt, black_box(command)),
+                |arm| {
+                    if unlimited {
+                        arm.step_unlimited(dt, black_box(command))
+                    } else {
+                        arm.step(dt, black_box(command))
+                    }
                 },
                 BatchSize::SmallInput,
             )

@@ -611,9 +611,10 @@ fn the_training_tool_turns_no_further_than_the_arm() {
                 let mut yaw = scene.state().tool_pose[5];
                 let (mut turned, mut clipped) = (0.0, false);
                 while scene.time() < 25.0 {
-                    let command = match scene.time() < 5.0 {
-                        true => [slide[0], slide[1], 0.0],
-                        false => [0.0, 0.0, wz],
+                    let command = if scene.time() < 5.0 {
+                        [slide[0], slide[1], 0.0]
+                    } else {
+                        [0.0, 0.0, wz]
                     };
                     scene.set_command(&command);
                     scene.step();
