@@ -1,6 +1,6 @@
 //! `evaluate --shard I/N` and `merge`: the merged shards equal the unsharded evaluation bit for
 //! bit, for the float policy (its mean and sampled actions) and for a blob on the HIL control
-//! path; incomplete or mixed shard sets are refused.
+//! path; incomplete or mixed shard sets are refused. And which episodes a sweep runs.
 
 mod common;
 
@@ -214,6 +214,49 @@ fn merged_sweep_shards_equal_the_whole_sweep() {
     );
     let err = fails(&["merge", s(&files[0])]);
     assert!(err.contains("shards missing: 1/2"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_policy_seeds_sweep_runs_episodes_of_its_own() {
+    let (dir, ckpt) = common::tiny_policy("sweep-seed", 3);
+    let sweep = |seed: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "--task",
+            "vpush",
+            "--policy",
+            s(&ckpt),
+            "--sigmas",
+            "0,0.5",
+            "--episodes",
+            "4",
+            "--json",
+        ];
+        args.extend(seed);
+        ok(&args)
+    };
+    let three = sweep(&["--policy-seed", "3"]);
+    assert_eq!(three, sweep(&["--seed", "12348"]), "seed 12345 + 3");
+    assert_ne!(three, sweep(&["--policy-seed", "4"]));
+    assert_ne!(
+        three,
+        sweep(&[]),
+        "--seed 12345, the default, runs other episodes"
+    );
+    assert_eq!(sweep(&[]), sweep(&["--policy-seed", "0"]));
+    let err = fails(&[
+        "sweep",
+        "--task",
+        "vpush",
+        "--policy",
+        s(&ckpt),
+        "--seed",
+        "1",
+        "--policy-seed",
+        "1",
+    ]);
+    assert!(err.contains("--policy-seed"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -38,8 +38,12 @@ pub struct SweepArgs {
     #[arg(long)]
     pub horizon: Option<u32>,
     /// Seed of the episodes (the same episodes at every sigma).
-    #[arg(long, default_value_t = 12345)]
+    #[arg(long, default_value_t = crate::workflow::sweep::SEED)]
     pub seed: u64,
+    /// Run the episodes the paper comparison sweeps the policy trained on seed N with (seed
+    /// 12345 + N, so every policy seed has starts of its own), in place of --seed.
+    #[arg(long, value_name = "N", conflicts_with = "seed")]
+    pub policy_seed: Option<u64>,
     /// World fidelity: kinematic (training world), kinematic-fine (its tool at the 1 ms step) or
     /// arm (with --blob: the HIL control path).
     #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
@@ -76,7 +80,9 @@ pub fn run(a: SweepArgs, out: &mut impl Write) -> Result<Vec<SweepPoint>, String
         sigmas: a.sigmas.clone(),
         episodes: a.episodes,
         horizon: a.horizon,
-        seed: a.seed,
+        seed: a
+            .policy_seed
+            .map_or(a.seed, crate::workflow::sweep::policy_seed_sweep),
         fidelity: a.fidelity,
         shard: a.shard,
         sampling: crate::eval::Sampling::from_flag(a.stochastic),

@@ -105,8 +105,11 @@ pub const POLICIES: &str = "policies";
 pub const TABLE: &str = "table";
 /// The same table with the mean action, as the runtime runs the blob.
 pub const TABLE_MEAN: &str = "table-mean";
-/// Each policy's sweep at the paper's sigmas with sampled actions, in its training folder.
-pub const PAPER_SWEEP: &str = "sweep-paper.csv";
+/// Each policy's sweep at the paper's sigmas with sampled actions, on its policy seed's own
+/// episodes (`workflow::sweep::policy_seed_sweep`), in its training folder. (Until 2026-12-25
+/// every seed's sweep ran the same episodes, into `sweep-paper.csv`: a new name, so that such a
+/// sweep is never taken for one of these.)
+pub const PAPER_SWEEP: &str = "sweep-paper-per-seed.csv";
 /// The comparison's pooled sweep figure (`figures/sweep4.{svg,png}`) and training curves
 /// (`figures/curves.{svg,png,csv}`), without extension.
 pub const SWEEP4_FIGURE: &str = "sweep4";

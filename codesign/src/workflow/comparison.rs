@@ -58,8 +58,6 @@ impl ComparisonSpend {
 /// The seed the tables' searches start from (`codesign table`'s default), so that `codesign
 /// table` over the same policies runs the same searches.
 pub const TABLE_SEED: u64 = 0;
-/// The seed of the policies' sweeps (`codesign sweep`'s default).
-pub const SWEEP_SEED: u64 = 12345;
 
 /// One training of the comparison.
 #[derive(Clone, Debug)]
@@ -149,7 +147,7 @@ fn sweep_one(a: &Pipeline, spend: &ComparisonSpend, p: &Planned) -> Result<()> {
         sigmas: None,
         episodes: spend.sweep_episodes,
         horizon: None,
-        seed: SWEEP_SEED,
+        seed: sweep::policy_seed_sweep(p.seed),
         fidelity: firmware_sim::Fidelity::Kinematic,
         shard: None,
         sampling: Sampling::Stochastic,

@@ -14,6 +14,19 @@ use crate::runs::sweep::SweepPoint;
 use crate::shard::shard_indices;
 use crate::workflow::evaluate::{self, Evaluated, Evaluation};
 
+/// The seed of a sweep's episodes unless one is given (`codesign sweep --seed`).
+pub const SEED: u64 = 12345;
+
+/// The seed of the paper comparison's sweep of the policy trained on `policy_seed`
+/// (`codesign sweep --policy-seed`, `codesign pipeline --budget paper`, `docs/paper-sweeps.sh`):
+/// [`SEED`] plus the policy seed. Every policy seed's sweep runs episodes of its own, as every
+/// rollout of the authors' sweep has its own start, so a point pooled over five seeds is five
+/// sets of starts, not one set five times; the conditions trained on one seed share that seed's
+/// episodes, so their curves stay paired.
+pub fn policy_seed_sweep(policy_seed: u64) -> u64 {
+    SEED.wrapping_add(policy_seed)
+}
+
 /// One sweep: the policy (a checkpoint or a blob), the sigmas, and which episodes.
 #[derive(Clone, Debug)]
 pub struct Sweep {
