@@ -66,6 +66,37 @@ fn optimize_writes_resumes_refuses_and_feeds_export() {
     ]);
     assert!(e.contains("the policy is for vpush"), "{e}");
 
+    // A state saved before the caging weight was (2026-12-25) resumes with MTBO's, which it
+    // was made with: the same best.json. A BO search saved with the lambda BO had before is
+    // refused: it would go on under another rule than a new search.
+    let edit_state = |dir: &Path, change: &dyn Fn(&mut serde_json::Value)| {
+        let path = dir.join("state.json");
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        change(&mut v);
+        std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    };
+    edit_state(&opt, &|v| {
+        assert_eq!(v["caging_weight"], 1.0, "VPush's w' is saved");
+        v.as_object_mut().unwrap().remove("caging_weight");
+    });
+    ok(&refs(&args(&opt, "mtbo", &["--resume"])));
+    assert_eq!(std::fs::read(opt.join("best.json")).unwrap(), best);
+    let bo = dir.join("bo");
+    ok(&refs(&args(&bo, "bo", &[])));
+    edit_state(&bo, &|v| {
+        assert_eq!(
+            v["search"]["config"]["ucb_lambda"], 200.0,
+            "the authors' BO lambda"
+        );
+        v["search"]["config"]["ucb_lambda"] = 1.0.into();
+    });
+    let e = fails(&refs(&args(&bo, "bo", &["--resume"])));
+    assert!(
+        e.contains("another acquisition lambda (1, where bo now explores with 200)"),
+        "{e}"
+    );
+
     // GA and BO evaluate every shape per design.
     let ga = dir.join("ga");
     ok(&refs(&args(&ga, "ga", &[])));

@@ -8,8 +8,9 @@
 //!   evaluates the one pair of largest UCB `mu + lambda sigma`; the recommended design is
 //!   `argmax_d mean_h mu(d, h)`.
 //! - **BO**: one GP over `d` of `mean_h f(d, h)`; each query evaluates every shape. The paper
-//!   minimises `-f` with LCB `mu_{-f} - lambda sigma`, which is UCB on `f`: the same rule here.
-//!   The recommendation is `argmax_d mu(d)`.
+//!   minimises `-f` with LCB `mu_{-f} - lambda sigma`, which is UCB on `f`: the same rule here,
+//!   with the authors' exploration weight, lambda = 200 (their `optimizer/bo.py`), at which the
+//!   search is all but pure exploration. The recommendation is `argmax_d mu(d)`.
 //! - **GA**: a population of [`OptConfig::population`] designs, each evaluated on every shape;
 //!   the next generation keeps the best individual and fills up with children of two
 //!   roulette-selected (fitness-proportional) parents by single-point crossover, each gene then
@@ -52,6 +53,10 @@ use shared::rng::derive_seed;
 /// RMS distance per unit-cube coordinate below which MTBO and BO do not query a design again
 /// (on the same shape, for MTBO).
 pub const REPEAT_DISTANCE: f64 = 0.01;
+
+/// BO's exploration weight, the authors' (`optimizer/bo.py`: GPyOpt's LCB with
+/// `exploration_weight=200`).
+pub const BO_LAMBDA: f64 = 200.0;
 
 /// RMS distance per unit-cube coordinate within which recommendations count as converged.
 pub const CONVERGED_DISTANCE: f64 = 0.05;
@@ -211,7 +216,7 @@ pub struct OptConfig {
     pub seed: u64,
     /// Random queries before the first GP fit (MTBO, BO).
     pub initial: usize,
-    /// UCB's `lambda`.
+    /// UCB's `lambda` (MTBO, BO).
     pub ucb_lambda: f64,
     /// GP fitting.
     pub gp: GpConfig,
@@ -224,15 +229,19 @@ pub struct OptConfig {
 }
 
 impl OptConfig {
-    /// The paper's settings for `method` (docs/tasks.md): one initial random point, UCB lambda 1,
-    /// ICM rank 1; GA population 4, mutation rate 0.1.
+    /// The paper's settings for `method`, the authors' where it is silent (docs/tasks.md): one
+    /// initial random point, UCB lambda 1 for MTBO and 200 for BO, ICM rank 1; GA population
+    /// 4, mutation rate 0.1.
     pub fn new(method: Method, iterations: usize, seed: u64) -> OptConfig {
         OptConfig {
             method,
             iterations,
             seed,
             initial: 1,
-            ucb_lambda: 1.0,
+            ucb_lambda: match method {
+                Method::Bo => BO_LAMBDA,
+                Method::Mtbo | Method::Ga | Method::Random => 1.0,
+            },
             gp: GpConfig::default(),
             search: SearchConfig::default(),
             population: 4,

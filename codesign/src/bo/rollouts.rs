@@ -1,7 +1,7 @@
 //! The real objective: a design and a shape scored by rollouts of the trained universal policy
-//! as the authors score it (`optimizer/mtbo.py`), `f(d, h) = success + w' caging` with the task's
-//! `w'` ([`shared::task::TaskSpec::score_mee_weight`]) and the episodes' mean caging score
-//! ([`crate::eval::CagingScore`]), or `f = success` without MEE.
+//! as the authors score it (`optimizer/mtbo.py`, `bo.py`, `ga.py`), `f(d, h) = success + w'
+//! caging` with the task's `w'` for the method ([`caging_weight`]) and the episodes' mean caging
+//! score ([`crate::eval::CagingScore`]), or `f = success` without MEE.
 
 use shared::task::{Morphology, ShapeId, TaskId};
 
@@ -25,6 +25,20 @@ pub fn test_episodes(method: Method) -> usize {
     match method {
         Method::Mtbo => 25,
         Method::Bo | Method::Ga | Method::Random => 20,
+    }
+}
+
+/// The weight `w'` of the caging score in `method`'s score of a design: the task's
+/// [`shared::task::TaskSpec::score_mee_weight`] for MTBO,
+/// [`shared::task::TaskSpec::baseline_score_mee_weight`] for BO, GA and random search (as the
+/// authors' `bo.py` and `ga.py`); 0 without MEE (the authors weigh the caging score by 0 for a
+/// policy trained without it).
+pub fn caging_weight(task: TaskId, method: Method, with_mee: bool) -> f64 {
+    let spec = task.spec();
+    match (with_mee, method) {
+        (false, _) => 0.0,
+        (true, Method::Mtbo) => spec.score_mee_weight,
+        (true, Method::Bo | Method::Ga | Method::Random) => spec.baseline_score_mee_weight,
     }
 }
 
@@ -58,31 +72,11 @@ pub struct RolloutObjective<'a> {
     pub world: TaskEnvConfig,
     /// Episodes per query.
     pub episodes: usize,
-    /// Weight `w'` of the caging score (0 without MEE).
+    /// Weight `w'` of the caging score (0 without MEE; [`caging_weight`]).
     pub caging_weight: f64,
 }
 
-impl<'a> RolloutObjective<'a> {
-    /// The objective of `task` with its score weight, or success alone when `with_mee` is false.
-    pub fn new(
-        policy: &'a dyn Policy,
-        world: TaskEnvConfig,
-        episodes: usize,
-        with_mee: bool,
-    ) -> RolloutObjective<'a> {
-        let caging_weight = if with_mee {
-            world.task.spec().score_mee_weight
-        } else {
-            0.0
-        };
-        RolloutObjective {
-            policy,
-            world,
-            episodes,
-            caging_weight,
-        }
-    }
-
+impl RolloutObjective<'_> {
     fn task(&self) -> TaskId {
         self.world.task
     }

@@ -219,3 +219,17 @@ fn searches_do_not_depend_on_the_number_of_threads() {
     };
     assert_eq!(run(1), run(2));
 }
+
+#[test]
+fn each_method_weighs_the_caging_score_as_the_authors_do() {
+    use super::rollouts::caging_weight;
+    use shared::task::TaskId;
+    assert_eq!(caging_weight(TaskId::PandaUPush, Method::Mtbo, true), 0.15);
+    for method in [Method::Bo, Method::Ga] {
+        assert_eq!(caging_weight(TaskId::PandaUPush, method, true), 0.3);
+        assert_eq!(caging_weight(TaskId::Catch, method, true), 0.1);
+        assert_eq!(caging_weight(TaskId::PandaUPush, method, false), 0.0);
+    }
+    assert_eq!(OptConfig::new(Method::Bo, 1, 0).ucb_lambda, BO_LAMBDA);
+    assert_eq!(OptConfig::new(Method::Mtbo, 1, 0).ucb_lambda, 1.0);
+}

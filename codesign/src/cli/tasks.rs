@@ -84,8 +84,12 @@ fn write_text(s: &TaskSpec, out: &mut impl Write) -> std::io::Result<()> {
     )?;
     writeln!(
         out,
-        "  reward: w_E {} (0 is the w/o-MEE ablation), r_suc {}; design score success + {} x caging, {} search iterations",
-        s.mee_reward_weight, s.success_reward, s.score_mee_weight, s.design_iterations
+        "  reward: w_E {} (0 is the w/o-MEE ablation), r_suc {}; design score success + {} x caging (BO, GA: {} x), {} search iterations",
+        s.mee_reward_weight,
+        s.success_reward,
+        s.score_mee_weight,
+        s.baseline_score_mee_weight,
+        s.design_iterations
     )?;
     writeln!(out)
 }
@@ -132,6 +136,7 @@ fn to_json(s: &TaskSpec) -> Value {
         "mee_reward_weight": s.mee_reward_weight,
         "success_reward": s.success_reward,
         "score_mee_weight": s.score_mee_weight,
+        "baseline_score_mee_weight": s.baseline_score_mee_weight,
         "design_iterations": s.design_iterations,
     })
 }

@@ -41,6 +41,11 @@ pub struct OptimizeRun {
     /// authors' form (and before sampling existed) fails to load instead of resuming under
     /// another score.
     pub sampling: crate::eval::Sampling,
+    /// The weight `w'` of the caging score (`bo::rollouts::caging_weight`; 0 without MEE).
+    /// Absent from a state saved before BO and GA took the authors' weight for Panda-UPush
+    /// (2026-12-25), when every method scored with MTBO's: [`OptimizeRun::caging_weight`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub caging_weight: Option<f64>,
     /// The search.
     pub search: OptState,
 }
@@ -100,6 +105,16 @@ impl OptimizeRun {
         self.task
             .parse()
             .map_err(|_| UnknownTaskField(self.task.clone()))
+    }
+
+    /// The weight `w'` the search scores with: the one saved, or for a state saved without one,
+    /// the one it was made with (MTBO's weight for `task`, 0 without MEE).
+    pub fn caging_weight(&self, task: TaskId) -> f64 {
+        match (self.caging_weight, self.with_mee) {
+            (Some(w), _) => w,
+            (None, true) => task.spec().score_mee_weight,
+            (None, false) => 0.0,
+        }
     }
 }
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use shared::rng::derive_seed;
 use shared::task::{Morphology, TaskId};
 
-use crate::bo::rollouts::{RolloutObjective, design_values};
+use crate::bo::rollouts::{RolloutObjective, caging_weight, design_values};
 use crate::bo::{Method, OptConfig, OptState};
 use crate::env::task::TaskEnvConfig;
 use crate::error::{Error, Result};
@@ -141,6 +141,24 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
         {
             return Err(mismatch("seed, sigma, episodes, MEE setting or sampling"));
         }
+        // A search made before its method's weight or lambda became the authors' (2026-12-25)
+        // would go on under another rule than a new one.
+        if run.caging_weight(task) != caging_weight(task, a.method, !a.no_mee) {
+            return Err(mismatch(&format!(
+                "caging weight w' ({}, where {} now scores {} with {})",
+                run.caging_weight(task),
+                a.method,
+                task,
+                caging_weight(task, a.method, !a.no_mee)
+            )));
+        }
+        let lambda = OptConfig::new(a.method, 1, a.seed).ucb_lambda;
+        if run.search.config.ucb_lambda != lambda {
+            return Err(mismatch(&format!(
+                "acquisition lambda ({}, where {} now explores with {lambda})",
+                run.search.config.ucb_lambda, a.method
+            )));
+        }
         run
     } else {
         if state_path.exists() {
@@ -166,6 +184,7 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
             episodes: a.episodes,
             with_mee: !a.no_mee,
             sampling: a.sampling,
+            caging_weight: Some(caging_weight(task, a.method, !a.no_mee)),
             search,
         }
     };
@@ -213,7 +232,12 @@ pub fn run_shard(a: &Search) -> Result<GaShard> {
     let state = read_bounded(&state_path, 256 << 20, "optimisation state")?;
     let policy = FloatPolicy::of(&s.checkpoint, s.run.sampling);
     let world = rollout_world(s.task, &s.checkpoint, s.sigma);
-    let objective = RolloutObjective::new(&policy, world, s.run.episodes, s.run.with_mee);
+    let objective = RolloutObjective {
+        policy: &policy,
+        world,
+        episodes: s.run.episodes,
+        caging_weight: s.run.caging_weight(s.task),
+    };
     let queries = s.run.search.run_pending(&objective, shard)?;
     let line = GaShard {
         ga_generation: s.run.search.iterations.len(),
@@ -288,7 +312,12 @@ pub fn merge_generation(dir: &Path, shards: &[(&Path, GaShard)]) -> Result<serde
     let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
     let policy = FloatPolicy::of(&c, run.sampling);
     let world = rollout_world(task, &c, run.sigma);
-    let objective = RolloutObjective::new(&policy, world, run.episodes, run.with_mee);
+    let objective = RolloutObjective {
+        policy: &policy,
+        world,
+        episodes: run.episodes,
+        caging_weight: run.caging_weight(task),
+    };
     let it = run.search.advance(&objective, queries)?;
     let (values, best_value, rollouts_total) = (
         design_values(task, &it.best_design),
@@ -326,7 +355,12 @@ pub fn run(a: &Search) -> Result<Best> {
     } = setup(a, a.resume)?;
     let world = rollout_world(task, &c, sigma);
     let policy = FloatPolicy::of(&c, run.sampling);
-    let objective = RolloutObjective::new(&policy, world.clone(), a.episodes, run.with_mee);
+    let objective = RolloutObjective {
+        policy: &policy,
+        world: world.clone(),
+        episodes: a.episodes,
+        caging_weight: run.caging_weight(task),
+    };
     let bar = Progress::new(
         "optimize",
         run.search.config.iterations as u64,

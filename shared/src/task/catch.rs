@@ -47,6 +47,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     mee_reward_weight: 0.25,
     success_reward: 100.0,
     score_mee_weight: 0.1,
+    baseline_score_mee_weight: 0.1,
     design_iterations: 50,
 };
 

@@ -226,8 +226,11 @@ pub struct TaskSpec {
     /// Weight `w'` of the caging score in the upper-level score of a design,
     /// `f = success + w' caging` *(ref)*, where an episode's caging score is the mean, over the
     /// steps in which the object is caged, of the reward's MEE term in the authors' units
-    /// (`codesign`'s `Rules::mee_term`).
+    /// (`codesign`'s `Rules::mee_term`). MTBO's weight (the authors' `optimizer/mtbo.py`).
     pub score_mee_weight: f64,
+    /// The weight `w'` of BO's and GA's searches (the authors' `optimizer/bo.py` and `ga.py`):
+    /// MTBO's, but for Panda-UPush, whose baselines weigh the caging score twice as much.
+    pub baseline_score_mee_weight: f64,
     /// Iterations of the upper-level search *(ref)*: about 50, 30 for Scoop.
     pub design_iterations: u32,
 }
@@ -311,10 +314,14 @@ mod tests {
     fn score_weights_are_those_of_the_reference() {
         // The authors' weights of the caging score: 0.1 Catch, 1.0 VPush, 0.15 Panda-UPush;
         // Scoop's term is not theirs (see scoop.rs), so neither is its weight.
-        let w = |t: TaskId| t.spec().score_mee_weight;
-        assert_eq!(w(TaskId::Catch), 0.1);
-        assert_eq!(w(TaskId::VPush), 1.0);
-        assert_eq!(w(TaskId::PandaUPush), 0.15);
-        assert_eq!(w(TaskId::Scoop), 5.0);
+        // BO and GA weigh Panda-UPush's by 0.3 (their bo.py and ga.py), the others as MTBO.
+        let w = |t: TaskId| {
+            let s = t.spec();
+            (s.score_mee_weight, s.baseline_score_mee_weight)
+        };
+        assert_eq!(w(TaskId::Catch), (0.1, 0.1));
+        assert_eq!(w(TaskId::VPush), (1.0, 1.0));
+        assert_eq!(w(TaskId::PandaUPush), (0.15, 0.3));
+        assert_eq!(w(TaskId::Scoop), (5.0, 5.0));
     }
 }

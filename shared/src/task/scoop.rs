@@ -66,6 +66,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     // no conversion; ours keeps its role by scoring a cube cradled 2 cm below the rim
     // (0.1 kg x 9.81 x 0.02 = 0.0196 J) at 0.1.
     score_mee_weight: 5.0,
+    baseline_score_mee_weight: 5.0,
     design_iterations: 30,
 };
 

@@ -63,6 +63,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     mee_reward_weight: 5.0,
     success_reward: 100.0,
     score_mee_weight: 0.15,
+    baseline_score_mee_weight: 0.3,
     design_iterations: 50,
 };
 

@@ -49,6 +49,7 @@ pub(super) static SPEC: TaskSpec = TaskSpec {
     mee_reward_weight: 1.0,
     success_reward: 100.0,
     score_mee_weight: 1.0,
+    baseline_score_mee_weight: 1.0,
     design_iterations: 50,
 };
 
