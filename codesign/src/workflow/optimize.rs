@@ -99,6 +99,21 @@ fn rollout_world(
     }
 }
 
+/// The rollouts that score the run's queries: its episodes and caging weight.
+fn objective<'a>(
+    policy: &'a FloatPolicy,
+    world: TaskEnvConfig,
+    run: &OptimizeRun,
+) -> RolloutObjective<'a> {
+    let task = world.task;
+    RolloutObjective {
+        policy,
+        world,
+        episodes: run.episodes,
+        caging_weight: run.caging_weight(task),
+    }
+}
+
 /// Checks the arguments, and makes the search (or reads it from `--out` when `resume`).
 fn setup(a: &Search, resume: bool) -> Result<Setup> {
     let (c, task, policy_crc32) = load_policy(&a.policy, Some(a.task), None)?;
@@ -143,13 +158,12 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
         }
         // A search made before its method's weight or lambda became the authors' (2026-12-25)
         // would go on under another rule than a new one.
-        if run.caging_weight(task) != caging_weight(task, a.method, !a.no_mee) {
+        let weight = caging_weight(task, a.method, !a.no_mee);
+        if run.caging_weight(task) != weight {
             return Err(mismatch(&format!(
-                "caging weight w' ({}, where {} now scores {} with {})",
+                "caging weight w' ({}, where {} now scores {task} with {weight})",
                 run.caging_weight(task),
-                a.method,
-                task,
-                caging_weight(task, a.method, !a.no_mee)
+                a.method
             )));
         }
         let lambda = OptConfig::new(a.method, 1, a.seed).ucb_lambda;
@@ -232,12 +246,7 @@ pub fn run_shard(a: &Search) -> Result<GaShard> {
     let state = read_bounded(&state_path, 256 << 20, "optimisation state")?;
     let policy = FloatPolicy::of(&s.checkpoint, s.run.sampling);
     let world = rollout_world(s.task, &s.checkpoint, s.sigma);
-    let objective = RolloutObjective {
-        policy: &policy,
-        world,
-        episodes: s.run.episodes,
-        caging_weight: s.run.caging_weight(s.task),
-    };
+    let objective = objective(&policy, world, &s.run);
     let queries = s.run.search.run_pending(&objective, shard)?;
     let line = GaShard {
         ga_generation: s.run.search.iterations.len(),
@@ -312,12 +321,7 @@ pub fn merge_generation(dir: &Path, shards: &[(&Path, GaShard)]) -> Result<serde
     let (c, _, _) = load_policy(Path::new(&run.policy), Some(task), Some(run.policy_crc32))?;
     let policy = FloatPolicy::of(&c, run.sampling);
     let world = rollout_world(task, &c, run.sigma);
-    let objective = RolloutObjective {
-        policy: &policy,
-        world,
-        episodes: run.episodes,
-        caging_weight: run.caging_weight(task),
-    };
+    let objective = objective(&policy, world, &run);
     let it = run.search.advance(&objective, queries)?;
     let (values, best_value, rollouts_total) = (
         design_values(task, &it.best_design),
@@ -355,12 +359,7 @@ pub fn run(a: &Search) -> Result<Best> {
     } = setup(a, a.resume)?;
     let world = rollout_world(task, &c, sigma);
     let policy = FloatPolicy::of(&c, run.sampling);
-    let objective = RolloutObjective {
-        policy: &policy,
-        world: world.clone(),
-        episodes: a.episodes,
-        caging_weight: run.caging_weight(task),
-    };
+    let objective = objective(&policy, world.clone(), &run);
     let bar = Progress::new(
         "optimize",
         run.search.config.iterations as u64,
