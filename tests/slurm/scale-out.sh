@@ -111,7 +111,7 @@ for job in $jobs; do
 done
 [ -e runs/paper-catch/comparison.md ] || fail "the assembling job wrote no comparison.md"
 c pipeline --budget paper --task catch --seeds 1,2 --out paper-whole --quiet "${pflags[@]}" >/dev/null
-for f in table/table.json table-mean/table.json figures/curves.csv policies/nomee-nodist-s2/sweep-paper.csv; do
+for f in table/table.json table-mean/table.json figures/curves.csv policies/nomee-nodist-s2/sweep-paper-per-seed.csv; do
     sed "s|runs/paper-catch/|OUT/|g" "runs/paper-catch/$f" > sharded.out
     sed "s|paper-whole/|OUT/|g" "paper-whole/$f" > whole.out
     same sharded.out whole.out
