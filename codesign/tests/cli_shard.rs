@@ -170,20 +170,25 @@ fn a_train_shard_trains_its_seeds_exactly_as_single_runs_do() {
     assert!(e.contains("--seeds"), "{e}");
 }
 
-#[test]
-fn merged_sweep_shards_equal_the_whole_sweep() {
-    let (dir, ckpt) = common::tiny_policy("sweep-shard", 3);
-    let base = [
+/// `codesign sweep` of a VPush policy at the sigmas, so many episodes each.
+fn sweep_args<'a>(ckpt: &'a std::path::Path, sigmas: &'a str, episodes: &'a str) -> Vec<&'a str> {
+    vec![
         "sweep",
         "--task",
         "vpush",
         "--policy",
-        s(&ckpt),
+        s(ckpt),
         "--sigmas",
-        "0,0.5,0.9",
+        sigmas,
         "--episodes",
-        "5",
-    ];
+        episodes,
+    ]
+}
+
+#[test]
+fn merged_sweep_shards_equal_the_whole_sweep() {
+    let (dir, ckpt) = common::tiny_policy("sweep-shard", 3);
+    let base = sweep_args(&ckpt, "0,0.5,0.9", "5");
     let (whole_csv, merged_csv) = (dir.join("whole.csv"), dir.join("merged.csv"));
     let mut whole = base.to_vec();
     whole.extend(["--json", "--csv", s(&whole_csv)]);
@@ -221,18 +226,8 @@ fn merged_sweep_shards_equal_the_whole_sweep() {
 fn a_policy_seeds_sweep_runs_episodes_of_its_own() {
     let (dir, ckpt) = common::tiny_policy("sweep-seed", 3);
     let sweep = |seed: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            "--task",
-            "vpush",
-            "--policy",
-            s(&ckpt),
-            "--sigmas",
-            "0,0.5",
-            "--episodes",
-            "4",
-            "--json",
-        ];
+        let mut args = sweep_args(&ckpt, "0,0.5", "4");
+        args.push("--json");
         args.extend(seed);
         ok(&args)
     };

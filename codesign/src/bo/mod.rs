@@ -172,6 +172,15 @@ impl Method {
     /// Every method, in the order of the paper's table (random last).
     pub const ALL: [Method; 4] = [Method::Mtbo, Method::Bo, Method::Ga, Method::Random];
 
+    /// The UCB `lambda` a new search of this method explores with: 1 for MTBO (and the methods
+    /// without an acquisition), the authors' [`BO_LAMBDA`] for BO.
+    pub fn ucb_lambda(self) -> f64 {
+        match self {
+            Method::Bo => BO_LAMBDA,
+            Method::Mtbo | Method::Ga | Method::Random => 1.0,
+        }
+    }
+
     /// The CLI name.
     pub fn name(self) -> &'static str {
         match self {
@@ -238,10 +247,7 @@ impl OptConfig {
             iterations,
             seed,
             initial: 1,
-            ucb_lambda: match method {
-                Method::Bo => BO_LAMBDA,
-                Method::Mtbo | Method::Ga | Method::Random => 1.0,
-            },
+            ucb_lambda: method.ucb_lambda(),
             gp: GpConfig::default(),
             search: SearchConfig::default(),
             population: 4,

@@ -166,7 +166,7 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
                 a.method
             )));
         }
-        let lambda = OptConfig::new(a.method, 1, a.seed).ucb_lambda;
+        let lambda = a.method.ucb_lambda();
         if run.search.config.ucb_lambda != lambda {
             return Err(mismatch(&format!(
                 "acquisition lambda ({}, where {} now explores with {lambda})",
