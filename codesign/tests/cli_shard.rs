@@ -240,17 +240,9 @@ fn a_policy_seeds_sweep_runs_episodes_of_its_own() {
         "--seed 12345, the default, runs other episodes"
     );
     assert_eq!(sweep(&[]), sweep(&["--policy-seed", "0"]));
-    let err = fails(&[
-        "sweep",
-        "--task",
-        "vpush",
-        "--policy",
-        s(&ckpt),
-        "--seed",
-        "1",
-        "--policy-seed",
-        "1",
-    ]);
+    let mut both = sweep_args(&ckpt, "0", "1");
+    both.extend(["--seed", "1", "--policy-seed", "1"]);
+    let err = fails(&both);
     assert!(err.contains("--policy-seed"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

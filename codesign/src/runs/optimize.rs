@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use shared::task::{Morphology, TaskId};
 
-use crate::bo::rollouts::design_values;
+use crate::bo::rollouts::{caging_weight, design_values};
 use crate::bo::{Method, OptState};
 use crate::error::{Error, Result};
 use crate::eval::EvalResult;
@@ -108,13 +108,10 @@ impl OptimizeRun {
     }
 
     /// The weight `w'` the search scores with: the one saved, or for a state saved without one,
-    /// the one it was made with (MTBO's weight for `task`, 0 without MEE).
+    /// the one it was made with (every method's was MTBO's then).
     pub fn caging_weight(&self, task: TaskId) -> f64 {
-        match (self.caging_weight, self.with_mee) {
-            (Some(w), _) => w,
-            (None, true) => task.spec().score_mee_weight,
-            (None, false) => 0.0,
-        }
+        self.caging_weight
+            .unwrap_or_else(|| caging_weight(task, Method::Mtbo, self.with_mee))
     }
 }
 

@@ -158,11 +158,13 @@ fn setup(a: &Search, resume: bool) -> Result<Setup> {
         }
         // A search made before its method's weight or lambda became the authors' (2026-12-25)
         // would go on under another rule than a new one.
-        let weight = caging_weight(task, a.method, !a.no_mee);
-        if run.caging_weight(task) != weight {
+        let (saved, weight) = (
+            run.caging_weight(task),
+            caging_weight(task, a.method, !a.no_mee),
+        );
+        if saved != weight {
             return Err(mismatch(&format!(
-                "caging weight w' ({}, where {} now scores {task} with {weight})",
-                run.caging_weight(task),
+                "caging weight w' ({saved}, where {} now scores {task} with {weight})",
                 a.method
             )));
         }
